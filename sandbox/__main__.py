@@ -1,0 +1,7 @@
+"""``python -m sandbox`` is the ``reactive-sandbox`` command line."""
+
+import sys
+
+from sandbox.cli import main
+
+sys.exit(main())

@@ -1,0 +1,146 @@
+"""The composite potential a robot sees, frozen at one instant, for the analyses.
+
+``P(q) = Pa(q) + Σ_i Pri(q)`` with ``Pa = k1‖q − qg‖²`` (2.1.3) and the log barrier
+``Pri`` (2.1.5) of gain ``k2`` and range ``D`` on the robot's clearance
+``d_i = dist(q, Ω_oi) − R``.  Everything is vectorised over ``(N, dim)`` points and
+comes from :mod:`sandbox.core.potentials` and :mod:`sandbox.core.geometry`, so the
+analyses see exactly the field the controllers use.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from sandbox.core.geometry import Distance, Shape, stack_distances
+from sandbox.core.potentials import Field, attractive, composite, repulsive
+from sandbox.core.types import Array
+from sandbox.core.world import World
+
+__all__ = ["FieldSample", "PotentialField"]
+
+
+@dataclass(frozen=True)
+class FieldSample:
+    """``Pa``, ``Pr`` and ``P`` at ``N`` points, with the clearances ``(N, M)``."""
+
+    points: Array
+    attractive: Field
+    repulsive: Field
+    total: Field
+    clearance: Array
+    D: float
+
+    @property
+    def min_clearance(self) -> Array:
+        """``(N,)`` clearance to the nearest obstacle (``+∞`` without obstacles)."""
+        if self.clearance.shape[1] == 0:
+            return np.full(self.clearance.shape[0], np.inf)
+        return self.clearance.min(axis=1)
+
+    @property
+    def active(self) -> Array:
+        """``(N, M)``: inside obstacle ``i``'s repelling region ``0 < d_i < D``."""
+        return self.clearance < self.D
+
+
+@dataclass(frozen=True)
+class PotentialField:
+    """The standard field of Ch. 2 for one robot.
+
+    Attributes:
+        shapes: obstacles placed at the analysis time.
+        goal: ``(dim,)`` the robot's target ``qg``.
+        k1, k2, D: the gains of (2.1.3) and (2.1.5).
+        radius: the robot radius ``R`` subtracted from every distance.
+        bounds: ``(lo, hi)`` of the workspace, ``(dim,)`` each.
+    """
+
+    shapes: tuple[Shape, ...]
+    goal: Array
+    k1: float
+    k2: float
+    D: float
+    radius: float
+    bounds: tuple[Array, Array]
+
+    @property
+    def dim(self) -> int:
+        return int(np.asarray(self.goal).shape[0])
+
+    @classmethod
+    def from_world(
+        cls,
+        world: World,
+        target: str,
+        *,
+        k1: float,
+        k2: float,
+        D: float,
+        radius: float,
+        t: float = 0.0,
+    ) -> PotentialField:
+        """The field robot with target ``target`` sees at time ``t``."""
+        shapes, _, _ = world.shapes_at(t)
+        goal = np.asarray(world.targets[target].at(t).position, dtype=float)
+        lo, hi = (np.asarray(b, dtype=float) for b in world.bounds)
+        return cls(tuple(shapes), goal, float(k1), float(k2), float(D), float(radius), (lo, hi))
+
+    @classmethod
+    def of(
+        cls,
+        shapes: Sequence[Shape],
+        goal: Sequence[float],
+        *,
+        k1: float = 1.0,
+        k2: float = 100.0,
+        D: float = 1.5,
+        radius: float = 0.0,
+        bounds: tuple[Sequence[float], Sequence[float]] | None = None,
+    ) -> PotentialField:
+        """Convenience constructor; ``bounds`` default to the obstacles' box grown by ``3D``."""
+        g = np.asarray(goal, dtype=float)
+        if bounds is None:
+            boxes = [s.bounds() for s in shapes] or [(g, g)]
+            lo = np.minimum(g, np.min([b[0] for b in boxes], axis=0)) - 3 * (D + radius)
+            hi = np.maximum(g, np.max([b[1] for b in boxes], axis=0)) + 3 * (D + radius)
+        else:
+            lo, hi = (np.asarray(b, dtype=float) for b in bounds)
+        return cls(tuple(shapes), g, float(k1), float(k2), float(D), float(radius), (lo, hi))
+
+    def distances(self, q: Array, *, hessian: bool = False) -> Distance:
+        """Robot clearances ``(N, M)``; exact within ``D`` of every obstacle."""
+        dist = stack_distances(self.shapes, q, hessian=hessian, cutoff=self.D + self.radius)
+        return replace(dist, value=dist.value - self.radius)
+
+    def sample(self, q: Array, *, hessian: bool = False) -> FieldSample:
+        """``Pa``, ``Pr``, ``P`` (value, gradient and optionally Hessian) at ``q``."""
+        q = np.asarray(q, dtype=float)
+        dist = self.distances(q, hessian=hessian)
+        pa = attractive(q, self.goal, self.k1, hessian=hessian)
+        pr = repulsive(dist, self.D, self.k2, hessian=hessian)
+        return FieldSample(q, pa, pr, composite(pa, pr), dist.value, self.D)
+
+    def potential(self, q: Array) -> Array:
+        """``P(q)`` ``(N,)``; ``+∞`` inside obstacles."""
+        return self.sample(q).total.value
+
+    def clearance(self, q: Array) -> Array:
+        """``(N,)`` robot clearance to the nearest obstacle (exact below ``D``)."""
+        if not self.shapes:
+            return np.full(np.asarray(q).shape[0], np.inf)
+        return self.distances(np.asarray(q, dtype=float)).value.min(axis=1)
+
+    def grid(self, resolution: int | Sequence[int]) -> tuple[list[Array], Array]:
+        """Axes and ``(n1·…·nd, dim)`` points of a regular grid over ``bounds``.
+
+        Points are ordered with the last axis fastest after transposing to
+        ``indexing="ij"``: ``points.reshape(*shape, dim)[i, j]`` is ``(x_i, y_j)``.
+        """
+        lo, hi = self.bounds
+        res = [int(resolution)] * self.dim if np.isscalar(resolution) else list(resolution)  # type: ignore[arg-type]
+        axes = [np.linspace(lo[k], hi[k], res[k]) for k in range(self.dim)]
+        mesh = np.meshgrid(*axes, indexing="ij")
+        return axes, np.stack([m.ravel() for m in mesh], axis=1)

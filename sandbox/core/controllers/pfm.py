@@ -1,0 +1,75 @@
+"""The standard potential-field law (2.1.6): ``u1 = −∇Pa − ∇Pr − ξ v``.
+
+Lyapunov function ``V = Pa + Pr + ½‖v‖²`` (Lemma 2.3.3), ``V̇ = −ξ‖v‖² ≤ 0`` for a
+static goal.  A trapped robot comes to rest at a local minimum of ``P``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from sandbox.core.controllers.common import kinetic, standard_field
+from sandbox.core.controllers.registry import ControllerSpec
+from sandbox.core.types import Command, RobotState, Telemetry
+from sandbox.core.world import WorldView
+
+__all__ = ["SPEC", "PfmParams", "step"]
+
+
+class PfmParams(BaseModel):
+    """Gains of (2.1.6); defaults are the thesis's §2.4 values."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+    k1: float = Field(
+        1.0, gt=0, le=100, description="Attractive gain k1 in Pa = k1‖q − qg‖² (2.1.3)."
+    )
+    k2: float = Field(
+        100.0, gt=0, le=1e4, description="Repulsive gain k2 of the log barrier (2.1.5)."
+    )
+    D: float = Field(1.5, gt=0, le=1e4, description="Repelling range Di (m): Pr = 0 beyond it.")
+    xi: float = Field(3.16, gt=0, le=100, description="Damping ξ (1/s) in u1 = −∇P − ξv (2.1.6).")
+
+
+@dataclass(frozen=True)
+class PfmMemory:
+    """The standard law is memoryless."""
+
+
+def init(state: RobotState, world: WorldView, params: PfmParams) -> PfmMemory:
+    return PfmMemory()
+
+
+def step(
+    state: RobotState, world: WorldView, t: float, params: PfmParams, memory: PfmMemory
+) -> tuple[Command, PfmMemory, Telemetry]:
+    """(2.1.6) for a batch."""
+    pa, pr, p = standard_field(state.position, world.goal, world, params.k1, params.k2, params.D)
+    u = -p.gradient - params.xi * state.velocity
+    n = state.n
+    telemetry = Telemetry(
+        stage=np.zeros(n, dtype=np.int64),
+        stage_names=SPEC.stage_names,
+        lyapunov=p.value + kinetic(state),
+        scalars={"Pa": pa.value, "Pr": pr.value},
+    )
+    return Command("accel", u), memory, telemetry
+
+
+SPEC = ControllerSpec(
+    kind="pfm",
+    title="Standard potential field (2.1.6)",
+    chapter="Ch. 2, (2.1.6)",
+    params=PfmParams,
+    output="accel",
+    dims=frozenset({2, 3}),
+    stage_names=("standard",),
+    init=init,
+    step=step,
+    description=(
+        "u1 = −∇Pa − ∇Pr − ξv: descend the composite potential with damping. "
+        "Gets trapped at local minima in front of flat or concave obstacles."
+    ),
+)

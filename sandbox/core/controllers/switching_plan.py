@@ -1,0 +1,123 @@
+"""Geometry of the planned goal of the switching controller (Ch. 2, §2.3.1).
+
+In stage B the planned goal ``qp`` slides along the equipotential
+``Sr = {q : Pr(q) = Pr(qp(t_AB))}`` in the direction
+``n⊥ = ∇Pr⊥(qp)/‖∇Pr⊥(qp)‖`` with ``∇Pr⊥ = ∇Pr × T`` (item 3 of §2.3.1):
+
+- **2-D**: ``T = ±ẑ``.  With ``∇Pr = (gx, gy, 0)`` and ``T = +ẑ``,
+  ``∇Pr × T = (gy, −gx)``.  ``∇Pr`` points *into* the obstacle, so ``T = +ẑ``
+  makes ``qp`` circle the obstacle counter-clockwise (the obstacle on its left):
+  the gain ``direction = "ccw"``; ``"cw"`` is ``T = −ẑ``.
+- **3-D**: ``T`` must be a tangent of the level surface at ``qp(t_AB)``.  At a local
+  minimum ``−∇Pa ∥ ∇Pr`` so the goal singles out no tangent; we take
+  ``T = ±normalize(∇Pr × a)`` with ``a`` the coordinate axis least aligned with
+  ``∇Pr(qp(t_AB))`` (ties: the first, x before y before z), ``+`` for
+  ``direction = "ccw"`` and ``−`` for ``"cw"``, fixed for that stage B.  Then
+  ``∇Pr × T`` is tangent to the level surface *and* normal to ``T``: ``qp``
+  travels in the *escape plane* ``Π`` through ``qp(t_AB)`` with normal ``T``, i.e.
+  along the plane curve ``Sr ∩ Π`` (the ``Cr`` of Lemma 2.3.2).  For an obstacle
+  face normal to z the first move is along ``−x`` for ``"ccw"``.
+
+**Interpretation** (THESIS_DIGEST): integrating ``n⊥`` drifts off the level set,
+so after every move ``qp`` is projected back onto ``Pr(qp) = level`` by two
+Newton steps along ``∇Pr`` (in 3-D along ``∇Pr`` projected onto ``Π``, which
+keeps ``qp`` exactly in the escape plane).
+
+Where ``∇Pr(qp)`` vanishes (between two obstacles whose pushes cancel) the last
+non-vanishing gradient is used for the direction and the Newton step is skipped,
+so ``qp`` coasts through instead of producing NaN.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sandbox.core.potentials import repulsive
+from sandbox.core.types import Array
+from sandbox.core.world import WorldView
+
+__all__ = ["escape_tangent", "perp_direction", "project_to_level", "repulsion_at"]
+
+#: Gradients shorter than this are treated as vanishing.
+TINY = 1e-12
+
+
+def _unit(x: Array) -> tuple[Array, Array]:
+    """Rows of ``x`` normalised, and a mask of rows that could be (norm > TINY)."""
+    n = np.linalg.norm(x, axis=1)
+    ok = n > TINY
+    out = np.divide(x, n[:, None], out=np.zeros_like(x), where=ok[:, None])
+    return out, ok
+
+
+def repulsion_at(world: WorldView, points: Array, D: float, k2: float) -> tuple[Array, Array]:
+    """``Pr`` (2.1.5) and ``∇Pr`` at ``(K, dim)`` points for the robot's radius."""
+    f = repulsive(world.clearance(points, cutoff=D), D, k2)
+    return f.value, f.gradient
+
+
+def escape_tangent(grad: Array, sign: float) -> Array:
+    """3-D ``T`` of the module doc: ``sign·normalize(∇Pr × a)``, ``(K, 3)``.
+
+    ``a`` is the axis with the smallest ``|∇Pr·e_i|``; it is never parallel to a
+    non-zero ``∇Pr``, so the cross product is non-zero.  For a zero gradient
+    (no direction to be tangent to) the z axis is returned.
+    """
+    k = grad.shape[0]
+    axis = np.zeros_like(grad)
+    axis[np.arange(k), np.argmin(np.abs(grad), axis=1)] = 1.0
+    t, ok = _unit(np.cross(grad, axis))
+    t[~ok] = (0.0, 0.0, 1.0)
+    return sign * t
+
+
+def perp_direction(grad: Array, sign: float, tangent: Array | None) -> tuple[Array, Array]:
+    """``n⊥ = ∇Pr × T / ‖∇Pr × T‖`` and a mask of rows where it is defined.
+
+    2-D (``tangent is None``): ``T = sign·ẑ`` so ``n⊥ = sign·(gy, −gx)/‖g‖``.
+    3-D: ``tangent`` is ``(K, 3)``.
+    """
+    if tangent is None:
+        rot = sign * np.stack([grad[:, 1], -grad[:, 0]], axis=1)
+        return _unit(rot)
+    return _unit(np.cross(grad, tangent))
+
+
+def project_to_level(
+    world: WorldView,
+    points: Array,
+    level: Array,
+    tangent: Array | None,
+    *,
+    D: float,
+    k2: float,
+    max_step: float,
+    iterations: int = 2,
+) -> tuple[Array, Array, Array]:
+    """Newton-project ``points`` onto ``Pr = level`` along ``∇Pr`` (in-plane in 3-D).
+
+    Each iteration moves ``q ← q − (Pr(q) − level)·g/(∇Pr·g)`` with ``g = ∇Pr``
+    (3-D: ``g = ∇Pr − (∇Pr·T)T``), the step capped at ``max_step`` metres and
+    skipped where the gradient vanishes or ``Pr`` is not finite.
+
+    Returns the projected points, the last evaluated ``∇Pr`` (before the last
+    correction, ``(K, dim)``) and the level-set error in metres,
+    ``|Pr − level|/‖∇Pr‖``, at the last evaluation (an upper bound on the error
+    after it: the last Newton step only reduces it).
+    """
+    q = points.copy()
+    grad = np.zeros_like(q)
+    err = np.zeros(q.shape[0])
+    for _ in range(iterations):
+        pr, grad = repulsion_at(world, q, D, k2)
+        g = grad if tangent is None else grad - np.einsum("ij,ij->i", grad, tangent)[:, None] * tangent
+        denom = np.einsum("ij,ij->i", grad, g)
+        gnorm = np.linalg.norm(grad, axis=1)
+        ok = np.isfinite(pr) & (denom > TINY * TINY) & (gnorm > TINY)
+        resid = np.where(ok, pr - level, 0.0)
+        err = np.where(ok, np.abs(resid) / np.where(ok, gnorm, 1.0), np.where(np.isfinite(pr), 0.0, np.inf))
+        step = np.divide(resid, denom, out=np.zeros_like(resid), where=ok)[:, None] * g
+        length = np.linalg.norm(step, axis=1)
+        scale = np.minimum(1.0, max_step / np.maximum(length, 1e-300))
+        q = q - step * scale[:, None]
+    return q, grad, err

@@ -1,0 +1,312 @@
+"""Robot models: parameters, start states and the dynamics, behind one registry.
+
+State vectors are batched ``(N, nx)``:
+
+- ``double_integrator`` (2-D/3-D): ``[q, v]``; ``q̇ = v``, ``v̇ = u`` with
+  ``‖u‖ ≤ ā`` and ``‖v‖ ≤ v̄`` (Assumption 2).
+- ``unicycle`` (kinematic): ``[x, y, θ, v]``; ``ẋ = v cos θ``, ``ẏ = v sin θ``,
+  ``θ̇ = ω``, ``|v| ≤ v̄``, ``|ω| ≤ ω̄`` (Ch. 5).
+- ``dynamic_unicycle``: ``[x, y, θ, V]``; ``V̇ = F/M`` (4.4.1), driven by an
+  acceleration through the compensator (4.4.2) with the guard ``V ≥ δ``.
+- ``differential_drive``: a kinematic unicycle whose ``(v, ω)`` is realised by
+  wheel speeds (5.3.25) saturated at ``max_wheel_speed``.
+
+Integration holds the command constant over a step (zero-order hold).  The double
+integrator is integrated exactly (``q += v·dt + ½u·dt²``) and then projected onto
+the speed bound; the unicycles use RK4.
+
+An acceleration command drives a unicycle or differential drive through the
+heading adapter (2.5.2): ``v = min(v̄, ‖u‖)``, desired heading ``atan2(u_y, u_x)``,
+reached at the turn-rate bound.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Annotated
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from sandbox.core.types import Array, Command, CommandKind, RobotState
+
+__all__ = [
+    "MODELS",
+    "DifferentialDriveParams",
+    "DoubleIntegratorParams",
+    "DynamicUnicycleParams",
+    "ModelSpec",
+    "PoseStart",
+    "UnicycleParams",
+    "VelocityStart",
+    "get_model",
+    "wrap_angle",
+]
+
+_FROZEN = ConfigDict(frozen=True, extra="forbid")
+
+PositiveOrNone = Annotated[float | None, Field(gt=0)]
+
+
+class _BaseModelParams(BaseModel):
+    model_config = _FROZEN
+    radius: float = Field(0.5, ge=0, description="Robot radius R (m); 0 is a point robot.")
+    sensor_range: float = Field(2.0, gt=0, description="Sensor range Rs (m).")
+
+
+class DoubleIntegratorParams(_BaseModelParams):
+    """``q̇ = v``, ``v̇ = u`` (2.3.1) in 2-D or 3-D."""
+
+    max_speed: PositiveOrNone = Field(2.0, description="Speed bound v̄r (m/s); null: none.")
+    max_accel: PositiveOrNone = Field(None, description="Acceleration bound ār (m/s²).")
+
+
+class UnicycleParams(_BaseModelParams):
+    """Kinematic unicycle of Ch. 5 (5.2.1)."""
+
+    max_speed: float = Field(2.0, gt=0, description="Forward speed bound v̄r (m/s).")
+    max_turn_rate: float = Field(6.0, gt=0, description="Turn-rate bound ω̄r (rad/s).")
+    max_accel: PositiveOrNone = Field(None, description="Not used by kinematic models.")
+
+
+class DynamicUnicycleParams(_BaseModelParams):
+    """Dynamic unicycle (4.4.1) with the compensator (4.4.2)."""
+
+    max_speed: float = Field(2.0, gt=0, description="Forward speed bound (m/s).")
+    max_turn_rate: PositiveOrNone = Field(None, description="Turn-rate bound (rad/s).")
+    max_accel: PositiveOrNone = Field(None, description="Bound on the input acceleration.")
+    mass: float = Field(1.0, gt=0, description="Mass M (kg).")
+    min_speed: float = Field(
+        0.1, gt=0, description="δ: the compensator is singular at V = 0, keep V ≥ δ (m/s)."
+    )
+
+
+class DifferentialDriveParams(UnicycleParams):
+    """Differential drive (5.3.25): ``v = r(ωR + ωL)/2``, ``ω = r(ωR − ωL)/d``."""
+
+    wheel_radius: float = Field(0.6, gt=0, description="Wheel radius r (m).")
+    axle_length: float = Field(1.821, gt=0, description="Axle length d (m).")
+    max_wheel_speed: float = Field(50 / 3, gt=0, description="Wheel speed bound Ω (rad/s).")
+
+
+class VelocityStart(BaseModel):
+    """Start of a double integrator."""
+
+    model_config = _FROZEN
+    position: tuple[float, ...] = Field(description="Start position (m).")
+    velocity: tuple[float, ...] | None = Field(None, description="Start velocity (m/s); rest.")
+
+
+class PoseStart(BaseModel):
+    """Start of a unicycle-type model."""
+
+    model_config = _FROZEN
+    position: tuple[float, float] = Field(description="Start position (m).")
+    heading: float = Field(0.0, description="Heading θ (rad, from +x).")
+    speed: float = Field(0.0, description="Forward speed (m/s).")
+
+
+def wrap_angle(a: Array) -> Array:
+    """``Φ(α)``: wrap to ``(−π, π]`` (5.3.2)."""
+    return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
+
+
+def _clip_norm(x: Array, bound: float | None) -> Array:
+    if bound is None:
+        return x
+    n = np.linalg.norm(x, axis=1, keepdims=True)
+    scale = np.minimum(1.0, bound / np.maximum(n, 1e-300))
+    return x * scale
+
+
+def _di_step(p: BaseModel, x: Array, cmd: Command, dt: float) -> tuple[Array, Array]:
+    assert isinstance(p, DoubleIntegratorParams)
+    dim = x.shape[1] // 2
+    q, v = x[:, :dim], x[:, dim:]
+    u = _clip_norm(cmd.value, p.max_accel)
+    v_new = _clip_norm(v + u * dt, p.max_speed)
+    q_new = q + 0.5 * (v + v_new) * dt
+    return np.concatenate([q_new, v_new], axis=1), u
+
+
+def _unicycle_rates(x: Array, v: Array, w: Array, a: Array) -> Array:
+    th = x[:, 2]
+    return np.stack([x[:, 3] * np.cos(th), x[:, 3] * np.sin(th), w, a], axis=1)
+
+
+def _rk4(x: Array, v: Array, w: Array, a: Array, dt: float) -> Array:
+    k1 = _unicycle_rates(x, v, w, a)
+    k2 = _unicycle_rates(x + 0.5 * dt * k1, v, w, a)
+    k3 = _unicycle_rates(x + 0.5 * dt * k2, v, w, a)
+    k4 = _unicycle_rates(x + dt * k3, v, w, a)
+    return x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+def heading_adapter(
+    x: Array, u: Array, max_speed: float, max_turn_rate: float | None, dt: float
+) -> Array:
+    """(2.5.2): acceleration ``u`` → twist ``(v, ω)``; ``v = min(v̄, ‖u‖)``, turn to ``atan2(u)``."""
+    mag = np.linalg.norm(u, axis=1)
+    desired = np.where(mag > 1e-12, np.arctan2(u[:, 1], u[:, 0]), x[:, 2])
+    w = wrap_angle(desired - x[:, 2]) / dt
+    if max_turn_rate is not None:
+        w = np.clip(w, -max_turn_rate, max_turn_rate)
+    return np.stack([np.minimum(max_speed, mag), w], axis=1)
+
+
+def _twist(p: UnicycleParams, x: Array, cmd: Command, dt: float) -> Array:
+    if cmd.kind == "accel":
+        return heading_adapter(x, cmd.value, p.max_speed, p.max_turn_rate, dt)
+    return cmd.value
+
+
+def _unicycle_step(p: BaseModel, x: Array, cmd: Command, dt: float) -> tuple[Array, Array]:
+    assert isinstance(p, UnicycleParams)
+    tw = _twist(p, x, cmd, dt)
+    v = np.clip(tw[:, 0], -p.max_speed, p.max_speed)
+    w = np.clip(tw[:, 1], -p.max_turn_rate, p.max_turn_rate)
+    if isinstance(p, DifferentialDriveParams):
+        r, d, big = p.wheel_radius, p.axle_length, p.max_wheel_speed
+        wr, wl = (2 * v + d * w) / (2 * r), (2 * v - d * w) / (2 * r)
+        scale = np.minimum(1.0, big / np.maximum(np.maximum(abs(wr), abs(wl)), 1e-300))
+        v, w = v * scale, w * scale
+    accel = (v - x[:, 3]) / dt
+    x0 = x.copy()
+    x0[:, 3] = v
+    out = _rk4(x0, v, w, np.zeros_like(v), dt)
+    out[:, 2] = wrap_angle(out[:, 2])
+    heading = np.stack([np.cos(x[:, 2]), np.sin(x[:, 2])], axis=1)
+    return out, heading * accel[:, None]
+
+
+def _dyn_step(p: BaseModel, x: Array, cmd: Command, dt: float) -> tuple[Array, Array]:
+    assert isinstance(p, DynamicUnicycleParams)
+    u = _clip_norm(cmd.value, p.max_accel)
+    th, V = x[:, 2], np.maximum(x[:, 3], p.min_speed)
+    c, s = np.cos(th), np.sin(th)
+    w = (u[:, 1] * c - u[:, 0] * s) / V  # (4.4.2)
+    a = u[:, 0] * c + u[:, 1] * s  # F/M
+    if p.max_turn_rate is not None:
+        w = np.clip(w, -p.max_turn_rate, p.max_turn_rate)
+    out = _rk4(x, V, w, a, dt)
+    out[:, 3] = np.clip(out[:, 3], p.min_speed, p.max_speed)
+    out[:, 2] = wrap_angle(out[:, 2])
+    return out, u
+
+
+def _di_observe(p: BaseModel, x: Array) -> RobotState:
+    dim = x.shape[1] // 2
+    return RobotState(x[:, :dim], x[:, dim:])
+
+
+def _uni_observe(p: BaseModel, x: Array) -> RobotState:
+    th = x[:, 2]
+    vel = x[:, 3:4] * np.stack([np.cos(th), np.sin(th)], axis=1)
+    return RobotState(x[:, :2], vel, th)
+
+
+def _di_init(p: BaseModel, start: BaseModel, dim: int) -> Array:
+    assert isinstance(start, VelocityStart)
+    v = start.velocity if start.velocity is not None else (0.0,) * dim
+    return np.array([*start.position, *v], dtype=float)
+
+
+def _uni_init(p: BaseModel, start: BaseModel, dim: int) -> Array:
+    assert isinstance(start, PoseStart)
+    return np.array([*start.position, start.heading, start.speed], dtype=float)
+
+
+def _dyn_init(p: BaseModel, start: BaseModel, dim: int) -> Array:
+    assert isinstance(p, DynamicUnicycleParams) and isinstance(start, PoseStart)
+    x = _uni_init(p, start, dim)
+    x[3] = max(x[3], p.min_speed)
+    return x
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """A registered robot model.
+
+    Attributes:
+        kind: the scenario's ``model.kind``.
+        params: frozen pydantic model of the model's parameters.
+        start: pydantic model of ``robots[i].start``.
+        dims: supported dimensions.
+        accepts: command kinds it can execute (acceleration through an adapter).
+        initial_state: ``(params, start, dim) -> (nx,)``.
+        observe: ``(params, x (N, nx)) -> RobotState``.
+        step: ``(params, x, command, dt) -> (x_next, applied_accel (N, dim))``.
+    """
+
+    kind: str
+    title: str
+    params: type[BaseModel]
+    start: type[BaseModel]
+    dims: frozenset[int]
+    accepts: frozenset[CommandKind]
+    initial_state: Callable[[BaseModel, BaseModel, int], Array]
+    observe: Callable[[BaseModel, Array], RobotState]
+    step: Callable[[BaseModel, Array, Command, float], tuple[Array, Array]]
+
+
+_BOTH: frozenset[CommandKind] = frozenset({"accel", "twist"})
+_ACCEL: frozenset[CommandKind] = frozenset({"accel"})
+
+MODELS: Mapping[str, ModelSpec] = {
+    spec.kind: spec
+    for spec in (
+        ModelSpec(
+            "double_integrator",
+            "Double integrator (point mass)",
+            DoubleIntegratorParams,
+            VelocityStart,
+            frozenset({2, 3}),
+            _ACCEL,
+            _di_init,
+            _di_observe,
+            _di_step,
+        ),
+        ModelSpec(
+            "unicycle",
+            "Kinematic unicycle",
+            UnicycleParams,
+            PoseStart,
+            frozenset({2}),
+            _BOTH,
+            _uni_init,
+            _uni_observe,
+            _unicycle_step,
+        ),
+        ModelSpec(
+            "dynamic_unicycle",
+            "Dynamic unicycle with compensator",
+            DynamicUnicycleParams,
+            PoseStart,
+            frozenset({2}),
+            _ACCEL,
+            _dyn_init,
+            _uni_observe,
+            _dyn_step,
+        ),
+        ModelSpec(
+            "differential_drive",
+            "Differential drive",
+            DifferentialDriveParams,
+            PoseStart,
+            frozenset({2}),
+            _BOTH,
+            _uni_init,
+            _uni_observe,
+            _unicycle_step,
+        ),
+    )
+}
+
+
+def get_model(kind: str) -> ModelSpec:
+    """The registered model ``kind``; ``KeyError`` lists the known ones."""
+    try:
+        return MODELS[kind]
+    except KeyError:
+        raise KeyError(f"unknown robot model {kind!r}; known: {', '.join(MODELS)}") from None

@@ -1,0 +1,158 @@
+"""Artificial potentials: value, gradient and Hessian, vectorised over points.
+
+- Attractive ``Pa(q) = k‖q − qg‖²`` (2.1.3); the ``(ka/2)‖q − qg‖²`` form of (4.3.5)
+  is the same with ``k = ka/2``.
+- Repulsive log barrier (2.1.5): ``Pr = kr(ln(D/d) − (D − d)/D)`` for ``0 < d < D``,
+  ``0`` for ``d ≥ D`` and ``+∞`` for ``d ≤ 0``, with ``d`` the clearance.
+- Khatib's repulsion (Ch. 1): ``Ur = ½η(1/ρ − 1/ρ0)²`` for ``ρ ≤ ρ0``, else 0.
+- The smooth sensor saturation of (3.2.1)–(3.2.3).
+
+The radial profiles return the value and the first two derivatives with respect to
+the clearance; :func:`repulsive` lifts them to space with the chain rule
+``∇Pr = Pr'(d)∇d`` and ``∇²Pr = Pr''(d)∇d∇dᵀ + Pr'(d)∇²d``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from sandbox.core.geometry import Distance
+from sandbox.core.types import Array
+
+__all__ = [
+    "Barrier",
+    "Field",
+    "attractive",
+    "bump",
+    "composite",
+    "khatib_profile",
+    "log_barrier_profile",
+    "repulsive",
+    "saturated_distance",
+    "smooth_step_g",
+]
+
+Barrier = Literal["log", "khatib"]
+
+#: Clearances below this fraction of D are treated as this fraction of D when a
+#: finite gradient is needed (the value is still +∞ for d ≤ 0).
+_FLOOR = 1e-9
+
+
+@dataclass(frozen=True)
+class Field:
+    """A scalar potential sampled at ``N`` points."""
+
+    value: Array  # (N,)
+    gradient: Array  # (N, dim)
+    hessian: Array | None = None  # (N, dim, dim)
+
+
+def attractive(q: Array, goal: Array, k: float, *, hessian: bool = False) -> Field:
+    """``Pa = k‖q − qg‖²`` (2.1.3) at points ``q`` ``(N, dim)``; goal ``(dim,)`` or ``(N, dim)``."""
+    e = q - goal
+    value = k * np.einsum("ij,ij->i", e, e)
+    grad = 2.0 * k * e
+    hess = None
+    if hessian:
+        n, dim = q.shape
+        hess = np.broadcast_to(2.0 * k * np.eye(dim), (n, dim, dim)).copy()
+    return Field(value, grad, hess)
+
+
+def log_barrier_profile(d: Array, D: float, kr: float) -> tuple[Array, Array, Array]:
+    """(2.1.5): ``Pr(d)``, ``dPr/dd = kr(1/D − 1/d)`` and ``d²Pr/dd² = kr/d²``.
+
+    Zero for ``d ≥ D``; value ``+∞`` for ``d ≤ 0`` where the derivatives use the
+    floor ``d = 1e-9·D`` so they stay finite.
+    """
+    d = np.asarray(d, dtype=float)
+    active = d < D
+    dd = np.maximum(d, _FLOOR * D)
+    with np.errstate(divide="ignore"):
+        value = np.where(active, kr * (np.log(D / dd) - (D - dd) / D), 0.0)
+    value = np.where(d <= 0.0, np.inf, value)
+    d1 = np.where(active, kr * (1.0 / D - 1.0 / dd), 0.0)
+    d2 = np.where(active, kr / (dd * dd), 0.0)
+    return value, d1, d2
+
+
+def khatib_profile(d: Array, rho0: float, eta: float) -> tuple[Array, Array, Array]:
+    """Khatib's ``Ur = ½η(1/ρ − 1/ρ0)²`` for ``ρ ≤ ρ0`` with derivatives in ``ρ``."""
+    d = np.asarray(d, dtype=float)
+    active = d < rho0
+    dd = np.maximum(d, _FLOOR * rho0)
+    w = 1.0 / dd - 1.0 / rho0
+    value = np.where(active, 0.5 * eta * w * w, 0.0)
+    value = np.where(d <= 0.0, np.inf, value)
+    d1 = np.where(active, -eta * w / (dd * dd), 0.0)
+    d2 = np.where(active, eta * (1.0 / dd**4 + 2.0 * w / dd**3), 0.0)
+    return value, d1, d2
+
+
+def repulsive(
+    dist: Distance,
+    D: float,
+    kr: float,
+    *,
+    barrier: Barrier = "log",
+    hessian: bool = False,
+) -> Field:
+    """Sum over obstacles of the repulsion, from clearances ``dist`` of shape ``(N, M)``.
+
+    ``dist.value`` must already be the robot's clearance (obstacle distance minus
+    the robot radius).  ``dist.normal`` is ``∇d`` ``(N, M, dim)``.
+    """
+    profile = log_barrier_profile if barrier == "log" else khatib_profile
+    value, d1, d2 = profile(dist.value, D, kr)
+    total = value.sum(axis=1)
+    grad = np.einsum("nm,nmk->nk", d1, dist.normal)
+    hess = None
+    if hessian:
+        nn = np.einsum("nm,nmi,nmj->nij", d2, dist.normal, dist.normal)
+        if dist.hessian is not None:
+            nn = nn + np.einsum("nm,nmij->nij", d1, dist.hessian)
+        hess = nn
+    return Field(total, grad, hess)
+
+
+def composite(attract: Field, repel: Field) -> Field:
+    """``P = Pa + Σ Pri`` (2.1.7 sets its gradient to zero at stationary points)."""
+    hess = None
+    if attract.hessian is not None and repel.hessian is not None:
+        hess = attract.hessian + repel.hessian
+    return Field(attract.value + repel.value, attract.gradient + repel.gradient, hess)
+
+
+def bump(x: Array, a: float, b: float) -> Array:
+    """``f(x) = exp(−1/(x − a) + 1/(x − b))`` on ``(a, b)``, 0 elsewhere (3.2.1)."""
+    x = np.asarray(x, dtype=float)
+    inside = (x > a) & (x < b)
+    xs = np.where(inside, x, 0.5 * (a + b))
+    with np.errstate(over="ignore"):
+        f = np.exp(-1.0 / (xs - a) + 1.0 / (xs - b))
+    return np.where(inside, f, 0.0)
+
+
+def _bump_integral(a: float, b: float, upper: Array, nodes: int = 64) -> Array:
+    """``∫_a^upper f`` by Gauss–Legendre on ``[a, upper]`` (f is smooth, flat at ends)."""
+    x, w = np.polynomial.legendre.leggauss(nodes)
+    upper = np.asarray(upper, dtype=float)
+    half = 0.5 * (upper - a)
+    pts = a + half[..., None] * (x + 1.0)
+    return half * np.sum(w * bump(pts, a, b), axis=-1)
+
+
+def smooth_step_g(s: Array, a: float, b: float) -> Array:
+    """``g(s) = ∫_s^b f / ∫_a^b f`` (3.2.2): 1 for ``s ≤ a``, 0 for ``s ≥ b``."""
+    s = np.clip(np.asarray(s, dtype=float), a, b)
+    total = _bump_integral(a, b, np.asarray(b))
+    return 1.0 - _bump_integral(a, b, s) / total
+
+
+def saturated_distance(d: Array, sensor_range: float) -> Array:
+    """``dis = Rs(1 − g(d))`` with ``a = 0``, ``b = Rs`` (3.2.3): ``d`` seen through a sensor."""
+    return sensor_range * (1.0 - smooth_step_g(d, 0.0, sensor_range))

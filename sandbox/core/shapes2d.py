@@ -1,0 +1,432 @@
+"""The :class:`Distance` record, shared distance kernels and the 2-D obstacle shapes.
+
+Import these through :mod:`sandbox.core.geometry`; this module exists only to keep
+files small.  Every ``distance`` is vectorised over an ``(N, 2)`` array of points:
+pure numpy on arrays precomputed at construction, no per-point Python or shapely.
+
+The signed distance ``d(q)`` is the clearance of Definition 14's obstacles: positive
+outside, negative inside, zero on the boundary.  Its gradient is the outward unit
+normal everywhere it is differentiable (inside too), and its Hessian is
+``(I - n nᵀ) / ρ`` with ``ρ`` the signed distance to the centre of curvature of the
+nearest boundary feature: a vertex (``ρ = d``), a circle's centre (``ρ = ‖q - c‖``)
+or zero curvature (flat edge, Hessian 0).  On the medial axis ``d`` is not
+differentiable and one of the nearest features is chosen.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import numpy as np
+import shapely
+
+from sandbox.core.types import Array
+
+__all__ = ["Circle", "Distance", "Polygon", "Rectangle"]
+
+_TINY = 1e-12  # |ρ| below this: Hessian reported as 0 (never divide by ~0)
+_QUAD_SEGS = 16  # segments per quarter circle for rounded corners (sagitta 1.2e-3 rf)
+_CIRCLE_QUAD_SEGS = 64  # for Circle.to_shapely only
+_CHUNK = 1 << 16  # points x segments per kernel pass (keeps work arrays in cache)
+
+
+@dataclass(frozen=True)
+class Distance:
+    """Signed distance of ``N`` points to one shape.
+
+    Attributes:
+        value: ``(N,)`` signed clearance, ``> 0`` outside, ``< 0`` inside.
+        normal: ``(N, dim)`` gradient of ``value``: the outward unit normal at the
+            nearest boundary point.
+        nearest: ``(N, dim)`` nearest boundary point.
+        hessian: ``(N, dim, dim)`` Hessian of ``value`` when requested, else ``None``.
+    """
+
+    value: Array
+    normal: Array
+    nearest: Array
+    hessian: Array | None = None
+
+
+Exact = Callable[[Array, bool], Distance]
+
+
+def as_points(points: Array, dim: int) -> Array:
+    """``points`` as a float64 ``(N, dim)`` array, or ``ValueError``."""
+    q = np.asarray(points, dtype=np.float64)
+    if q.ndim != 2 or q.shape[1] != dim:
+        raise ValueError(f"points must have shape (N, {dim}), got {q.shape}")
+    return q
+
+
+def check_vector(name: str, value: object, dim: int) -> tuple[float, ...]:
+    """A finite ``dim``-vector as a tuple of floats, or ``ValueError``."""
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be {dim} numbers, got {value!r}") from exc
+    if arr.shape != (dim,):
+        raise ValueError(f"{name} must have length {dim}, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return tuple(float(x) for x in arr)
+
+
+def check_finite(name: str, value: object, *, minimum: float = -math.inf) -> float:
+    """A finite float ``>= minimum``, or ``ValueError``."""
+    try:
+        x = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a number, got {value!r}") from exc
+    if not (math.isfinite(x) and x >= minimum):
+        raise ValueError(f"{name} must be finite and >= {minimum}, got {value!r}")
+    return x
+
+
+def check_positive(name: str, value: object) -> float:
+    """A finite float ``> 0``, or ``ValueError``."""
+    x = check_finite(name, value)
+    if not x > 0.0:
+        raise ValueError(f"{name} must be > 0, got {value!r}")
+    return x
+
+
+def curvature_hessian(normal: Array, rho: Array, curved: Array) -> Array:
+    """``(I - n nᵀ) / ρ`` where ``curved`` and ``|ρ| > _TINY``, else 0."""
+    dim = normal.shape[1]
+    ok = curved & (np.abs(rho) > _TINY)
+    inv = np.divide(1.0, rho, out=np.zeros_like(rho), where=ok)
+    proj = np.eye(dim) - normal[:, :, None] * normal[:, None, :]
+    return proj * inv[:, None, None]
+
+
+def check_cutoff(cutoff: float) -> float:
+    """``cutoff`` as a float ``>= 0`` (``inf`` allowed), or ``ValueError``."""
+    c = float(cutoff)
+    if not c >= 0.0:
+        raise ValueError(f"cutoff must be >= 0, got {cutoff!r}")
+    return c
+
+
+def cutoff_distances(
+    q: Array, lo: Array, hi: Array, cutoff: float, hessian: bool, exact: Sequence[Exact]
+) -> Distance:
+    """``(N, M, ...)`` distances to ``M`` shapes with boxes ``lo, hi`` (``(M, dim)``).
+
+    Shape ``j``'s ``exact`` runs only on points within ``cutoff`` of its box; the
+    others get the box distance (a lower bound ``> cutoff``), the box's normal and
+    nearest point, and a zero Hessian.  The box quantities are computed straight in
+    the output layout (``(N, M * dim)`` rows) with few temporaries: large fresh
+    allocations are what costs most here.
+    """
+    cutoff = check_cutoff(cutoff)
+    n, dim = q.shape
+    m = len(exact)
+    normal = np.tile(q, (1, m))
+    nearest = np.clip(normal, lo.ravel(), hi.ravel())
+    normal -= nearest
+    normal3 = normal.reshape(n, m, dim)
+    value = normal3[..., 0] * normal3[..., 0]
+    tmp = np.empty_like(value)
+    for i in range(1, dim):
+        value += np.multiply(normal3[..., i], normal3[..., i], out=tmp)
+    np.sqrt(value, out=value)
+    # Where the box distance is 0 the gap is 0 too: any finite divisor gives 0.
+    np.divide(1.0, np.maximum(value, _TINY, out=tmp), out=tmp)
+    for i in range(dim):
+        normal3[..., i] *= tmp
+    nearest3 = nearest.reshape(n, m, dim)
+    hess = np.zeros((n, m, dim, dim)) if hessian else None
+    close = np.ascontiguousarray((value <= cutoff).T)
+    for j, fn in enumerate(exact):
+        idx = np.flatnonzero(close[j])
+        if idx.size == 0:
+            continue
+        sub = fn(q[idx], hessian)
+        value[idx, j] = sub.value
+        normal3[idx, j] = sub.normal
+        nearest3[idx, j] = sub.nearest
+        if hess is not None and sub.hessian is not None:
+            hess[idx, j] = sub.hessian
+    return Distance(value, normal3, nearest3, hess)
+
+
+def with_cutoff(
+    q: Array, lo: Array, hi: Array, cutoff: float | None, hessian: bool, exact: Exact
+) -> Distance:
+    """One shape's distance, exact where within ``cutoff`` of its box ``[lo, hi]``.
+
+    ``cutoff=None`` means exact everywhere; see :func:`cutoff_distances`.
+    """
+    if cutoff is None:
+        return exact(q, hessian)
+    d = cutoff_distances(q, lo[None], hi[None], cutoff, hessian, [exact])
+    n, dim = q.shape
+    hess = None if d.hessian is None else d.hessian.reshape(n, dim, dim)
+    return Distance(d.value.reshape(n), d.normal.reshape(n, dim), d.nearest.reshape(n, dim), hess)
+
+
+def ball_distance(q: Array, center: Array, radius: float, hessian: bool) -> Distance:
+    """Signed distance to a circle or sphere: ``‖q - c‖ - r``, Hessian ``(I-nnᵀ)/‖q-c‖``.
+
+    At the centre the normal is ``e₁`` and the Hessian 0.
+    """
+    rel = q - center
+    r = np.sqrt(np.einsum("ij,ij->i", rel, rel))
+    ok = r > _TINY
+    normal = np.zeros_like(q)
+    normal[:, 0] = 1.0
+    np.divide(rel, r[:, None], out=normal, where=ok[:, None])
+    hess = curvature_hessian(normal, r, ok) if hessian else None
+    return Distance(r - radius, normal, center + radius * normal, hess)
+
+
+def _segments(rings: list[Array]) -> Array:
+    """``(7, S)`` rows ``ax, ay, dx, dy, 1/|d|², nx, ny`` of closed rings' segments.
+
+    Rings must be oriented with the interior on the left (exterior CCW, holes CW)
+    so that ``(dy, -dx)/|d|`` is the outward normal.
+    """
+    a = np.concatenate([r[:-1] for r in rings])
+    d = np.concatenate([r[1:] - r[:-1] for r in rings])
+    length2 = np.einsum("ij,ij->i", d, d)
+    keep = length2 > 0.0
+    a, d, length2 = a[keep], d[keep], length2[keep]
+    length = np.sqrt(length2)
+    return np.vstack([a.T, d.T, 1.0 / length2, d[:, 1] / length, -d[:, 0] / length])
+
+
+def _ring_chunk(qx: Array, qy: Array, seg: Array) -> tuple[Array, ...]:
+    """Nearest-segment data for contiguous point columns; work arrays are ``(S, n)``."""
+    ax, ay, dx, dy, il2 = (seg[i, :, None] for i in range(5))
+    wx, wy = qx - ax, qy - ay
+    t = (wx * dx + wy * dy) * il2
+    np.clip(t, 0.0, 1.0, out=t)
+    ex, ey = wx - t * dx, wy - t * dy
+    k = (ex * ex + ey * ey).argmin(axis=0)
+    cols = np.arange(qx.shape[0])
+    # Even-odd ray casting (pnpoly) over every ring: holes and parts come for free.
+    crosses = (ay > qy) != (ay + dy > qy)
+    slope = dx / np.where(dy != 0.0, dy, 1.0)
+    crosses &= qx < ax + (qy - ay) * slope
+    inside = (np.count_nonzero(crosses, axis=0) & 1).astype(bool)
+    return k, t[k, cols], ex[k, cols], ey[k, cols], inside
+
+
+def ring_distance(q: Array, seg: Array, hessian: bool) -> Distance:
+    """Exact signed distance to the boundary made of segments ``seg`` (see ``_segments``).
+
+    Vectorised over ``(S, n)`` arrays for chunks of ``n`` points small enough to
+    stay in cache.  The normal is the edge normal where the nearest point is inside
+    an edge, else radial from the nearest vertex (Hessian ``(I - n nᵀ)/d``).
+    """
+    qx, qy = np.ascontiguousarray(q[:, 0]), np.ascontiguousarray(q[:, 1])
+    step = max(1, _CHUNK // seg.shape[1])
+    parts = [
+        _ring_chunk(qx[i : i + step], qy[i : i + step], seg)
+        for i in range(0, max(1, len(qx)), step)
+    ]
+    k, tk, exk, eyk, inside = (np.concatenate(col) for col in zip(*parts, strict=True))
+    ax, ay, dx, dy, _, nx, ny = seg
+    dist = np.sqrt(exk * exk + eyk * eyk)
+    sign = np.where(inside, -1.0, 1.0)
+    radial = ((tk <= 0.0) | (tk >= 1.0)) & (dist > _TINY)
+    scale = np.divide(sign, dist, out=np.zeros_like(dist), where=radial)
+    normal = np.column_stack(
+        [np.where(radial, exk * scale, nx[k]), np.where(radial, eyk * scale, ny[k])]
+    )
+    value = sign * dist
+    nearest = np.column_stack([ax[k] + tk * dx[k], ay[k] + tk * dy[k]])
+    hess = curvature_hessian(normal, value, radial) if hessian else None
+    return Distance(value, normal, nearest, hess)
+
+
+def _oriented_rings(geom: shapely.Geometry) -> list[Array]:
+    """Rings of a (multi)polygon, exterior CCW and holes CW, as closed coordinate arrays."""
+    geom = shapely.orient_polygons(geom, exterior_cw=False)
+    rings: list[Array] = []
+    for part in shapely.get_parts(geom):
+        for ring in shapely.get_rings(part):
+            rings.append(np.asarray(shapely.get_coordinates(ring), dtype=np.float64))
+    return rings
+
+
+class BaseShape:
+    """Shared behaviour; subclasses set ``_DIM``, ``_lo``, ``_hi`` and ``_exact``."""
+
+    _DIM: ClassVar[int] = 2
+    _lo: Array
+    _hi: Array
+
+    @property
+    def dim(self) -> int:
+        return self._DIM
+
+    def bounds(self) -> tuple[Array, Array]:
+        """Axis-aligned bounding box ``(min, max)`` of the shape."""
+        return self._lo.copy(), self._hi.copy()
+
+    def _exact(self, q: Array, hessian: bool) -> Distance:
+        raise NotImplementedError
+
+    def distance(
+        self, points: Array, *, hessian: bool = False, cutoff: float | None = None
+    ) -> Distance:
+        """Signed distance of ``(N, dim)`` points (``cutoff``: see :func:`with_cutoff`)."""
+        q = as_points(points, self._DIM)
+        return with_cutoff(q, self._lo, self._hi, cutoff, hessian, self._exact)
+
+
+@dataclass(frozen=True)
+class Circle(BaseShape):
+    """Disc of ``radius`` about ``center``; ``to_shapely`` is a 256-gon."""
+
+    center: tuple[float, float]
+    radius: float
+    _c: Array = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "center", check_vector("center", self.center, 2))
+        object.__setattr__(self, "radius", check_positive("radius", self.radius))
+        c = np.array(self.center)
+        object.__setattr__(self, "_c", c)
+        object.__setattr__(self, "_lo", c - self.radius)
+        object.__setattr__(self, "_hi", c + self.radius)
+
+    @property
+    def reference(self) -> Array:
+        return self._c.copy()
+
+    def translated(self, offset: Array) -> Circle:
+        return Circle(tuple(self._c + check_vector("offset", offset, 2)), self.radius)  # type: ignore[arg-type]
+
+    def to_shapely(self) -> shapely.Geometry:
+        return shapely.Point(self.center).buffer(self.radius, quad_segs=_CIRCLE_QUAD_SEGS)
+
+    def _exact(self, q: Array, hessian: bool) -> Distance:
+        return ball_distance(q, self._c, self.radius, hessian)
+
+
+@dataclass(frozen=True)
+class Rectangle(BaseShape):
+    """Rectangle of ``size = (width, height)`` about ``center``, turned CCW by ``angle``.
+
+    ``width`` runs along x and ``height`` along y before the rotation.
+    """
+
+    center: tuple[float, float]
+    size: tuple[float, float]
+    angle: float = 0.0
+    _seg: Array = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "center", check_vector("center", self.center, 2))
+        size = check_vector("size", self.size, 2)
+        for s in size:
+            check_positive("size", s)
+        object.__setattr__(self, "size", size)
+        object.__setattr__(self, "angle", check_finite("angle", self.angle))
+        corners = self.corners()
+        object.__setattr__(self, "_seg", _segments([np.vstack([corners, corners[:1]])]))
+        object.__setattr__(self, "_lo", corners.min(axis=0))
+        object.__setattr__(self, "_hi", corners.max(axis=0))
+
+    def corners(self) -> Array:
+        """``(4, 2)`` corners in CCW order."""
+        w, h = self.size[0] / 2.0, self.size[1] / 2.0
+        local = np.array([[-w, -h], [w, -h], [w, h], [-w, h]])
+        c, s = math.cos(self.angle), math.sin(self.angle)
+        return local @ np.array([[c, s], [-s, c]]) + np.array(self.center)
+
+    @property
+    def reference(self) -> Array:
+        return np.array(self.center)
+
+    def translated(self, offset: Array) -> Rectangle:
+        center = np.array(self.center) + check_vector("offset", offset, 2)
+        return Rectangle(tuple(center), self.size, self.angle)  # type: ignore[arg-type]
+
+    def to_shapely(self) -> shapely.Geometry:
+        return shapely.Polygon(self.corners())
+
+    def _exact(self, q: Array, hessian: bool) -> Distance:
+        return ring_distance(q, self._seg, hessian)
+
+
+@dataclass(frozen=True)
+class Polygon(BaseShape):
+    """Simple polygon (convex or concave, either orientation), concave corners rounded.
+
+    With ``rf > 0`` the obstacle is the morphological closing of Definition 14,
+    ``P.buffer(rf).buffer(-rf)`` with round joins: every concave corner becomes an arc
+    of radius ``rf`` (approximated by chords, 16 per quarter turn, so within
+    ``1.2e-3 rf`` of the true arc).  The result is united with ``P`` so convex corners
+    stay exact.  ``distance`` and ``to_shapely`` refer to this rounded polygon.
+    ``reference`` is the area centroid of the unrounded polygon.
+    """
+
+    vertices: tuple[tuple[float, float], ...]
+    rf: float = 0.0
+    _seg: Array = field(init=False, repr=False, compare=False)
+    _geom: shapely.Geometry = field(init=False, repr=False, compare=False)
+    _ref: Array = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        try:
+            verts = np.asarray(self.vertices, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"vertices must be (x, y) pairs, got {self.vertices!r}") from exc
+        if verts.ndim != 2 or verts.shape[1] != 2 or verts.shape[0] < 3:
+            raise ValueError(f"vertices must be >= 3 (x, y) pairs, got shape {verts.shape}")
+        if not np.all(np.isfinite(verts)):
+            raise ValueError("vertices must be finite")
+        rf = check_finite("rf", self.rf, minimum=0.0)
+        poly = shapely.Polygon(verts)
+        if not poly.is_valid or poly.area <= 0.0:
+            raise ValueError(f"invalid polygon: {shapely.is_valid_reason(poly)}")
+        geom: shapely.Geometry = poly
+        if rf > 0.0:
+            opts = {"quad_segs": _QUAD_SEGS, "join_style": "round"}
+            closed = poly.buffer(rf, **opts).buffer(-rf, **opts)
+            geom = shapely.simplify(shapely.union(closed, poly), 0.0)
+        object.__setattr__(self, "vertices", tuple((float(x), float(y)) for x, y in verts))
+        object.__setattr__(self, "rf", rf)
+        object.__setattr__(self, "_geom", geom)
+        object.__setattr__(self, "_seg", _segments(_oriented_rings(geom)))
+        object.__setattr__(self, "_ref", np.asarray(poly.centroid.coords[0], dtype=np.float64))
+        lo = self._seg[:2].min(axis=1)
+        hi = self._seg[:2].max(axis=1)
+        object.__setattr__(self, "_lo", lo)
+        object.__setattr__(self, "_hi", hi)
+
+    @property
+    def reference(self) -> Array:
+        return self._ref.copy()
+
+    def translated(self, offset: Array) -> Polygon:
+        """The same (rounded) polygon moved by ``offset``; no shapely rework."""
+        o = np.array(check_vector("offset", offset, 2))
+        moved = copy.copy(self)
+        seg = self._seg.copy()
+        seg[:2] += o[:, None]
+        verts = tuple((x + o[0], y + o[1]) for x, y in self.vertices)
+        for name, val in (
+            ("vertices", verts),
+            ("_seg", seg),
+            ("_geom", shapely.transform(self._geom, lambda c: c + o)),
+            ("_ref", self._ref + o),
+            ("_lo", self._lo + o),
+            ("_hi", self._hi + o),
+        ):
+            object.__setattr__(moved, name, val)
+        return moved
+
+    def to_shapely(self) -> shapely.Geometry:
+        return self._geom
+
+    def _exact(self, q: Array, hessian: bool) -> Distance:
+        return ring_distance(q, self._seg, hessian)

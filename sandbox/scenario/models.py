@@ -1,0 +1,165 @@
+"""The scenario file, format version 1 (``/work/shared/spec/CONTRACTS.md``).
+
+:class:`Scenario` is the whole document.  Validating one (``Scenario.model_validate``
+or :func:`sandbox.scenario.parse_scenario`) reports *every* fault at once, each at
+its JSON path: structural faults from pydantic, document-wide faults from
+:func:`~sandbox.scenario.checks.check_document` and, once the structure is sound,
+geometric faults from :func:`~sandbox.scenario.checks.check_scenario`.
+
+Robot model and controller kinds come from the registries
+(:mod:`sandbox.scenario.kinds`).  The parts are defined in
+:mod:`sandbox.scenario.parts` and re-exported here.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ModelWrapValidatorHandler,
+    ValidationError,
+    model_validator,
+)
+
+from sandbox.scenario.checks import check_document, check_scenario
+from sandbox.scenario.faults import (
+    Fault,
+    document_order,
+    faults_from_errors,
+    merge_faults,
+    raise_faults,
+)
+from sandbox.scenario.kinds import ControllerConfig, RobotModel, StartState
+from sandbox.scenario.parts import (
+    MAX_STEPS,
+    SHAPE_DIMS,
+    Bounds,
+    BoxObstacle,
+    CircleObstacle,
+    ConstantVelocityMotion,
+    Motion,
+    Obstacle,
+    PolygonObstacle,
+    RectangleObstacle,
+    Robot,
+    SamplesMotion,
+    Sim,
+    SineMotion,
+    SphereObstacle,
+    StaticMotion,
+    Target,
+    WaypointsMotion,
+)
+
+__all__ = [
+    "FORMAT_VERSION",
+    "MAX_STEPS",
+    "SHAPE_DIMS",
+    "Bounds",
+    "BoxObstacle",
+    "CircleObstacle",
+    "ConstantVelocityMotion",
+    "ControllerConfig",
+    "Motion",
+    "Obstacle",
+    "PolygonObstacle",
+    "RectangleObstacle",
+    "Robot",
+    "RobotModel",
+    "SamplesMotion",
+    "Scenario",
+    "Sim",
+    "SineMotion",
+    "SphereObstacle",
+    "StartState",
+    "StaticMotion",
+    "Target",
+    "WaypointsMotion",
+]
+
+#: The scenario format version this module reads.
+FORMAT_VERSION = 1
+
+
+def _guarded(check: Any, arg: Any) -> list[Fault]:
+    """Run a check; an unexpected exception becomes a fault instead of escaping."""
+    try:
+        faults: list[Fault] = check(arg)
+    except Exception as exc:
+        return [Fault((), f"internal error while validating: {type(exc).__name__}: {exc}")]
+    return faults
+
+
+def _default_sim() -> Sim:
+    return Sim()
+
+
+class Scenario(BaseModel):
+    """A scenario: the world (bounds, obstacles, targets), the robots and the run."""
+
+    model_config = ConfigDict(
+        extra="forbid",
+        allow_inf_nan=False,
+        frozen=True,
+        populate_by_name=True,
+        title="Scenario",
+    )
+
+    schema_uri: str | None = Field(
+        default=None,
+        alias="$schema",
+        description="Optional URI of this format's JSON Schema, for editors; ignored.",
+    )
+    version: Literal[1] = Field(description="Format version; must be 1.")
+    name: str = Field(pattern=r"^[a-z0-9_-]+$", description="Short id, [a-z0-9_-]+.")
+    title: str | None = Field(default=None, description="Human title, for the UI.")
+    description: str | None = Field(default=None, description="Markdown text, for the UI.")
+    dimension: Literal[2, 3] = Field(description="2 or 3; every coordinate has this length.")
+    bounds: Bounds = Field(description="Axis-aligned extent of the scene (m).")
+    obstacles: tuple[Obstacle, ...] = Field(
+        default=(), description="Obstacles; ids unique among them."
+    )
+    targets: tuple[Target, ...] = Field(default=(), description="Targets; ids unique among them.")
+    robots: tuple[Robot, ...] = Field(default=(), description="Robots; ids unique among them.")
+    sim: Sim = Field(default_factory=_default_sim, description="Simulation settings.")
+
+    @model_validator(mode="wrap")
+    @classmethod
+    def _check(cls, data: Any, handler: ModelWrapValidatorHandler[Scenario]) -> Scenario:
+        document = _guarded(check_document, data)
+        try:
+            scenario = handler(data)
+        except ValidationError as exc:
+            structural = faults_from_errors(exc.errors(), data)
+            merged = merge_faults(document, structural)
+            raise_faults(document_order(merged, data), cls.__name__)
+            raise
+        document = document_order(document, data)
+        raise_faults(document, cls.__name__)
+        raise_faults(_guarded(check_scenario, scenario), cls.__name__)
+        return scenario
+
+    def target(self, target_id: str) -> Target:
+        """The target with id ``target_id`` (``KeyError`` if none)."""
+        for t in self.targets:
+            if t.id == target_id:
+                return t
+        raise KeyError(f"no target {target_id!r}")
+
+    def robot(self, robot_id: str) -> Robot:
+        """The robot with id ``robot_id`` (``KeyError`` if none)."""
+        for r in self.robots:
+            if r.id == robot_id:
+                return r
+        raise KeyError(f"no robot {robot_id!r}")
+
+    def to_json_data(self) -> dict[str, Any]:
+        """The scenario as JSON-ready data that parses back to an equal scenario."""
+        data: dict[str, Any] = self.model_dump(mode="json", by_alias=True)
+        for key in ("$schema", "title", "description"):
+            if data.get(key) is None:
+                data.pop(key, None)
+        return data

@@ -1,0 +1,93 @@
+"""Bounded recordings for the live plots and the trails.
+
+:class:`Decimating` keeps a whole run in bounded memory: when full it drops every
+other sample and from then on records every second one (and so on), so the plots
+always span ``t = 0`` to now.  :class:`Trail` keeps the most recent robot
+positions with a global index, so the scene can draw finished chunks once.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sandbox.core.types import Array
+
+__all__ = ["Decimating", "Trail"]
+
+
+class Decimating:
+    """Rows of ``width`` floats, at most ``capacity`` of them, evenly thinned."""
+
+    def __init__(self, width: int, capacity: int = 1200) -> None:
+        self.width = width
+        self.capacity = max(4, capacity - capacity % 2)
+        self._data = np.full((self.capacity, width), np.nan)
+        self._n = 0
+        self._stride = 1
+        self._skipped = 0
+
+    def __len__(self) -> int:
+        return self._n
+
+    def append(self, row: Array) -> None:
+        self._skipped += 1
+        if self._skipped < self._stride:
+            return
+        self._skipped = 0
+        if self._n == self.capacity:
+            half = self.capacity // 2
+            self._data[:half] = self._data[1 : self.capacity : 2]
+            self._data[half:] = np.nan
+            self._n = half
+            self._stride *= 2
+        self._data[self._n] = row
+        self._n += 1
+
+    def columns(self) -> Array:
+        """``(width, n)`` recorded data, oldest first."""
+        return self._data[: self._n].T.copy()
+
+    def last(self) -> Array | None:
+        return None if self._n == 0 else self._data[self._n - 1].copy()
+
+    def clear(self) -> None:
+        self._data[:] = np.nan
+        self._n = 0
+        self._stride = 1
+        self._skipped = 0
+
+
+class Trail:
+    """Recent positions of one robot; ``first``/``total`` are global point indices."""
+
+    def __init__(self, dim: int, capacity: int = 20000, min_step: float = 0.0) -> None:
+        self.dim = dim
+        self.capacity = capacity
+        self.min_step = min_step
+        self._points = np.zeros((capacity, dim))
+        self.first = 0
+        self.total = 0
+
+    def append(self, p: Array) -> bool:
+        """Record ``p`` if it moved at least ``min_step``; True if recorded."""
+        if self.total > self.first:
+            last = self._points[(self.total - 1) % self.capacity]
+            if float(np.linalg.norm(p - last)) < self.min_step:
+                return False
+        self._points[self.total % self.capacity] = p
+        self.total += 1
+        self.first = max(self.first, self.total - self.capacity)
+        return True
+
+    def points(self, start: int, stop: int | None = None) -> Array:
+        """Points with global indices ``start ≤ i < stop`` (clipped to what is kept)."""
+        stop = self.total if stop is None else min(stop, self.total)
+        start = max(start, self.first)
+        if stop <= start:
+            return np.zeros((0, self.dim))
+        idx = np.arange(start, stop) % self.capacity
+        return self._points[idx].copy()
+
+    def clear(self) -> None:
+        self.first = 0
+        self.total = 0

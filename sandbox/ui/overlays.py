@@ -1,0 +1,236 @@
+"""Potential fields on a grid and their level curves (contourpy), for the overlays.
+
+The field a robot sees is ``Pa = ka‖q − qg‖²`` (2.1.3) and the log barrier ``Pr``
+(2.1.5) summed over obstacles, with the robot's radius subtracted from every
+distance.  It is sampled on a regular grid over the scene bounds (a horizontal
+slice in 3-D).  Repulsion vanishes beyond ``D``, so each obstacle is evaluated only
+on the grid window of its bounding box grown by ``D + R`` (index slicing of the
+regular grid, then one vectorised distance call with ``cutoff = D``): the cost is
+proportional to the area near obstacles, not to the whole grid.
+
+Levels are chosen so the curves read well:
+
+- attractive: circles about the goal at evenly spaced radii;
+- repulsive: the values of ``Pr`` at evenly spaced clearances ``d = D·f`` inside
+  the band, so the steep barrier shows as evenly spaced rings, not a smear;
+- composite: quantiles of ``P`` over the free space, capped at the 90 % quantile.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import contourpy
+import numpy as np
+
+from sandbox.core.geometry import Shape, stack_distances
+from sandbox.core.potentials import log_barrier_profile
+from sandbox.core.types import Array
+
+__all__ = [
+    "FieldGrid",
+    "FieldParams",
+    "LevelCurves",
+    "POTENTIALS",
+    "choose_levels",
+    "compute_field",
+    "field_params",
+    "level_curves",
+]
+
+Potential = Literal["attractive", "repulsive", "composite"]
+POTENTIALS: tuple[Potential, ...] = ("attractive", "repulsive", "composite")
+
+
+@dataclass(frozen=True)
+class FieldParams:
+    """What the drawn field depends on (besides the obstacles).
+
+    Attributes:
+        k_att: attractive gain in ``Pa = k_att‖q − qg‖²``.
+        k_rep: repulsive gain of the log barrier.
+        D: repelling range (m).
+        radius: robot radius subtracted from every distance (m).
+        goal: ``(dim,)`` the robot's target.
+    """
+
+    k_att: float
+    k_rep: float
+    D: float
+    radius: float
+    goal: tuple[float, ...]
+
+
+def field_params(controller_params: object, radius: float, goal: Array) -> FieldParams:
+    """The standard field a controller's gains describe.
+
+    Gains are looked up by their thesis names: attractive ``k1`` (Ch. 2), else
+    ``ka`` (``Pa = (ka/2)‖·‖²``, 4.3.5), else 1; repulsive ``k2``, ``kr`` or ``ko``,
+    else 100; range ``D``, else 1.5 m (the §2.4 values).
+    """
+
+    def gain(*names: str) -> float | None:
+        for n in names:
+            v = getattr(controller_params, n, None)
+            if isinstance(v, (int, float)) and np.isfinite(v) and v > 0:
+                return float(v)
+        return None
+
+    k1 = gain("k1")
+    ka = gain("ka")
+    k_att = k1 if k1 is not None else (ka / 2.0 if ka is not None else 1.0)
+    k_rep = gain("k2", "kr", "ko") or 100.0
+    D = gain("D", "Di") or 1.5
+    return FieldParams(k_att, k_rep, D, float(radius), tuple(float(c) for c in goal))
+
+
+@dataclass(frozen=True)
+class FieldGrid:
+    """The potentials sampled at grid nodes ``(y[j], x[i])``, arrays ``(ny, nx)``.
+
+    ``blocked`` marks nodes where the robot centre cannot be (clearance ≤ 0);
+    there ``pr`` is ``+∞``.  ``z`` is the height of the slice (3-D) or ``None``.
+    """
+
+    x: Array
+    y: Array
+    pa: Array
+    pr: Array
+    blocked: np.ndarray
+    params: FieldParams
+    z: float | None = None
+    _gens: dict[str, contourpy.ContourGenerator] = field(default_factory=dict, repr=False)
+
+    @property
+    def composite(self) -> Array:
+        return self.pa + self.pr
+
+    def values(self, potential: Potential) -> Array:
+        return {"attractive": self.pa, "repulsive": self.pr, "composite": self.composite}[
+            potential
+        ]
+
+    def generator(self, potential: Potential) -> contourpy.ContourGenerator:
+        """A cached contourpy generator for ``potential`` (blocked nodes masked)."""
+        gen = self._gens.get(potential)
+        if gen is None:
+            z = self.values(potential)
+            if potential != "attractive":
+                z = np.ma.masked_array(z, mask=self.blocked)
+            gen = contourpy.contour_generator(
+                self.x, self.y, z, name="serial", line_type="Separate", corner_mask=True
+            )
+            self._gens[potential] = gen
+        return gen
+
+
+def _grid_axes(lo: Array, hi: Array, resolution: int) -> tuple[Array, Array]:
+    span = hi[:2] - lo[:2]
+    step = float(max(span)) / max(2, resolution - 1)
+    nx = max(2, round(span[0] / step) + 1)
+    ny = max(2, round(span[1] / step) + 1)
+    return np.linspace(lo[0], hi[0], nx), np.linspace(lo[1], hi[1], ny)
+
+
+def compute_field(
+    shapes: tuple[Shape, ...],
+    bounds: tuple[Array, Array],
+    params: FieldParams,
+    *,
+    resolution: int = 200,
+    z: float | None = None,
+) -> FieldGrid:
+    """Sample ``Pa`` and ``Pr`` on a grid of about ``resolution`` nodes per side.
+
+    In 3-D pass the slice height ``z``; shapes that do not reach within ``D + R``
+    of the slice are skipped.
+    """
+    lo, hi = (np.asarray(b, dtype=float) for b in bounds)
+    xs, ys = _grid_axes(lo, hi, resolution)
+    goal = np.asarray(params.goal, dtype=float)
+    ex = (xs - goal[0])[None, :]
+    ey = (ys - goal[1])[:, None]
+    dz2 = 0.0 if z is None or goal.size < 3 else (z - goal[2]) ** 2
+    pa = params.k_att * (ex * ex + ey * ey + dz2)
+    pr = np.zeros_like(pa)
+    blocked = np.zeros(pa.shape, dtype=bool)
+    reach = params.D + params.radius
+    for shape in shapes:
+        s_lo, s_hi = shape.bounds()
+        if z is not None and len(s_lo) > 2 and not (s_lo[2] - reach <= z <= s_hi[2] + reach):
+            continue
+        i0 = int(np.searchsorted(xs, s_lo[0] - reach, side="left"))
+        i1 = int(np.searchsorted(xs, s_hi[0] + reach, side="right"))
+        j0 = int(np.searchsorted(ys, s_lo[1] - reach, side="left"))
+        j1 = int(np.searchsorted(ys, s_hi[1] + reach, side="right"))
+        if i0 >= i1 or j0 >= j1:
+            continue
+        gx, gy = np.meshgrid(xs[i0:i1], ys[j0:j1])
+        pts = np.column_stack([gx.ravel(), gy.ravel()])
+        if z is not None and shape.dim == 3:
+            pts = np.column_stack([pts, np.full(len(pts), z)])
+        d = stack_distances((shape,), pts, cutoff=params.D + params.radius).value[:, 0]
+        d = d.reshape(gx.shape) - params.radius
+        value, _, _ = log_barrier_profile(d, params.D, params.k_rep)
+        pr[j0:j1, i0:i1] += value
+        blocked[j0:j1, i0:i1] |= d <= 0.0
+    return FieldGrid(xs, ys, pa, pr, blocked, params, z)
+
+
+def choose_levels(grid: FieldGrid, potential: Potential, count: int = 16) -> Array:
+    """Readable levels for ``potential`` (see the module docstring)."""
+    p = grid.params
+    if potential == "repulsive":
+        fractions = np.linspace(0.9, 0.08, max(2, count // 2))
+        levels, _, _ = log_barrier_profile(fractions * p.D, p.D, p.k_rep)
+        return np.unique(levels[np.isfinite(levels) & (levels > 0)])
+    if potential == "attractive":
+        span = float(max(grid.x[-1] - grid.x[0], grid.y[-1] - grid.y[0]))
+        radii = np.arange(1, count + 1) * span / count
+        levels = p.k_att * radii**2
+        top = float(grid.pa.max())
+        return levels[levels < top]
+    values = grid.composite[~grid.blocked]
+    values = values[np.isfinite(values)]
+    if values.size < 2:
+        return np.zeros(0)
+    qs = np.quantile(values, np.linspace(0.0, 0.9, count + 1)[1:])
+    qs = np.unique(qs)
+    return qs[qs > values.min()]
+
+
+@dataclass(frozen=True)
+class LevelCurves:
+    """Level curves of one potential: ``segments (S, 2, 2)`` and each one's level index."""
+
+    potential: str
+    levels: Array
+    segments: Array
+    level_index: np.ndarray
+
+    @property
+    def count(self) -> int:
+        return int(self.segments.shape[0])
+
+
+def _segments(lines: list[Array]) -> Array:
+    parts = [np.stack([ln[:-1], ln[1:]], axis=1) for ln in lines if len(ln) >= 2]
+    return np.concatenate(parts) if parts else np.zeros((0, 2, 2))
+
+
+def level_curves(grid: FieldGrid, potential: Potential, levels: Array | None = None) -> LevelCurves:
+    """The curves of ``potential`` at ``levels`` (default :func:`choose_levels`)."""
+    if levels is None:
+        levels = choose_levels(grid, potential)
+    levels = np.asarray(levels, dtype=float)
+    gen = grid.generator(potential)
+    segs: list[Array] = []
+    idx: list[np.ndarray] = []
+    for i, level in enumerate(levels):
+        s = _segments(gen.lines(float(level)))  # type: ignore[arg-type]
+        segs.append(s)
+        idx.append(np.full(len(s), i, dtype=np.int32))
+    if not segs:
+        return LevelCurves(potential, levels, np.zeros((0, 2, 2)), np.zeros(0, dtype=np.int32))
+    return LevelCurves(potential, levels, np.concatenate(segs), np.concatenate(idx))

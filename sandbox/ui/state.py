@@ -1,0 +1,410 @@
+"""One tab's sandbox, with no UI in it: scenario, edited world, simulation, clock.
+
+:class:`SessionState` is owned by its session's loop thread.  Commands
+(:mod:`sandbox.ui.commands`) change it through :meth:`SessionState.apply`;
+:meth:`SessionState.advance` runs the simulation for a slice of real time; the
+renderers read it.  Revision counters tell renderers what to redraw:
+
+- ``scene_rev``: a new scenario (rebuild everything);
+- ``world_rev``: obstacles, targets, gains or robot starts changed (recompute the
+  field, level curves and repelling regions);
+- ``controller_rev``: the selected robot's controller or gains changed (rebuild the
+  gain controls);
+- ``reset_rev``: the run restarted (clear trails and plots).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from sandbox.core.controllers import CONTROLLERS
+from sandbox.core.geometry import stack_distances
+from sandbox.core.world import World
+from sandbox.sim.engine import Setup, Simulation, SimulationError
+from sandbox.ui import commands as c
+from sandbox.ui import editing
+from sandbox.ui.history import Decimating, Trail
+from sandbox.ui.loader import Loaded, LoadError, ScenarioChoice, load
+
+__all__ = ["OVERLAYS", "SPEEDS", "Notice", "SessionState"]
+
+#: Overlay toggles and their defaults.
+OVERLAYS: dict[str, bool] = {
+    "composite": True,
+    "repulsive": False,
+    "attractive": False,
+    "telemetry": True,
+    "trails": True,
+    "sensors": True,
+    "regions": True,
+    "stationary": True,
+}
+#: Speed multipliers offered (simulated seconds per real second).
+SPEEDS: tuple[float, ...] = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0)
+#: Plot columns per robot.
+PLOT_COLUMNS = ("t", "V", "clearance", "speed", "max_speed")
+
+
+@dataclass(frozen=True)
+class Notice:
+    """A message for a notification toast."""
+
+    title: str
+    body: str
+    color: str = "red"
+
+
+@dataclass
+class _RateLimit:
+    last: dict[tuple[int, str], float] = field(default_factory=dict)
+
+    def allow(self, key: tuple[int, str], t: float, every: float = 1.0) -> bool:
+        prev = self.last.get(key)
+        if prev is not None and t - prev < every:
+            return False
+        self.last[key] = t
+        return True
+
+
+class SessionState:
+    """Everything one browser tab simulates; see the module docstring."""
+
+    def __init__(self, choices: list[ScenarioChoice], initial: Path | Loaded | None) -> None:
+        self.choices = choices
+        self.loaded: Loaded | None = None
+        self.error: str | None = None
+        self.setup: Setup | None = None
+        self.sim: Simulation | None = None
+        self.playing = False
+        self.finished = False
+        self.speed = 1.0
+        self.effective_speed = 0.0
+        self.robot = 0
+        self.overlays = dict(OVERLAYS)
+        self.scene_rev = self.world_rev = self.controller_rev = self.reset_rev = 0
+        self.notices: list[Notice] = []
+        self.events: list[str] = []
+        self.plots: list[Decimating] = []
+        self.trails: list[Trail] = []
+        self.last_command_issued: float | None = None
+        self._debt = 0.0
+        self._limit = _RateLimit()
+        if isinstance(initial, Loaded):
+            self._install(initial)
+        elif initial is not None:
+            self._load_path(initial)
+
+    # -- queries ---------------------------------------------------------------
+
+    @property
+    def dim(self) -> int:
+        return self.setup.world.dim if self.setup is not None else 2
+
+    @property
+    def scenario_label(self) -> str | None:
+        if self.loaded is None or self.loaded.path is None:
+            return None
+        for ch in self.choices:
+            if ch.path.resolve() == self.loaded.path.resolve():
+                return ch.label
+        return None
+
+    def controller_kind(self) -> str | None:
+        if self.setup is None or not self.setup.robots:
+            return None
+        return self.setup.robots[self.robot].controller.kind
+
+    def robot_radius(self, i: int) -> float:
+        assert self.setup is not None
+        return float(getattr(self.setup.robots[i].model_params, "radius", 0.0))
+
+    def telemetry_of(self, i: int) -> tuple[object, int] | None:
+        """``(Telemetry, row)`` of robot ``i`` from the last step, if any."""
+        if self.sim is None:
+            return None
+        for gi, g in enumerate(self.sim.groups):
+            if i in g.members:
+                tel = self.sim.telemetry[gi]
+                return None if tel is None else (tel, g.members.index(i))
+        return None
+
+    # -- loading ---------------------------------------------------------------
+
+    def _load_path(self, path: Path) -> bool:
+        try:
+            loaded = load(path)
+        except LoadError as e:
+            self.error = f"**Cannot load `{path.name}`:**\n\n" + "\n".join(
+                f"- `{f}`" for f in e.faults[:12]
+            )
+            self.notices.append(Notice(f"Cannot load {path.name}", "; ".join(e.faults[:3])))
+            return False
+        self._install(loaded)
+        return True
+
+    def _install(self, loaded: Loaded) -> None:
+        self.loaded = loaded
+        self.error = None
+        self.setup = loaded.setup
+        self.robot = 0
+        self.playing = False
+        self.scene_rev += 1
+        self.world_rev += 1
+        self.controller_rev += 1
+        self._restart()
+
+    def _restart(self) -> None:
+        assert self.setup is not None
+        self.sim = Simulation(self.setup, record=False)
+        self.finished = False
+        self._debt = 0.0
+        self.events = []
+        self._limit = _RateLimit()
+        self.reset_rev += 1
+        lo, hi = self.setup.world.bounds
+        span = float(np.max(np.asarray(hi) - np.asarray(lo)))
+        n = len(self.setup.robots)
+        self.plots = [Decimating(len(PLOT_COLUMNS)) for _ in range(n)]
+        self.trails = [Trail(self.dim, min_step=span / 2000.0) for _ in range(n)]
+        self.sample()
+
+    # -- commands --------------------------------------------------------------
+
+    def apply(self, command: c.Command) -> None:
+        """Apply one command (unknown or inapplicable ones become notices)."""
+        self.last_command_issued = command.issued
+        if isinstance(command, c.LoadScenario):
+            choice = next((ch for ch in self.choices if ch.label == command.label), None)
+            if choice is None:
+                self.notices.append(Notice("Unknown scenario", command.label))
+            else:
+                self._load_path(choice.path)
+            return
+        if isinstance(command, c.SetSpeed):
+            self.speed = float(np.clip(command.multiplier, 0.1, 100.0))
+            return
+        if isinstance(command, c.SetOverlay):
+            self.overlays[command.name] = bool(command.on)
+            return
+        if self.setup is None or self.sim is None:
+            return
+        try:
+            self._apply_sim(command)
+        except (ValueError, KeyError, IndexError, SimulationError) as e:
+            self.notices.append(Notice(type(command).__name__, str(e)))
+
+    def _apply_sim(self, command: c.Command) -> None:
+        assert self.setup is not None and self.sim is not None
+        if isinstance(command, c.Play):
+            if self.finished:
+                self._restart()
+            self.playing = True
+        elif isinstance(command, c.Pause):
+            self.playing = False
+        elif isinstance(command, c.Step):
+            self.playing = False
+            for _ in range(max(1, command.count)):
+                self._step_once()
+            self.sample()
+        elif isinstance(command, c.Reset):
+            self.playing = False
+            self._restart()
+        elif isinstance(command, c.SelectRobot):
+            if not 0 <= command.index < len(self.setup.robots):
+                raise IndexError(f"no robot {command.index}")
+            self.robot = command.index
+            self.world_rev += 1
+            self.controller_rev += 1
+        elif isinstance(command, c.SetController):
+            self._set_controller(command.kind)
+        elif isinstance(command, c.SetGain):
+            self._set_gain(command.name, command.value)
+        elif isinstance(command, c.ResetGains):
+            self._reset_gains()
+        elif isinstance(command, c.MoveObstacle):
+            world = editing.move_obstacle(
+                self.setup.world, command.index, self._clamp(command.position), self.sim.t
+            )
+            self._swap(world=world)
+        elif isinstance(command, c.MoveTarget):
+            world = editing.move_target(
+                self.setup.world, command.target_id, self._clamp(command.position), self.sim.t
+            )
+            self._swap(world=world)
+        elif isinstance(command, c.MoveRobotStart):
+            if self.playing:
+                self.notices.append(
+                    Notice("Pause first", "A robot's start can be moved while paused.", "yellow")
+                )
+                return
+            self.setup = editing.move_robot_start(
+                self.setup, command.index, self._clamp(command.position)
+            )
+            self.world_rev += 1
+            self._restart()
+        else:
+            raise ValueError(f"unknown command {command!r}")
+
+    def _clamp(self, p: tuple[float, ...]) -> np.ndarray:
+        assert self.setup is not None
+        lo, hi = self.setup.world.bounds
+        q = np.asarray(p, dtype=float)[: self.dim]
+        if q.shape != (self.dim,) or not np.all(np.isfinite(q)):
+            raise ValueError(f"bad position {p!r}")
+        return np.clip(q, lo, hi)
+
+    def _swap(
+        self, *, world: World | None = None, setup: Setup | None = None, keep: bool = False
+    ) -> None:
+        """Continue the run in an edited world/setup, keeping the robots' states."""
+        assert self.setup is not None and self.sim is not None
+        if setup is None:
+            setup = replace(self.setup, world=world)
+        self.setup = setup
+        self.sim = editing.rebuild(self.sim, setup, keep_memory=keep)
+        self.finished = False
+        self.world_rev += 1
+
+    def _peers(self) -> list[int]:
+        """Robots sharing the selected robot's controller kind."""
+        assert self.setup is not None
+        kind = self.setup.robots[self.robot].controller.kind
+        return [i for i, r in enumerate(self.setup.robots) if r.controller.kind == kind]
+
+    def _scenario_params(self, i: int, kind: str) -> object:
+        spec = CONTROLLERS[kind]
+        if self.loaded is not None and i < len(self.loaded.setup.robots):
+            orig = self.loaded.setup.robots[i]
+            if orig.controller.kind == kind:
+                return orig.controller_params
+        return spec.params()
+
+    def _set_controller(self, kind: str) -> None:
+        assert self.setup is not None
+        spec = CONTROLLERS.get(kind)
+        if spec is None:
+            raise KeyError(f"unknown controller {kind!r}")
+        if kind == self.controller_kind():
+            return
+        for r in self.setup.robots:
+            why = spec.incompatibility(r.model.kind, r.model.accepts, self.setup.world.dim)
+            if why is not None:
+                self.notices.append(Notice(f"Cannot use {spec.title}", f"robot {r.id}: {why}"))
+                self.controller_rev += 1  # the dropdown snaps back
+                return
+        robots = list(self.setup.robots)
+        for i, r in enumerate(robots):
+            robots[i] = replace(r, controller=spec, controller_params=self._scenario_params(i, kind))
+        self._swap(setup=replace(self.setup, robots=tuple(robots)))
+        self.controller_rev += 1
+
+    def _set_gain(self, name: str, value: float) -> None:
+        assert self.setup is not None
+        robot = self.setup.robots[self.robot]
+        data = robot.controller_params.model_dump()
+        if name not in data:
+            raise KeyError(f"controller {robot.controller.kind!r} has no gain {name!r}")
+        if data[name] == value:
+            return
+        data[name] = value
+        params = robot.controller.params(**data)
+        self._swap(
+            setup=editing.set_robot_controller(self.setup, self._peers(), robot.controller, params),
+            keep=True,
+        )
+
+    def _reset_gains(self) -> None:
+        assert self.setup is not None
+        kind = self.setup.robots[self.robot].controller.kind
+        robots = list(self.setup.robots)
+        for i in self._peers():
+            robots[i] = replace(robots[i], controller_params=self._scenario_params(i, kind))
+        self._swap(setup=replace(self.setup, robots=tuple(robots)), keep=True)
+        self.controller_rev += 1
+
+    # -- running ---------------------------------------------------------------
+
+    def _step_once(self) -> None:
+        sim = self.sim
+        assert sim is not None and self.setup is not None
+        collided = sim.collided.copy()
+        reached = np.isfinite(sim.time_to_goal)
+        try:
+            sim.step()
+        except SimulationError as e:
+            self.playing = False
+            self.notices.append(Notice("Simulation stopped", str(e)))
+            self.events.append(f"t = {sim.t:.2f} s: stopped ({e})")
+            return
+        ids = [r.id for r in self.setup.robots]
+        for i in np.flatnonzero(sim.collided & ~collided):
+            hit = sim.collision_obstacle[i]
+            self.events.append(f"t = {sim.t:.2f} s: **{ids[i]} collided** with {hit}")
+        for i in np.flatnonzero(np.isfinite(sim.time_to_goal) & ~reached):
+            self.events.append(f"t = {sim.t:.2f} s: {ids[i]} reached its goal")
+        for gi, g in enumerate(sim.groups):
+            tel = sim.telemetry[gi]
+            if tel is None:
+                continue
+            for name, flags in tel.events.items():
+                for k in np.flatnonzero(flags):
+                    r = g.members[int(k)]
+                    if self._limit.allow((r, name), sim.t):
+                        self.events.append(f"t = {sim.t:.2f} s: {ids[r]} {name}")
+        if len(self.events) > 200:
+            del self.events[:100]
+
+    def advance(self, real_dt: float, budget: float) -> int:
+        """Simulate ``speed × real_dt`` seconds, spending at most ``budget`` s of wall time.
+
+        Returns the number of steps taken.  Time the CPU cannot keep up with is
+        dropped (the run slows down rather than freezing the page).
+        """
+        if not self.playing or self.sim is None or self.setup is None:
+            self.effective_speed = 0.0
+            return 0
+        dt = self.setup.config.dt
+        self._debt = min(self._debt + real_dt * self.speed, self.speed * 0.25 + dt)
+        wanted = int(self._debt / dt + 1e-9)
+        deadline = time.perf_counter() + budget
+        steps = 0
+        while steps < wanted and self.playing:
+            self._step_once()
+            steps += 1
+            if time.perf_counter() > deadline:
+                break
+        self._debt = 0.0 if steps < wanted else self._debt - steps * dt
+        rate = steps * dt / real_dt if real_dt > 0 else 0.0
+        self.effective_speed = 0.8 * self.effective_speed + 0.2 * rate
+        if self.sim.done():
+            self.playing = False
+            self.finished = True
+            self.events.append(f"t = {self.sim.t:.2f} s: finished")
+        if steps:
+            self.sample()
+        return steps
+
+    def sample(self) -> None:
+        """Record the plot rows and trail points of every robot at the current time."""
+        sim, setup = self.sim, self.setup
+        if sim is None or setup is None:
+            return
+        pos = sim.positions()
+        speed = np.linalg.norm(sim.velocities(), axis=1)
+        shapes, _, _ = setup.world.shapes_at(sim.t)
+        radii = np.array([self.robot_radius(i) for i in range(len(setup.robots))])
+        if shapes:
+            clear = stack_distances(shapes, pos).value.min(axis=1) - radii
+        else:
+            clear = np.full(len(pos), np.nan)
+        for i, r in enumerate(setup.robots):
+            tel = self.telemetry_of(i)
+            v = float(tel[0].lyapunov[tel[1]]) if tel is not None else np.nan  # type: ignore[attr-defined]
+            bound = getattr(r.model_params, "max_speed", None)
+            row = [sim.t, v, clear[i], speed[i], np.nan if bound is None else bound]
+            self.plots[i].append(np.array(row, dtype=float))
+            self.trails[i].append(pos[i])
