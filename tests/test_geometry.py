@@ -38,10 +38,10 @@ def close(a: object, b: object, tol: float = 1e-12) -> None:
     np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=0.0, atol=tol)
 
 
-def proj(n: np.ndarray) -> np.ndarray:
+def proj(n: object) -> np.ndarray:
     """I - n nᵀ."""
-    n = np.asarray(n, dtype=float)
-    return np.eye(len(n)) - np.outer(n, n)
+    v = np.asarray(n, dtype=float)
+    return np.eye(len(v)) - np.outer(v, v)
 
 
 # --------------------------------------------------------------------------- hand-computed
@@ -209,7 +209,7 @@ def spheres(draw: st.DrawFn) -> Sphere:
 
 @st.composite
 def boxes(draw: st.DrawFn) -> Box:
-    size = tuple(draw(st.floats(0.1, 5)) for _ in range(3))
+    size = (draw(st.floats(0.1, 5)), draw(st.floats(0.1, 5)), draw(st.floats(0.1, 5)))
     return Box((draw(coord), draw(coord), draw(coord)), size)
 
 
@@ -380,20 +380,20 @@ def test_stack_distances_edge_cases() -> None:
         lambda: Polygon(((0, 0), (1, 1), (1, 0), (0, 1))),  # bow-tie
         lambda: Polygon(((0, 0), (1, 0), (2, 0))),  # zero area
         lambda: Polygon(((0, 0), (1, 0))),
-        lambda: Polygon(((0, 0, 0), (1, 0, 0), (0, 1, 0))),
+        lambda: Polygon(((0, 0, 0), (1, 0, 0), (0, 1, 0))),  # type: ignore[arg-type]
         lambda: Polygon(((0, 0), (1, 0), (0, math.nan))),
         lambda: Polygon(L_SMALL, rf=-1.0),
         lambda: Circle((0, 0), -1.0),
         lambda: Circle((0, 0), 0.0),
-        lambda: Circle((0, 0, 0), 1.0),
+        lambda: Circle((0, 0, 0), 1.0),  # type: ignore[arg-type]
         lambda: Circle((math.inf, 0), 1.0),
-        lambda: Circle((0, 0), "big"),
+        lambda: Circle((0, 0), "big"),  # type: ignore[arg-type]
         lambda: Rectangle((0, 0), (1, -1)),
-        lambda: Rectangle((0, 0), (1, 1, 1)),
+        lambda: Rectangle((0, 0), (1, 1, 1)),  # type: ignore[arg-type]
         lambda: Rectangle((0, 0), (1, 1), math.nan),
-        lambda: Sphere((0, 0), 1.0),
+        lambda: Sphere((0, 0), 1.0),  # type: ignore[arg-type]
         lambda: Sphere((0, 0, 0), math.nan),
-        lambda: Box((0, 0, 0), (1, 1)),
+        lambda: Box((0, 0, 0), (1, 1)),  # type: ignore[arg-type]
         lambda: Box((0, 0, 0), (1, 0, 1)),
     ],
 )
@@ -416,7 +416,7 @@ def test_invalid_queries_raise() -> None:
 
 def test_shapes_are_frozen_values() -> None:
     p = Polygon(L_SMALL, rf=0.2)
-    assert p == Polygon([list(v) for v in L_SMALL], rf=0.2)
+    assert p == Polygon([list(v) for v in L_SMALL], rf=0.2)  # type: ignore[arg-type]
     assert hash(p) == hash(Polygon(L_SMALL, rf=0.2))
     with pytest.raises(AttributeError):
         p.rf = 1.0  # type: ignore[misc]

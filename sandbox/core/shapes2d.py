@@ -24,7 +24,7 @@ from typing import ClassVar
 import numpy as np
 import shapely
 
-from sandbox.core.types import Array
+from sandbox.core.types import Array, BoolArray
 
 __all__ = ["Circle", "Distance", "Polygon", "Rectangle"]
 
@@ -95,7 +95,7 @@ def check_positive(name: str, value: object) -> float:
     return x
 
 
-def curvature_hessian(normal: Array, rho: Array, curved: Array) -> Array:
+def curvature_hessian(normal: Array, rho: Array, curved: BoolArray) -> Array:
     """``(I - n nᵀ) / ρ`` where ``curved`` and ``|ρ| > _TINY``, else 0."""
     dim = normal.shape[1]
     ok = curved & (np.abs(rho) > _TINY)
@@ -302,7 +302,7 @@ class Circle(BaseShape):
         return self._c.copy()
 
     def translated(self, offset: Array) -> Circle:
-        return Circle(tuple(self._c + check_vector("offset", offset, 2)), self.radius)  # type: ignore[arg-type]
+        return Circle(tuple(self._c + check_vector("offset", offset, 2)), self.radius)
 
     def to_shapely(self) -> shapely.Geometry:
         return shapely.Point(self.center).buffer(self.radius, quad_segs=_CIRCLE_QUAD_SEGS)
@@ -340,7 +340,8 @@ class Rectangle(BaseShape):
         w, h = self.size[0] / 2.0, self.size[1] / 2.0
         local = np.array([[-w, -h], [w, -h], [w, h], [-w, h]])
         c, s = math.cos(self.angle), math.sin(self.angle)
-        return local @ np.array([[c, s], [-s, c]]) + np.array(self.center)
+        out: Array = local @ np.array([[c, s], [-s, c]]) + np.array(self.center)
+        return out
 
     @property
     def reference(self) -> Array:
@@ -348,7 +349,7 @@ class Rectangle(BaseShape):
 
     def translated(self, offset: Array) -> Rectangle:
         center = np.array(self.center) + check_vector("offset", offset, 2)
-        return Rectangle(tuple(center), self.size, self.angle)  # type: ignore[arg-type]
+        return Rectangle(tuple(center), self.size, self.angle)
 
     def to_shapely(self) -> shapely.Geometry:
         return shapely.Polygon(self.corners())

@@ -53,7 +53,7 @@ class Sphere(_Shape3D):
         return self._c.copy()
 
     def translated(self, offset: Array) -> Sphere:
-        return Sphere(tuple(self._c + check_vector("offset", offset, 3)), self.radius)  # type: ignore[arg-type]
+        return Sphere(tuple(self._c + check_vector("offset", offset, 3)), self.radius)
 
     def _exact(self, q: Array, hessian: bool) -> Distance:
         return ball_distance(q, self._c, self.radius, hessian)
@@ -91,7 +91,7 @@ class Box(_Shape3D):
         return self._c.copy()
 
     def translated(self, offset: Array) -> Box:
-        return Box(tuple(self._c + check_vector("offset", offset, 3)), self.size)  # type: ignore[arg-type]
+        return Box(tuple(self._c + check_vector("offset", offset, 3)), self.size)
 
     def _exact(self, q: Array, hessian: bool) -> Distance:
         n = q.shape[0]

@@ -17,6 +17,7 @@ zero-order hold (see :mod:`sandbox.core.models`), and the engine checks events:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from pydantic import BaseModel
@@ -141,7 +142,7 @@ class Simulation:
         self.trapped_events = np.zeros(n, dtype=int)
         self.telemetry: list[Telemetry | None] = [None] * len(self.groups)
         self.commands: list[Command | None] = [None] * len(self.groups)
-        self.history: list[dict[str, object]] = []
+        self.history: list[dict[str, Any]] = []
         self._initial_clearance()
         self._update_goal_times()
         if record:

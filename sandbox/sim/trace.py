@@ -98,7 +98,7 @@ def write_trace(sim: Simulation, path: Path) -> None:
     ids = [r.id for r in sim.setup.robots]
     if suffix == ".npz":
         arrays = trace_arrays(sim)
-        np.savez_compressed(path, robots=np.array(ids), **arrays)
+        np.savez_compressed(path, robots=np.array(ids), **arrays)  # type: ignore[arg-type]
     elif suffix == ".json":
         doc = {
             "scenario": sim.setup.name,
@@ -123,7 +123,7 @@ def write_trace(sim: Simulation, path: Path) -> None:
                 for i, rid in enumerate(ids):
                     tel = row["telemetry"][i]  # type: ignore[index]
                     cmd = row["command"][i]  # type: ignore[index]
-                    cmd_vals = [] if cmd is None else [float(c) for c in cmd]
+                    cmd_vals: list[object] = [] if cmd is None else [float(c) for c in cmd]
                     cmd_vals += [""] * (max(dim, 2) - len(cmd_vals))
                     w.writerow(
                         [f"{row['t']:.6f}", rid]

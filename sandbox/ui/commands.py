@@ -102,7 +102,7 @@ class SetGain(Command):
     """Set gain ``name`` of the selected robot's controller (and its peers')."""
 
     name: str
-    value: float
+    value: object
 
     def coalesce_key(self) -> object:
         return ("gain", self.name)

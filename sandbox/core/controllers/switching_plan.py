@@ -92,32 +92,58 @@ def project_to_level(
     D: float,
     k2: float,
     max_step: float,
-    iterations: int = 2,
+    iterations: int = 3,
+    tol: float = 1e-7,
 ) -> tuple[Array, Array, Array]:
     """Newton-project ``points`` onto ``Pr = level`` along ``∇Pr`` (in-plane in 3-D).
 
     Each iteration moves ``q ← q − (Pr(q) − level)·g/(∇Pr·g)`` with ``g = ∇Pr``
     (3-D: ``g = ∇Pr − (∇Pr·T)T``), the step capped at ``max_step`` metres and
-    skipped where the gradient vanishes or ``Pr`` is not finite.
+    skipped where the gradient vanishes or ``Pr`` is not finite.  Rows whose error
+    is already below ``tol`` metres stop iterating (one evaluation suffices for the
+    tiny drift of one time step; corners of the level set take more).
 
-    Returns the projected points, the last evaluated ``∇Pr`` (before the last
-    correction, ``(K, dim)``) and the level-set error in metres,
-    ``|Pr − level|/‖∇Pr‖``, at the last evaluation (an upper bound on the error
-    after it: the last Newton step only reduces it).
+    Returns the projected points, ``∇Pr`` at the *input* points (``(K, dim)``, the
+    direction for the next move, see below) and the level-set error in metres,
+    ``|Pr − level|/‖∇Pr‖``, at that evaluation: an upper bound on the error after
+    it, since Newton converges quadratically from there.  The error is ``inf`` for
+    rows whose point is inside an obstacle (``Pr = ∞``).
+
+    Why the gradient at the input points: where the level set has a kink (the
+    ridge of the distance function in a concave corner of the free space) a move
+    along one face's level line overshoots the kink and the Newton step brings the
+    point back exactly onto the kink, whose gradient is still the old face's.  The
+    gradient of the overshooting point is the new face's, so the next move follows
+    the level set round the corner instead of stalling there.  On smooth parts the
+    two gradients differ by the drift of one step.
     """
     q = points.copy()
     grad = np.zeros_like(q)
+    first = True
     err = np.zeros(q.shape[0])
+    rows = np.arange(q.shape[0])
     for _ in range(iterations):
-        pr, grad = repulsion_at(world, q, D, k2)
-        g = grad if tangent is None else grad - np.einsum("ij,ij->i", grad, tangent)[:, None] * tangent
-        denom = np.einsum("ij,ij->i", grad, g)
-        gnorm = np.linalg.norm(grad, axis=1)
-        ok = np.isfinite(pr) & (denom > TINY * TINY) & (gnorm > TINY)
-        resid = np.where(ok, pr - level, 0.0)
-        err = np.where(ok, np.abs(resid) / np.where(ok, gnorm, 1.0), np.where(np.isfinite(pr), 0.0, np.inf))
+        pr, g_full = repulsion_at(world, q[rows], D, k2)
+        if first:
+            grad = g_full.copy()
+            first = False
+        if tangent is None:
+            g = g_full
+        else:
+            t = tangent[rows]
+            g = g_full - np.einsum("ij,ij->i", g_full, t)[:, None] * t
+        denom = np.einsum("ij,ij->i", g_full, g)
+        gnorm = np.linalg.norm(g_full, axis=1)
+        finite = np.isfinite(pr)
+        ok = finite & (denom > TINY * TINY) & (gnorm > TINY)
+        resid = np.where(ok, pr - level[rows], 0.0)
+        e = np.divide(np.abs(resid), gnorm, out=np.zeros_like(resid), where=ok)
+        err[rows] = np.where(finite, e, np.inf)
         step = np.divide(resid, denom, out=np.zeros_like(resid), where=ok)[:, None] * g
         length = np.linalg.norm(step, axis=1)
         scale = np.minimum(1.0, max_step / np.maximum(length, 1e-300))
-        q = q - step * scale[:, None]
+        q[rows] = q[rows] - step * scale[:, None]
+        rows = rows[ok & (e > tol)]
+        if rows.size == 0:
+            break
     return q, grad, err

@@ -1,0 +1,416 @@
+"""The 3-D scene of one tab: floor, obstacles, targets, robots, trails, markers.
+
+:class:`SceneView` draws a :class:`~sandbox.ui.state.SessionState` into one
+client's ``client.scene``.  :meth:`SceneView.build` creates every node for a new
+scenario; :meth:`SceneView.update` moves them each frame.  Meshes are built in
+each object's local frame, so moving an object only changes a node's position.
+
+Dragging: obstacles and robots are dragged directly (viser ``on_drag``; in a
+top-down 2-D view the drag plane is the XY plane), targets by transform controls
+restricted to XY translation in 2-D.  The callbacks only enqueue commands.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import viser
+
+from sandbox.core.geometry import Box, Sphere
+from sandbox.ui import commands as c
+from sandbox.ui.meshes import box_edges, circle_ring, obstacle_mesh, polyline_segments
+from sandbox.ui.state import SessionState
+from sandbox.ui.style import COLORS, ROBOT_COLORS, Scale, telemetry_color, tint
+
+__all__ = ["SceneView"]
+
+ROOT = "/sandbox"
+_CHUNK = 256
+
+
+def _xyz(p: np.ndarray, z: float = 0.0) -> np.ndarray:
+    p = np.asarray(p, dtype=float)
+    return np.array([p[0], p[1], z]) if p.shape[0] == 2 else p[:3].copy()
+
+
+def _yaw(theta: float) -> tuple[float, float, float, float]:
+    return (float(np.cos(theta / 2)), 0.0, 0.0, float(np.sin(theta / 2)))
+
+
+class SceneView:
+    """Scene nodes of one tab; only the session loop thread calls its methods."""
+
+    def __init__(self, scene: viser.SceneApi, enqueue: Callable[[c.Command], None]) -> None:
+        self.scene = scene
+        self.enqueue = enqueue
+        self.scale = Scale(1.0)
+        self.dim = 2
+        self.obstacles: list[viser.MeshHandle | viser.IcosphereHandle | viser.BoxHandle] = []
+        self.targets: dict[str, viser.TransformControlsHandle] = {}
+        self.robots: list[viser.FrameHandle] = []
+        self.labels: list[viser.LabelHandle] = []
+        self.sensors: list[viser.LineSegmentsHandle] = []
+        self.starts: list[viser.LineSegmentsHandle] = []
+        self.markers: dict[tuple[int, str], viser.IcosphereHandle] = {}
+        self.trail_nodes: dict[tuple[int, int], viser.LineSegmentsHandle] = {}
+        self.trail_drawn: dict[tuple[int, int], int] = {}
+        self.dragging: set[str] = set()
+        self._label_text: list[str] = []
+        self._reset_rev = -1
+        self._grab: tuple[np.ndarray, np.ndarray] | None = None
+
+    # -- building --------------------------------------------------------------
+
+    def clear(self) -> None:
+        """Remove every node of the sandbox."""
+        self.scene.remove_by_name(ROOT)
+        self.obstacles, self.robots, self.labels, self.sensors, self.starts = [], [], [], [], []
+        self.targets, self.markers, self.trail_nodes, self.trail_drawn = {}, {}, {}, {}
+        self.dragging = set()
+        self._label_text = []
+
+    def build(self, state: SessionState) -> None:
+        """Create every node for the state's scenario (after :meth:`clear`)."""
+        self.clear()
+        setup = state.setup
+        if setup is None:
+            return
+        world = setup.world
+        self.dim = world.dim
+        lo, hi = (np.asarray(b, dtype=float) for b in world.bounds)
+        self.scale = Scale(float(np.max(hi - lo)))
+        self._floor(lo, hi)
+        shapes, _, _ = world.shapes_at(state.sim.t if state.sim else 0.0)
+        for i, shape in enumerate(shapes):
+            self.obstacles.append(self._obstacle(i, shape))
+        for tid, target in world.targets.items():
+            self.targets[tid] = self._target(tid, target.at(0.0).position)
+        for i, robot in enumerate(setup.robots):
+            self._robot(i, robot.id, state)
+
+    def _floor(self, lo: np.ndarray, hi: np.ndarray) -> None:
+        cell = self.scale.grid_cell()
+        center = (lo + hi) / 2.0
+        size = hi - lo
+        z0 = float(lo[2]) if self.dim == 3 else -0.002 * self.scale.span
+        self.scene.add_grid(
+            f"{ROOT}/floor",
+            width=float(size[0]),
+            height=float(size[1]),
+            plane="xy",
+            cell_size=cell,
+            section_size=cell * 5,
+            cell_color=COLORS["grid_cell"],
+            section_color=COLORS["grid_section"],
+            plane_color=COLORS["floor"],
+            plane_opacity=1.0,
+            shadow_opacity=0.0,
+            fade_distance=1e6,
+            position=(float(center[0]), float(center[1]), z0),
+        )
+        if self.dim == 2:
+            corners = np.array([lo, [hi[0], lo[1]], hi, [lo[0], hi[1]], lo])
+            edges = polyline_segments(corners, 0.0)
+        else:
+            edges = box_edges(size / 2.0) + center
+        self.scene.add_line_segments(
+            f"{ROOT}/bounds",
+            edges,
+            COLORS["bounds"],
+            thickness=1.5,
+            thickness_units="screen",
+        )
+
+    def _obstacle(self, i: int, shape: object) -> viser.MeshHandle:
+        name = f"{ROOT}/obstacles/{i}"
+        ref = _xyz(shape.reference)  # type: ignore[attr-defined]
+        if isinstance(shape, Sphere):
+            node = self.scene.add_icosphere(
+                name, radius=shape.radius, color=COLORS["obstacle_3d"], position=ref
+            )
+        elif isinstance(shape, Box):
+            node = self.scene.add_box(
+                name, color=COLORS["obstacle_3d"], dimensions=shape.size, position=ref
+            )
+        else:
+            verts, faces = obstacle_mesh(shape, self.scale.height)  # type: ignore[arg-type]
+            node = self.scene.add_mesh_simple(
+                name,
+                verts,
+                faces,
+                color=COLORS["obstacle"],
+                flat_shading=True,
+                cast_shadow=False,
+                receive_shadow=False,
+                position=ref,
+            )
+
+        @node.on_drag
+        async def _(event: viser.SceneNodeDragEvent) -> None:  # type: ignore[type-arg]
+            self._drag(event, f"obstacle:{i}", lambda p: c.MoveObstacle(i, p))
+
+        return node
+
+    def _drag(
+        self,
+        event: viser.SceneNodeDragEvent,  # type: ignore[type-arg]
+        key: str,
+        make: Callable[[tuple[float, ...]], c.Command],
+    ) -> None:
+        """Translate a drag of a node into a move command (runs on the event loop)."""
+        if event.phase == "start":
+            self.dragging.add(key)
+            self._grab = (
+                np.asarray(event.target.position, dtype=float),
+                np.asarray(event.start_position, dtype=float),
+            )
+            return
+        grab = self._grab
+        if grab is None:
+            return
+        pos = grab[0] + (np.asarray(event.end_position, dtype=float) - grab[1])
+        if self.dim == 2:
+            pos = pos[:2]
+        self.enqueue(make(tuple(float(v) for v in pos)))
+        if event.phase == "end":
+            self.dragging.discard(key)
+            self._grab = None
+
+    def _target(self, tid: str, position: np.ndarray) -> viser.TransformControlsHandle:
+        s = self.scale
+        name = f"{ROOT}/targets/{tid}"
+        planar = self.dim == 2
+        ctrl = self.scene.add_transform_controls(
+            name,
+            scale=s.gizmo,
+            active_axes=(True, True, not planar),
+            disable_rotations=True,
+            depth_test=False,
+            position=_xyz(position, 3.0 * s.height if planar else 0.0),
+        )
+        if planar:
+            self.scene.add_line_segments(
+                f"{name}/ring",
+                np.concatenate([circle_ring(s.marker * 1.6), circle_ring(s.marker * 0.9)]),
+                COLORS["goal"],
+                thickness=2.5,
+                thickness_units="screen",
+            )
+        self.scene.add_icosphere(
+            f"{name}/dot", radius=s.marker * 0.5, color=COLORS["goal"], cast_shadow=False
+        )
+        self.scene.add_label(
+            f"{name}/label",
+            tid,
+            position=(s.marker * 1.8, s.marker * 1.8, 0.0),
+            anchor="bottom-left",
+            font_screen_scale=0.9,
+        )
+
+        @ctrl.on_update
+        async def _(event: viser.TransformControlsEvent) -> None:
+            key = f"target:{tid}"
+            if event.phase == "start":
+                self.dragging.add(key)
+            pos = np.asarray(event.target.position, dtype=float)
+            self.enqueue(c.MoveTarget(tid, tuple(float(v) for v in pos[: self.dim])))
+            if event.phase == "end":
+                self.dragging.discard(key)
+
+        return ctrl
+
+    def _robot(self, i: int, rid: str, state: SessionState) -> None:
+        assert state.setup is not None and state.sim is not None
+        s = self.scale
+        color = ROBOT_COLORS[i % len(ROBOT_COLORS)]
+        robot = state.setup.robots[i]
+        radius = state.robot_radius(i)
+        body_r = radius if radius > 0 else s.marker * 0.6
+        z = 1.5 * s.height if self.dim == 2 else 0.0
+        pos = state.sim.positions()[i]
+        frame = self.scene.add_frame(
+            f"{ROOT}/robots/{i}", show_axes=False, position=_xyz(pos, z)
+        )
+        if self.dim == 2:
+            from sandbox.core.geometry import Circle
+
+            verts, faces = obstacle_mesh(Circle((0.0, 0.0), body_r), s.height * 0.5)
+            body = self.scene.add_mesh_simple(
+                f"{ROOT}/robots/{i}/body", verts, faces, color=color, cast_shadow=False
+            )
+        else:
+            body = self.scene.add_icosphere(
+                f"{ROOT}/robots/{i}/body", radius=body_r, color=color, cast_shadow=False
+            )
+        if robot.model.kind != "double_integrator":
+            nose = np.array([[[0.0, 0.0, s.height], [max(body_r * 1.7, s.marker * 2), 0.0, s.height]]])
+            self.scene.add_line_segments(
+                f"{ROOT}/robots/{i}/heading", nose, (20, 20, 20), thickness=2.5,
+                thickness_units="screen",
+            )
+        rs = float(getattr(robot.model_params, "sensor_range", 0.0) or 0.0)
+        self.sensors.append(
+            self.scene.add_line_segments(
+                f"{ROOT}/robots/{i}/sensor",
+                circle_ring(body_r + rs, 0.0, 96),
+                tint(color, 0.45),
+                thickness=1.2,
+                thickness_units="screen",
+            )
+        )
+        self.labels.append(
+            self.scene.add_label(
+                f"{ROOT}/robots/{i}/label",
+                rid,
+                position=(body_r * 0.8, -body_r * 0.8, 0.0),
+                anchor="top-left",
+                font_screen_scale=0.9,
+            )
+        )
+        self._label_text.append(rid)
+        start = _xyz(robot.x0[: self.dim], z * 0.9)
+        self.starts.append(
+            self.scene.add_line_segments(
+                f"{ROOT}/starts/{i}",
+                circle_ring(body_r, 0.0, 48),
+                tint(color, 0.3),
+                thickness=1.5,
+                thickness_units="screen",
+                position=start,
+            )
+        )
+        self.robots.append(frame)
+
+        @body.on_drag
+        async def _(event: viser.SceneNodeDragEvent) -> None:  # type: ignore[type-arg]
+            self._drag(event, f"robot:{i}", lambda p: c.MoveRobotStart(i, p))
+
+    # -- per frame -------------------------------------------------------------
+
+    def update(self, state: SessionState) -> None:
+        """Move every node to the state's current time."""
+        sim, setup = state.sim, state.setup
+        if sim is None or setup is None:
+            return
+        t = sim.t
+        z_obs = 0.0
+        for i, obstacle in enumerate(setup.world.obstacles):
+            if i < len(self.obstacles) and f"obstacle:{i}" not in self.dragging:
+                ref = obstacle.motion.at(t, obstacle.shape.reference).position
+                self.obstacles[i].position = _xyz(ref, z_obs)
+        for tid, ctrl in self.targets.items():
+            if f"target:{tid}" in self.dragging:
+                continue
+            p = setup.world.targets[tid].at(t).position
+            ctrl.position = _xyz(p, 3.0 * self.scale.height if self.dim == 2 else 0.0)
+        pos = sim.positions()
+        headings = _headings(sim)
+        z = 1.5 * self.scale.height if self.dim == 2 else 0.0
+        for i, frame in enumerate(self.robots):
+            frame.position = _xyz(pos[i], z)
+            if headings[i] is not None:
+                frame.wxyz = _yaw(float(headings[i]))  # type: ignore[arg-type]
+            self.sensors[i].visible = state.overlays["sensors"]
+            self.starts[i].position = _xyz(setup.robots[i].x0[: self.dim], z * 0.9)
+            self._update_label(state, i)
+        self._update_markers(state)
+        self._update_trails(state)
+
+    def _update_label(self, state: SessionState, i: int) -> None:
+        assert state.setup is not None
+        text = state.setup.robots[i].id
+        tel = state.telemetry_of(i)
+        if tel is not None:
+            telemetry, k = tel
+            names = telemetry.stage_names  # type: ignore[attr-defined]
+            if len(names) > 1:
+                text = f"{text} · {names[int(telemetry.stage[k])]}"  # type: ignore[attr-defined]
+        if state.sim is not None and state.sim.collided[i]:
+            text += " · collided"
+        if self._label_text[i] != text:
+            self._label_text[i] = text
+            self.labels[i].text = text
+
+    def _update_markers(self, state: SessionState) -> None:
+        show = state.overlays["telemetry"]
+        seen: set[tuple[int, str]] = set()
+        for i in range(len(self.robots)):
+            tel = state.telemetry_of(i)
+            if tel is None:
+                continue
+            telemetry, k = tel
+            for name, pts in telemetry.points.items():  # type: ignore[attr-defined]
+                key = (i, name)
+                seen.add(key)
+                p = np.asarray(pts[k], dtype=float)
+                node = self.markers.get(key) or self._marker(i, name)
+                ok = bool(np.all(np.isfinite(p))) and show
+                node.visible = ok
+                if ok:
+                    node.position = _xyz(p, 2.5 * self.scale.height if self.dim == 2 else 0.0)
+        for key, node in self.markers.items():
+            if key not in seen:
+                node.visible = False
+
+    def _marker(self, i: int, name: str) -> viser.IcosphereHandle:
+        s = self.scale
+        base = f"{ROOT}/telemetry/{i}/{name}"
+        node = self.scene.add_icosphere(
+            base, radius=s.marker * 0.55, color=telemetry_color(name), subdivisions=1,
+            flat_shading=True, cast_shadow=False,
+        )
+        self.scene.add_label(
+            f"{base}/label",
+            name.replace("_", " "),
+            position=(s.marker * 0.9, s.marker * 0.9, 0.0),
+            anchor="bottom-left",
+            font_screen_scale=0.8,
+        )
+        self.markers[(i, name)] = node
+        return node
+
+    def _update_trails(self, state: SessionState) -> None:
+        if self._reset_rev != state.reset_rev:
+            self._reset_rev = state.reset_rev
+            for node in self.trail_nodes.values():
+                node.remove()
+            self.trail_nodes, self.trail_drawn = {}, {}
+        show = state.overlays["trails"]
+        z = 0.5 * self.scale.height if self.dim == 2 else 0.0
+        for i, trail in enumerate(state.trails):
+            color = tint(ROBOT_COLORS[i % len(ROBOT_COLORS)], 0.25)
+            last = (trail.total - 1) // _CHUNK if trail.total > 1 else -1
+            for k in range(max(0, trail.first // _CHUNK), last + 1):
+                key = (i, k)
+                stop = min(trail.total, (k + 1) * _CHUNK + 1)
+                if self.trail_drawn.get(key) == stop:
+                    continue
+                segs = polyline_segments(trail.points(k * _CHUNK, stop), z)
+                if len(segs) == 0:
+                    continue
+                node = self.trail_nodes.get(key)
+                if node is None:
+                    self.trail_nodes[key] = self.scene.add_line_segments(
+                        f"{ROOT}/trails/{i}/{k}", segs, color, thickness=2.0,
+                        thickness_units="screen", visible=show,
+                    )
+                else:
+                    node.points = segs.astype(np.float32)
+                self.trail_drawn[key] = stop
+            for key in [k for k in self.trail_nodes if k[0] == i and (k[1] + 1) * _CHUNK < trail.first]:
+                self.trail_nodes.pop(key).remove()
+                self.trail_drawn.pop(key, None)
+        for node in self.trail_nodes.values():
+            node.visible = show
+
+
+def _headings(sim: object) -> list[float | None]:
+    """Each robot's heading (unicycle-type models) or ``None``."""
+    out: list[float | None] = [None] * len(sim.setup.robots)  # type: ignore[attr-defined]
+    for g, x in zip(sim.groups, sim.x, strict=True):  # type: ignore[attr-defined]
+        st = g.model.observe(g.model_params, x)
+        if st.heading is not None:
+            for k, r in enumerate(g.members):
+                out[r] = float(st.heading[k])
+    return out
