@@ -123,6 +123,19 @@ class World:
         acc = np.array([k.acceleration for _, k in placed]).reshape(-1, self.dim)
         return shapes, vel, acc
 
+    def targets_at(self, t: float, target_ids: tuple[str, ...]) -> tuple[Array, Array, Array]:
+        """Positions, velocities, accelerations ``(N, dim)`` of the targets ``target_ids``.
+
+        Each distinct target is evaluated once, however many robots share it.
+        """
+        unique = sorted(set(target_ids))
+        index = np.array([unique.index(tid) for tid in target_ids], dtype=int)
+        kin = [self.targets[tid].at(t) for tid in unique]
+        pos = np.array([k.position for k in kin], dtype=float).reshape(-1, self.dim)
+        vel = np.array([k.velocity for k in kin], dtype=float).reshape(-1, self.dim)
+        acc = np.array([k.acceleration for k in kin], dtype=float).reshape(-1, self.dim)
+        return pos[index], vel[index], acc[index]
+
     def view(
         self,
         t: float,
@@ -134,13 +147,7 @@ class World:
     ) -> WorldView:
         """Freeze the world at ``t`` for robots whose targets are ``target_ids``."""
         shapes, vel, acc = self.shapes_at(t)
-        cache: dict[str, Kinematics] = {}
-        for tid in target_ids:
-            if tid not in cache:
-                cache[tid] = self.targets[tid].at(t)
-        goal = np.array([cache[tid].position for tid in target_ids], dtype=float)
-        gvel = np.array([cache[tid].velocity for tid in target_ids], dtype=float)
-        gacc = np.array([cache[tid].acceleration for tid in target_ids], dtype=float)
+        goal, gvel, gacc = self.targets_at(t, target_ids)
         return WorldView(
             t=t,
             dim=self.dim,

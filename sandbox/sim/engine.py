@@ -123,6 +123,10 @@ class Simulation:
         self.t = 0.0
         self.steps = 0
         n = len(setup.robots)
+        self._target_ids = tuple(r.target for r in setup.robots)
+        self._static_target = np.array(
+            [setup.world.targets[r.target].motion.is_static for r in setup.robots], dtype=bool
+        )
         self.x: list[Array] = [
             np.stack([setup.robots[i].x0 for i in g.members]).astype(float) for g in self.groups
         ]
@@ -164,8 +168,8 @@ class Simulation:
         return out
 
     def goals(self) -> Array:
-        w = self.setup.world
-        return np.array([w.targets[r.target].at(self.t).position for r in self.setup.robots])
+        """``(n_robots, dim)`` each robot's target position now."""
+        return self.setup.world.targets_at(self.t, self._target_ids)[0]
 
     def distances_to_goal(self) -> Array:
         return np.linalg.norm(self.positions() - self.goals(), axis=1)
@@ -176,10 +180,7 @@ class Simulation:
             return True
         tol = self.setup.config.goal_tolerance
         speed = np.linalg.norm(self.velocities(), axis=1)
-        static = np.array(
-            [self.setup.world.targets[r.target].motion.is_static for r in self.setup.robots]
-        )
-        resting = (self.distances_to_goal() <= tol) & (speed <= tol) & static
+        resting = (self.distances_to_goal() <= tol) & (speed <= tol) & self._static_target
         return bool(np.all(self.collided | resting))
 
     # -- stepping -------------------------------------------------------------

@@ -245,7 +245,9 @@ def check_conditions(
     out = []
     for c in chosen:
         o = c.evaluate(inputs)
-        out.append(ConditionResult(c.id, c.statement, c.source, bool(o.holds), o.detail, dict(o.values)))
+        out.append(
+            ConditionResult(c.id, c.statement, c.source, bool(o.holds), o.detail, dict(o.values))
+        )
     return out
 
 
@@ -266,7 +268,12 @@ def shape_gap(a: Shape, b: Shape) -> float:
         gap = np.maximum(0.0, np.maximum(la - hb, lb - ha))
         return float(np.linalg.norm(gap))
     if isinstance(a, Sphere | Box) and isinstance(b, Sphere | Box):
-        s, box = (a, b) if isinstance(a, Sphere) else (b, a)
+        if isinstance(a, Sphere) and isinstance(b, Box):
+            s, box = a, b
+        elif isinstance(a, Box) and isinstance(b, Sphere):
+            s, box = b, a
+        else:  # pragma: no cover - the cases above cover Sphere | Box pairs
+            raise TypeError((a, b))
         d = float(box.distance(np.asarray(s.center, float)[None, :]).value[0])
         return max(0.0, d - s.radius)
     return float(a.to_shapely().distance(b.to_shapely()))
@@ -276,9 +283,7 @@ def _pair_gaps(shapes: tuple[Shape, ...]) -> list[tuple[int, int, float]]:
     return [(i, j, shape_gap(shapes[i], shapes[j])) for i, j in combinations(range(len(shapes)), 2)]
 
 
-def safety_degree(
-    field: PotentialField, start: Array, *, resolution: int | None = None
-) -> float:
+def safety_degree(field: PotentialField, start: Array, *, resolution: int | None = None) -> float:
     """``τ`` of Definition 3 from ``start`` to the goal, as a widest path on a grid.
 
     The value of a path is the smallest robot clearance along it; ``τ`` is the
@@ -306,7 +311,9 @@ def safety_degree(
 
     def cell(p: Array) -> tuple[int, ...]:
         return tuple(
-            int(np.clip(np.rint((p[k] - lo[k]) / (hi[k] - lo[k]) * (shape[k] - 1)), 0, shape[k] - 1))
+            int(
+                np.clip(np.rint((p[k] - lo[k]) / (hi[k] - lo[k]) * (shape[k] - 1)), 0, shape[k] - 1)
+            )
             for k in range(dim)
         )
 
@@ -316,6 +323,7 @@ def safety_degree(
     c_goal = float(field.clearance(np.asarray(field.goal, float)[None, :])[0])
     w = np.full(shape, -INF)
     w[s_cell] = min(c[s_cell], c_start)
+    offsets: list[tuple[int, ...]]
     if dim == 2:
         offsets = [(i, j) for i in (-1, 0, 1) for j in (-1, 0, 1) if (i, j) != (0, 0)]
     else:
@@ -340,20 +348,32 @@ def _start_energy(inputs: ConditionInputs) -> float:
     """``V(t0) = P(q0) + ½‖v0‖²`` (``+∞`` for a start inside an obstacle)."""
     if "V0" not in inputs._cache:
         p0 = float(inputs.field.potential(np.asarray(inputs.start, float)[None, :])[0])
-        v0 = np.zeros(inputs.dim) if inputs.start_velocity is None else np.asarray(inputs.start_velocity)
+        v0 = (
+            np.zeros(inputs.dim)
+            if inputs.start_velocity is None
+            else np.asarray(inputs.start_velocity)
+        )
         inputs._cache["V0"] = p0 + 0.5 * float(v0 @ v0)
     return float(inputs._cache["V0"])
 
 
 def _fa(inputs: ConditionInputs) -> float:
     lo, hi = inputs.bounds
-    corners = np.array(np.meshgrid(*[[lo[k], hi[k]] for k in range(inputs.dim)])).reshape(inputs.dim, -1).T
+    corners = (
+        np.array(np.meshgrid(*[[lo[k], hi[k]] for k in range(inputs.dim)]))
+        .reshape(inputs.dim, -1)
+        .T
+    )
     return 2.0 * inputs.gain("k1") * float(np.max(np.linalg.norm(corners - inputs.goal, axis=1)))
 
 
 def _pa_bar(inputs: ConditionInputs) -> float:
     lo, hi = inputs.bounds
-    corners = np.array(np.meshgrid(*[[lo[k], hi[k]] for k in range(inputs.dim)])).reshape(inputs.dim, -1).T
+    corners = (
+        np.array(np.meshgrid(*[[lo[k], hi[k]] for k in range(inputs.dim)]))
+        .reshape(inputs.dim, -1)
+        .T
+    )
     return inputs.gain("k1") * float(np.max(np.sum((corners - inputs.goal) ** 2, axis=1)))
 
 
@@ -507,7 +527,7 @@ def _lemma_232(inputs: ConditionInputs) -> Outcome:
     if "tau" not in inputs._cache:
         inputs._cache["tau"] = safety_degree(inputs.field, np.asarray(inputs.start, float))
     tau = float(inputs._cache["tau"])
-    holds = D <= 0.5 * tau
+    holds = 0.5 * tau >= D
     return Outcome(
         holds,
         f"D = {_fmt(D)} {'≤' if holds else '>'} 0.5τ = {_fmt(0.5 * tau)}; τ = {_fmt(tau)} m is "
@@ -536,7 +556,11 @@ def _disjoint_repelling(inputs: ConditionInputs, D: float) -> tuple[bool, list[s
 )
 def _remark_221(inputs: ConditionInputs) -> Outcome:
     D = inputs.gain("D")
-    not_round = [f"{i} ({type(s).__name__.lower()})" for i, s in enumerate(inputs.shapes) if not isinstance(s, Circle | Sphere)]
+    not_round = [
+        f"{i} ({type(s).__name__.lower()})"
+        for i, s in enumerate(inputs.shapes)
+        if not isinstance(s, Circle | Sphere)
+    ]
     disjoint, bad, worst = _disjoint_repelling(inputs, D)
     holds = not not_round and disjoint
     parts = []
@@ -566,7 +590,9 @@ def _lemma_6_3(inputs: ConditionInputs) -> Outcome:
     crit = 2.0 * math.sqrt(ka)
     rel = (xi - crit) / crit
     holds = abs(rel) <= 0.01
-    kind = "critically damped" if holds else ("overdamped" if rel > 0 else "underdamped: oscillates")
+    kind = (
+        "critically damped" if holds else ("overdamped" if rel > 0 else "underdamped: oscillates")
+    )
     return Outcome(
         holds,
         f"ξ = {_fmt(xi)} vs 2√ka = {_fmt(crit)} ({rel:+.1%}, {kind}; tolerance 1 %)",
@@ -602,7 +628,11 @@ def _eq_5325_1(inputs: ConditionInputs) -> Outcome:
 )
 def _eq_5325_2(inputs: ConditionInputs) -> Outcome:
     v, w = inputs.bound("max_speed"), inputs.bound("max_turn_rate")
-    d, r, big = inputs.bound("axle_length"), inputs.bound("wheel_radius"), inputs.bound("max_wheel_speed")
+    d, r, big = (
+        inputs.bound("axle_length"),
+        inputs.bound("wheel_radius"),
+        inputs.bound("max_wheel_speed"),
+    )
     rhs = (2.0 * v + d * w) / (2.0 * r)
     holds = big >= rhs
     return Outcome(
@@ -638,9 +668,14 @@ def _assumption_10(inputs: ConditionInputs) -> Outcome:
     needs=("D",),
 )
 def _theorem_531(inputs: ConditionInputs) -> Outcome:
-    D, v, w, vg = inputs.gain("D"), inputs.bound("max_speed"), inputs.bound("max_turn_rate"), inputs.target_speed
+    D, v, w, vg = (
+        inputs.gain("D"),
+        inputs.bound("max_speed"),
+        inputs.bound("max_turn_rate"),
+        inputs.target_speed,
+    )
     rhs = (v + vg) / w
-    holds = D > rhs
+    holds = rhs < D
     return Outcome(
         holds,
         f"D = {_fmt(D)} {'>' if holds else '≤'} (v̄r + vg)/ω̄r = ({_fmt(v)} + {_fmt(vg)})/{_fmt(w)} = {_fmt(rhs)}",
@@ -678,7 +713,9 @@ def _eq_5320(inputs: ConditionInputs) -> Outcome:
     ko, Do = inputs.gain("ko"), inputs.gain("Do")
     lhs = Do - math.log(3.0) / ko * (inputs.bound("max_speed") + inputs.obstacle_speed)
     holds = lhs > 0.0
-    return Outcome(holds, f"Do − (ln 3/ko)(v̄r + voi) = {_fmt(lhs)} {'>' if holds else '≤'} 0", {"lhs": lhs})
+    return Outcome(
+        holds, f"Do − (ln 3/ko)(v̄r + voi) = {_fmt(lhs)} {'>' if holds else '≤'} 0", {"lhs": lhs}
+    )
 
 
 @register(
@@ -695,7 +732,11 @@ def _eq_5321(inputs: ConditionInputs) -> Outcome:
     lhs = ko * math.pi + (s / den if den > 0 else INF)
     w = inputs.bound("max_turn_rate")
     holds = lhs < w
-    return Outcome(holds, f"koπ + (v̄r + voi)/(Do − ln3·(v̄r + voi)/ko) = {_fmt(lhs)} {'<' if holds else '≥'} ω̄r = {_fmt(w)}", {"lhs": lhs, "max_turn_rate": w})
+    return Outcome(
+        holds,
+        f"koπ + (v̄r + voi)/(Do − ln3·(v̄r + voi)/ko) = {_fmt(lhs)} {'<' if holds else '≥'} ω̄r = {_fmt(w)}",
+        {"lhs": lhs, "max_turn_rate": w},
+    )
 
 
 # -- Chapters 3 and 4: obstacle separation -----------------------------------------

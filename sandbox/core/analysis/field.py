@@ -16,7 +16,7 @@ import numpy as np
 
 from sandbox.core.geometry import Distance, Shape, stack_distances
 from sandbox.core.potentials import Field, attractive, composite, repulsive
-from sandbox.core.types import Array
+from sandbox.core.types import Array, BoolArray
 from sandbox.core.world import World
 
 __all__ = ["FieldSample", "PotentialField"]
@@ -41,7 +41,7 @@ class FieldSample:
         return self.clearance.min(axis=1)
 
     @property
-    def active(self) -> Array:
+    def active(self) -> BoolArray:
         """``(N, M)``: inside obstacle ``i``'s repelling region ``0 < d_i < D``."""
         return self.clearance < self.D
 

@@ -26,11 +26,22 @@ Each point carries the eigenvalues of the Jacobian of ``−∇P`` (that is ``−
 sorted descending, and its kind: ``local_minimum`` (all < 0), ``local_maximum``
 (all > 0), else ``saddle``.
 
-**Limits.**  The clearance of one polygon is a minimum over its edges; on its
-medial axis it is not differentiable and ``P`` may have a *kink* minimum (a narrow
-concave pocket whose walls are nearer than its back) where ``∇P`` jumps instead of
-vanishing.  Newton does not converge to such points and they are not reported.
-The same holds for minima on the boundary of a repelling region (``d = D``).
+**Kink minima.**  The clearance of one polygon is a minimum over its edges; on
+its medial axis (behind a sharp concave corner) it is not differentiable and
+``P = Pa + Pr(d)`` has a V-shaped valley (``Pr`` is decreasing in ``d``, so only
+valleys, never ridges).  A local minimum can sit in such a valley, where ``∇P``
+jumps instead of vanishing: Newton cannot converge there, and the engine's robots
+chatter around it instead of coming to rest.  With ``nonsmooth=True`` (default)
+the seeds Newton gave up on are descended by two-sided gradient sampling
+(:func:`_kink_minima`); the minima found are reported with ``smooth = False``
+(their ``eigenvalues`` are those of one side and only ``kind`` is meaningful).
+They count for ``Pc`` (Definition 10): a robot starting below the level of such
+a point can end there.  Rounding the corners (Definition 14, ``rf ≥ D + R``)
+removes the kinks.
+
+**Limits.**  A stationary point whose Newton basin is smaller than the seed
+spacing can be missed (pass ``spacing`` to refine); so can minima on the boundary
+of a repelling region (``d = D``, where ``P`` is only C¹).
 """
 
 from __future__ import annotations
@@ -72,6 +83,10 @@ class StationaryPoint:
         residual: ``‖∇P(q*)‖`` after the iteration.
         clearance: robot clearance to the nearest obstacle.
         active: indices of the obstacles whose repelling region contains ``q*``.
+        smooth: ``False`` for a *kink minimum*: ``P`` is not differentiable there
+            (see the module doc); ``eigenvalues`` and the Hessians are then those of
+            the side of the kink the geometry reports, and only ``kind`` (a local
+            minimum, by direct comparison of ``P`` around it) is meaningful.
     """
 
     position: Array
@@ -87,6 +102,7 @@ class StationaryPoint:
     residual: float
     clearance: float
     active: tuple[int, ...]
+    smooth: bool = True
 
 
 @dataclass(frozen=True)
@@ -189,7 +205,6 @@ def seed_points(
 
 
 #: Line-search step lengths, one field evaluation per group.
-_DEBUG = False
 _ALPHAS = (np.ones(1), 0.5 ** np.arange(1, 4), 0.5 ** np.arange(4, 10))
 _PATIENCE = 4  # iterations without halving ‖∇P‖ before a seed is dropped
 
@@ -211,11 +226,13 @@ def find_stationary_points(
     seeds_per_axis: int | None = None,
     max_iter: int = 60,
     gtol: float | None = None,
+    nonsmooth: bool = True,
 ) -> StationarySearch:
     """All stationary points of ``field`` inside its bounds (see the module doc).
 
     ``gtol`` is the convergence threshold on ``‖∇P‖``; by default
     ``1e-9·(1 + 2k1·extent)`` with ``extent`` the diagonal of the bounds.
+    ``nonsmooth``: also look for kink minima from the seeds Newton gave up on.
     """
     start = time.perf_counter()
     lo_b, hi_b = field.bounds
@@ -235,6 +252,7 @@ def find_stationary_points(
     )
     n_seeds = q.shape[0]
     converged: list[Array] = []
+    suspects: list[Array] = []
     it = 0
     merge = 1e-4 * field.D
     if n_seeds:
@@ -244,7 +262,6 @@ def find_stationary_points(
         gn = np.linalg.norm(g, axis=1)
         slow = np.zeros(n_seeds, dtype=np.int64)
         for it in range(1, max_iter + 1):  # noqa: B007
-            if _DEBUG: print(it, q.shape[0], np.percentile(gn, [10, 50, 90]) if q.shape[0] else None, slow[:0])
             done = gn <= gtol
             if np.any(done):
                 converged.append(q[done])
@@ -295,16 +312,28 @@ def find_stationary_points(
             # Outside every repelling region ∇P = ∇Pa: that seed is going to the goal.
             # Seeds that crawl (no halving of ‖∇P‖ in _PATIENCE steps) sit on a kink.
             keep = accepted & inside & (new_d < field.D) & (slow < _PATIENCE)
+            lost = (~accepted & ~stalled) | (accepted & inside & (new_d < field.D) & ~keep)
+            if np.any(lost):
+                suspects.append(np.where(accepted[lost, None], new_q[lost], q[lost]))
             q, g, gn, hess, slow = new_q[keep], new_g[keep], new_gn[keep], new_h[keep], slow[keep]
             if q.shape[0] == 0:
                 break
         done = gn <= gtol
         if np.any(done):
             converged.append(q[done])
-    pts = _dedupe(np.concatenate(converged) if converged else np.zeros((0, field.dim)), 1e-6 * extent)
+    pts = _dedupe(
+        np.concatenate(converged) if converged else np.zeros((0, field.dim)), 1e-6 * extent
+    )
     pts = pts[np.linalg.norm(pts - goal, axis=1) > 1e-6 * extent] if goal_is_minimum else pts
     pts = pts[np.all((pts >= lo_b) & (pts <= hi_b), axis=1)]
     points = _describe(field, pts)
+    if nonsmooth and suspects:
+        known = np.array([p.position for p in points]).reshape(-1, field.dim)
+        kinks = _kink_minima(field, np.concatenate(suspects), scale, known)
+        kinks = kinks[np.all((kinks >= lo_b) & (kinks <= hi_b), axis=1)]
+        points = tuple(
+            sorted(points + _describe(field, kinks, smooth=False), key=lambda p: p.potential)
+        )
     return StationarySearch(
         points=points,
         goal=goal,
@@ -313,6 +342,128 @@ def find_stationary_points(
         iterations=int(it),
         wall_time_s=time.perf_counter() - start,
     )
+
+
+def _directions(dim: int) -> Array:
+    if dim == 2:
+        a = np.linspace(0.0, 2.0 * np.pi, 24, endpoint=False)
+        return np.stack([np.cos(a), np.sin(a)], axis=1)
+    grid = np.stack(np.meshgrid(*[[-1.0, 0.0, 1.0]] * 3, indexing="ij"), -1).reshape(-1, 3)
+    grid = grid[np.any(grid != 0.0, axis=1)]
+    return grid / np.linalg.norm(grid, axis=1, keepdims=True)
+
+
+def _kink_minima(
+    field: PotentialField, q0: Array, scale: float, known: Array, iters: int = 200
+) -> Array:
+    """Kink minima reached by a descent from ``q0`` (two-sided gradient sampling).
+
+    Each step samples ``∇P`` at ``q ± ε·∇P/‖∇P‖``; astride a kink the two samples
+    come from its two sides and the minimum-norm point ``w`` of the segment between
+    them points along the kink's valley (the gradient-sampling direction).  Steps ``−α·w/‖w‖``
+    with an Armijo test on ``P``; when the steps fail far below ``ε`` the samples
+    are too far apart and ``ε`` is halved.  A point where ``w`` vanishes (or ``ε``
+    falls below ``1e-9·D``) while ``‖∇P‖`` does not is kept if ``P`` is larger on
+    two small spheres of directions around it (radii ``1e-4·D`` and ``1e-2·D``).
+    Points coming within ``D/20`` of a ``known`` smooth stationary point stop (a
+    smooth minimum attracts a descent slowly, and Newton has it already).
+    """
+    D = field.D
+    if q0.shape[0] == 0:
+        return q0
+    h = D / 8.0
+    _, first = np.unique(np.round(q0 / h).astype(np.int64), axis=0, return_index=True)
+    q = q0[np.sort(first)].copy()
+    n = q.shape[0]
+
+    def unit(x: Array) -> Array:
+        return x / np.maximum(np.linalg.norm(x, axis=1, keepdims=True), 1e-300)
+
+    def sides(points: Array, grads: Array, e: Array) -> tuple[Array, Array]:
+        """``∇P`` at ``points ± e·∇P/‖∇P‖``: one sample on each side of a kink."""
+        step = e[:, None] * unit(grads)
+        gs = field.sample(np.concatenate([points + step, points - step])).total.gradient
+        return gs[: points.shape[0]], gs[points.shape[0] :]
+
+    s = field.sample(q)
+    P, g = s.total.value.copy(), s.total.gradient.copy()
+    eps = np.full(n, 0.05 * D)
+    alpha = np.full(n, 0.05 * D)
+    gp, gm = sides(q, g, eps)
+    active = np.isfinite(P)
+    kink = np.zeros(n, dtype=bool)
+    merge = 1e-3 * D
+    for _ in range(iters):
+        idx = np.flatnonzero(active)
+        if idx.size == 0:
+            break
+        # Points that met follow the same valley to the same end.
+        _, first = np.unique(np.round(q[idx] / merge).astype(np.int64), axis=0, return_index=True)
+        dup = np.ones(idx.size, dtype=bool)
+        dup[first] = False
+        active[idx[dup]] = False
+        idx = idx[~dup]
+        gn = np.linalg.norm(g[idx], axis=1)
+        smooth_min = gn <= 1e-6 * scale  # a smooth stationary point: Newton's business
+        if known.shape[0]:
+            near = np.linalg.norm(q[idx, None, :] - known[None, :, :], axis=2).min(axis=1)
+            smooth_min |= near < D / 20.0
+        active[idx[smooth_min]] = False
+        idx, gn = idx[~smooth_min], gn[~smooth_min]
+        if idx.size == 0:
+            break
+        # Minimum-norm point of the segment between the two side gradients.
+        a_, b_ = gp[idx], gm[idx]
+        diff = b_ - a_
+        dd = np.einsum("ij,ij->i", diff, diff)
+        t = np.clip(-np.einsum("ij,ij->i", a_, diff) / np.maximum(dd, 1e-300), 0.0, 1.0)
+        w = a_ + t[:, None] * diff
+        wn = np.linalg.norm(w, axis=1)
+        # w ≈ 0 while ∇P is not: both sides of the kink push against each other.
+        fine = wn <= 1e-7 * gn
+        kink[idx[fine]] = True
+        active[idx[fine]] = False
+        mv = ~fine
+        if not np.any(mv):
+            continue
+        j = idx[mv]
+        m = j.size
+        trial = q[j] - alpha[j, None] * (w[mv] / wn[mv, None])
+        ts = field.sample(trial)
+        tv, tg, tc = ts.total.value, ts.total.gradient, ts.min_clearance
+        ok = (tv < P[j] - 1e-4 * alpha[j] * wn[mv]) & (tc > 0.0)
+        acc = j[ok]
+        q[acc], P[acc], g[acc] = trial[ok], tv[ok], tg[ok]
+        alpha[acc] *= 1.5
+        rej = j[~ok]
+        alpha[rej] *= 0.5
+        # Steps far below ε fail: the samples are too far apart to describe the
+        # kink here; sample closer.
+        stuck = rej[alpha[rej] < 1e-2 * eps[rej]]
+        eps[stuck] *= 0.5
+        alpha[stuck] = eps[stuck]
+        ended = stuck[eps[stuck] < 1e-9 * D]
+        kink[ended] = True
+        active[ended] = False
+        gone = tc[ok] >= D  # left the repelling regions: going to the goal
+        active[acc[gone]] = False
+        upd = np.concatenate([acc, stuck])
+        if upd.size and m:
+            gp[upd], gm[upd] = sides(q[upd], g[upd], eps[upd])
+    cand = q[kink]
+    if cand.shape[0] == 0:
+        return cand
+    cand = _dedupe(cand, 1e-4 * D)
+    dirs = _directions(field.dim)
+    base = field.potential(cand)
+    keep = np.ones(cand.shape[0], dtype=bool)
+    for r in (1e-4 * D, 1e-2 * D):
+        ring = (cand[:, None, :] + r * dirs[None, :, :]).reshape(-1, field.dim)
+        around = field.potential(ring).reshape(cand.shape[0], -1)
+        keep &= np.all(around >= base[:, None] - 1e-12 * np.abs(base[:, None]), axis=1)
+    cand = cand[keep]
+    d = field.clearance(cand)
+    return cand[(d > 0.0) & (d < D)]
 
 
 def _dedupe(pts: Array, tol: float) -> Array:
@@ -328,7 +479,9 @@ def _dedupe(pts: Array, tol: float) -> Array:
     return np.array(out).reshape(-1, pts.shape[1])
 
 
-def _describe(field: PotentialField, pts: Array) -> tuple[StationaryPoint, ...]:
+def _describe(
+    field: PotentialField, pts: Array, *, smooth: bool = True
+) -> tuple[StationaryPoint, ...]:
     if pts.shape[0] == 0:
         return ()
     s = field.sample(pts, hessian=True)
@@ -344,7 +497,7 @@ def _describe(field: PotentialField, pts: Array) -> tuple[StationaryPoint, ...]:
         out.append(
             StationaryPoint(
                 position=pts[i].copy(),
-                kind=classify(w[i]),
+                kind=classify(w[i]) if smooth else "local_minimum",
                 eigenvalues=w[i].copy(),
                 eigenvectors=v[i].copy(),
                 potential=float(s.total.value[i]),
@@ -356,6 +509,7 @@ def _describe(field: PotentialField, pts: Array) -> tuple[StationaryPoint, ...]:
                 residual=float(np.linalg.norm(s.total.gradient[i])),
                 clearance=float(s.min_clearance[i]),
                 active=tuple(int(k) for k in np.flatnonzero(s.clearance[i] < field.D)),
+                smooth=smooth,
             )
         )
     out.sort(key=lambda p: p.potential)
