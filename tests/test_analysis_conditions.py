@@ -160,9 +160,14 @@ def test_remark_221_flips_with_gap_and_shape():
 
 def test_lemma_6_3_critical_damping():
     ka = 100.0
-    assert holds("lemma-6.3", make(gains={"ka": ka, "xi": 20.0}))
-    assert not holds("lemma-6.3", make(gains={"ka": ka, "xi": 20.0 * 1.02}))
-    assert not holds("lemma-6.3", make(gains={"ka": ka, "xi": 20.0 * 0.98}))
+    f = "formation"
+    assert holds("lemma-6.3", make(controller=f, gains={"ka": ka, "xi": 20.0}))
+    assert not holds("lemma-6.3", make(controller=f, gains={"ka": ka, "xi": 20.0 * 1.02}))
+    assert not holds("lemma-6.3", make(controller=f, gains={"ka": ka, "xi": 20.0 * 0.98}))
+    # A Ch. 6 lemma is no condition of the Ch. 2 switching law, whose ka is a stage-B gain.
+    assert "lemma-6.3" not in {
+        c.id for c in applicable_conditions(make(gains={"ka": ka, "xi": 3.16}))
+    }
     # Applies only where the gains exist.
     assert "lemma-6.3" not in {
         c.id for c in applicable_conditions(make(controller="pfm", gains={"k1": 1, "xi": 3}))
@@ -284,7 +289,6 @@ def test_registry_selects_by_controller_model_and_gains():
         "eq-2.3.4",
         "lemma-2.3.2",
         "remark-2.2.1",
-        "lemma-6.3",
     } <= ids_switch
     ids_pfm = {
         c.id

@@ -26,6 +26,7 @@ from sandbox.ui.overlays import (
     compute_field,
     field_params,
     level_curves,
+    nearest_curve,
 )
 from sandbox.ui.state import SessionState
 from sandbox.ui.style import COLORS, Scale, level_colors
@@ -41,6 +42,9 @@ __all__ = ["FieldView", "LatestWorker", "stationary_available"]
 
 ROOT = "/sandbox"
 _DYNAMIC_PERIOD = 0.2
+#: Stationary points are searched once the field has not changed for this long
+#: (not on every step of a drag).
+_SETTLE = 0.25
 
 
 def stationary_available() -> bool:
@@ -108,6 +112,7 @@ class FieldView:
         self._requested: object = None
         self._stationary_for: object = None
         self._stationary_on: bool | None = None
+        self._markers = False
         self._last = 0.0
         self._curves: dict[str, viser.LineSegmentsHandle] = {}
         self._shown: dict[str, bool] = {}
@@ -118,6 +123,7 @@ class FieldView:
         """Forget drawn state (after the scene root was removed)."""
         self._key = self._edit_key = self._motion_key = self._regions_key = None
         self._requested = self._stationary_for = self._stationary_on = None
+        self._markers = False
         self._curves, self._shown, self._highlight = {}, {}, {}
         self.stationary = []
         self.grid = None
@@ -203,12 +209,20 @@ class FieldView:
         """Telemetry ``contours``: the named potential's level, for the selected robot."""
         tel = state.telemetry_of(state.robot)
         wanted: dict[str, float] = {}
+        anchor = np.zeros(2)
         if tel is not None and state.overlays.get("telemetry", True) and self.grid is not None:
             telemetry, k = tel
             for name, levels in telemetry.contours.items():  # type: ignore[attr-defined]
                 level = float(levels[k])
                 if name in POTENTIALS and np.isfinite(level):
                     wanted[name] = level
+            assert state.sim is not None
+            anchor = state.sim.positions()[state.robot]
+            points = telemetry.points  # type: ignore[attr-defined]
+            for key in ("planned_goal", "virtual_goal", *points):
+                if key in points and np.all(np.isfinite(points[key][k])):
+                    anchor = np.asarray(points[key][k], dtype=float)
+                    break
         for name in set(self._highlight) | set(wanted):
             node_name = f"{ROOT}/field/highlight_{name}"
             level = wanted.get(name)
@@ -221,14 +235,12 @@ class FieldView:
             if old is not None and abs(level - old) <= 1e-6 * max(1.0, abs(old)):
                 continue
             assert self.grid is not None
-            curves = level_curves(self.grid, name, np.array([level]))  # type: ignore[arg-type]
+            segs = nearest_curve(self.grid, name, level, anchor)  # type: ignore[arg-type]
             self._highlight[name] = level
-            if curves.count == 0:
+            if len(segs) == 0:
                 self.scene.remove_by_name(node_name)
                 continue
-            pts = np.concatenate(
-                [curves.segments, np.full((curves.count, 2, 1), self._z() * 2)], axis=2
-            )
+            pts = np.concatenate([segs, np.full((len(segs), 2, 1), self._z() * 2)], axis=2)
             self.scene.add_line_segments(
                 node_name, pts, COLORS["highlight"], thickness=3.0, thickness_units="screen"
             )
@@ -236,7 +248,7 @@ class FieldView:
     def _draw_regions(self, state: SessionState, params: FieldParams) -> None:
         assert state.setup is not None
         on = state.overlays.get("regions", True)
-        key = (state.world_rev, state.scene_rev, params.D, params.radius, on)
+        key = (state.scene_rev, params.D, params.radius, on)  # local frame: drags keep it
         if key == self._regions_key:
             return
         self._regions_key = key
@@ -274,7 +286,8 @@ class FieldView:
         on = bool(state.overlays.get("stationary", True))
         if self.worker is None or PotentialField is None:
             return
-        if on and self._stationary_for != self._key and self._requested != self._key:
+        settled = time.perf_counter() - self._last >= _SETTLE
+        if on and settled and self._stationary_for != self._key and self._requested != self._key:
             self._request_stationary(state, params)
         done = self.worker.take()
         changed = False
@@ -282,12 +295,15 @@ class FieldView:
             self.stationary = done[1]
             self._stationary_for = self._key
             changed = True
-        if not changed and on == self._stationary_on:
+        stale = self._markers and self._stationary_for != self._key
+        if not changed and not stale and on == self._stationary_on:
             return
         self._stationary_on = on
         self.scene.remove_by_name(f"{ROOT}/stationary")
+        self._markers = False
         if not on or self._stationary_for != self._key:
             return
+        self._markers = bool(self.stationary)
         s = self.scale
         for j, (pos, kind) in enumerate(self.stationary):
             color = {
@@ -297,13 +313,10 @@ class FieldView:
             p = np.array([pos[0], pos[1], pos[2] if len(pos) > 2 else 3.0 * s.height])
             base = f"{ROOT}/stationary/{j}"
             self.scene.add_icosphere(
-                base, radius=s.marker * 0.45, color=color, subdivisions=1, position=p,
+                base,
+                radius=s.marker * 0.45,
+                color=color,
+                subdivisions=1,
+                position=p,
                 cast_shadow=False,
-            )
-            self.scene.add_label(
-                f"{base}/label",
-                kind.replace("local_", "local ").replace("_", " "),
-                position=(s.marker * 0.7, -s.marker * 0.7, 0.0),
-                anchor="top-left",
-                font_screen_scale=0.75,
             )

@@ -25,18 +25,20 @@ class Decimating:
         self._n = 0
         self._stride = 1
         self._skipped = 0
+        self._latest: Array | None = None
 
     def __len__(self) -> int:
         return self._n
 
     def append(self, row: Array) -> None:
+        self._latest = np.asarray(row, dtype=float)
         self._skipped += 1
         if self._skipped < self._stride:
             return
         self._skipped = 0
         if self._n == self.capacity:
             half = self.capacity // 2
-            self._data[:half] = self._data[1 : self.capacity : 2]
+            self._data[:half] = self._data[0 : self.capacity : 2]
             self._data[half:] = np.nan
             self._n = half
             self._stride *= 2
@@ -44,8 +46,11 @@ class Decimating:
         self._n += 1
 
     def columns(self) -> Array:
-        """``(width, n)`` recorded data, oldest first."""
-        return self._data[: self._n].T.copy()
+        """``(width, n)`` recorded data, oldest first, ending with the latest row."""
+        rows = self._data[: self._n]
+        if self._skipped and self._latest is not None:
+            rows = np.vstack([rows, self._latest])
+        return rows.T.copy()
 
     def last(self) -> Array | None:
         return None if self._n == 0 else self._data[self._n - 1].copy()
@@ -55,6 +60,7 @@ class Decimating:
         self._n = 0
         self._stride = 1
         self._skipped = 0
+        self._latest = None
 
 
 class Trail:

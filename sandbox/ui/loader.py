@@ -13,7 +13,15 @@ from pathlib import Path
 from sandbox.scenario.catalog import default_scenario_path, scenario_files
 from sandbox.sim.engine import Setup
 
-__all__ = ["LoadError", "Loaded", "ScenarioChoice", "catalog", "load"]
+__all__ = [
+    "LoadError",
+    "Loaded",
+    "ScenarioChoice",
+    "catalog",
+    "default_path",
+    "from_setup",
+    "load",
+]
 
 
 @dataclass(frozen=True)

@@ -43,7 +43,10 @@ def extrude(geom: shapely.Geometry, height: float) -> tuple[Array, np.ndarray]:
         top = np.column_stack([xy, np.full(3, height)])
         bot = np.column_stack([xy[::-1], np.zeros(3)])
         verts += [top, bot]
-        faces += [np.array([[base, base + 1, base + 2]]), np.array([[base + 3, base + 4, base + 5]])]
+        faces += [
+            np.array([[base, base + 1, base + 2]]),
+            np.array([[base + 3, base + 4, base + 5]]),
+        ]
         base += 6
     oriented = shapely.orient_polygons(geom, exterior_cw=False)
     for part in shapely.get_parts(oriented):
@@ -119,7 +122,9 @@ def region_outline(shape: Shape, reach: float, z: float = 0.0) -> Array:
     """
     ref = np.asarray(shape.reference, dtype=float)
     if isinstance(shape, (Circle, Rectangle, Polygon)):
-        geom = shapely.transform(shape.to_shapely(), lambda xy: xy - ref).buffer(reach, quad_segs=16)
+        geom = shapely.transform(shape.to_shapely(), lambda xy: xy - ref).buffer(
+            reach, quad_segs=16
+        )
         return geometry_outline(geom, z)
     if isinstance(shape, Sphere):
         r = shape.radius + reach

@@ -29,17 +29,20 @@ from sandbox.core.potentials import log_barrier_profile
 from sandbox.core.types import Array
 
 __all__ = [
+    "POTENTIALS",
     "FieldGrid",
     "FieldParams",
     "LevelCurves",
-    "POTENTIALS",
     "choose_levels",
     "compute_field",
     "field_params",
     "level_curves",
+    "nearest_curve",
 ]
 
 Potential = Literal["attractive", "repulsive", "composite"]
+#: The composite's level curves stop at clearance ``STEEP·D`` (see FieldGrid.mask).
+STEEP = 0.2
 POTENTIALS: tuple[Potential, ...] = ("attractive", "repulsive", "composite")
 
 
@@ -89,35 +92,52 @@ def field_params(controller_params: object, radius: float, goal: Array) -> Field
 class FieldGrid:
     """The potentials sampled at grid nodes ``(y[j], x[i])``, arrays ``(ny, nx)``.
 
-    ``blocked`` marks nodes where the robot centre cannot be (clearance ≤ 0);
-    there ``pr`` is ``+∞``.  ``z`` is the height of the slice (3-D) or ``None``.
+    ``clearance`` is the robot clearance to the nearest obstacle where it is below
+    ``D`` (``+∞`` elsewhere); ``blocked`` marks nodes where the robot centre cannot
+    be (clearance ≤ 0), where ``pr`` is ``+∞``.  ``z`` is the height of the slice
+    (3-D) or ``None``.
     """
 
     x: Array
     y: Array
     pa: Array
     pr: Array
-    blocked: np.ndarray
+    clearance: Array
     params: FieldParams
     z: float | None = None
     _gens: dict[str, contourpy.ContourGenerator] = field(default_factory=dict, repr=False)
+
+    @property
+    def blocked(self) -> np.ndarray:
+        return self.clearance <= 0.0
+
+    def mask(self, potential: Potential) -> np.ndarray | None:
+        """Nodes left out of the level curves of ``potential``.
+
+        The composite's curves stop at clearance ``STEEP·D``: inside that thin shell
+        the barrier is so steep that every higher level would crowd into it.
+        """
+        if potential == "attractive":
+            return None
+        if potential == "composite":
+            return self.clearance < STEEP * self.params.D
+        return self.blocked
 
     @property
     def composite(self) -> Array:
         return self.pa + self.pr
 
     def values(self, potential: Potential) -> Array:
-        return {"attractive": self.pa, "repulsive": self.pr, "composite": self.composite}[
-            potential
-        ]
+        return {"attractive": self.pa, "repulsive": self.pr, "composite": self.composite}[potential]
 
     def generator(self, potential: Potential) -> contourpy.ContourGenerator:
         """A cached contourpy generator for ``potential`` (blocked nodes masked)."""
         gen = self._gens.get(potential)
         if gen is None:
             z = self.values(potential)
-            if potential != "attractive":
-                z = np.ma.masked_array(z, mask=self.blocked)
+            mask = self.mask(potential)
+            if mask is not None and mask.any():
+                z = np.ma.masked_array(z, mask=mask)
             gen = contourpy.contour_generator(
                 self.x, self.y, z, name="serial", line_type="Separate", corner_mask=True
             )
@@ -154,7 +174,7 @@ def compute_field(
     dz2 = 0.0 if z is None or goal.size < 3 else (z - goal[2]) ** 2
     pa = params.k_att * (ex * ex + ey * ey + dz2)
     pr = np.zeros_like(pa)
-    blocked = np.zeros(pa.shape, dtype=bool)
+    clearance = np.full(pa.shape, np.inf)
     reach = params.D + params.radius
     for shape in shapes:
         s_lo, s_hi = shape.bounds()
@@ -174,8 +194,9 @@ def compute_field(
         d = d.reshape(gx.shape) - params.radius
         value, _, _ = log_barrier_profile(d, params.D, params.k_rep)
         pr[j0:j1, i0:i1] += value
-        blocked[j0:j1, i0:i1] |= d <= 0.0
-    return FieldGrid(xs, ys, pa, pr, blocked, params, z)
+        window = clearance[j0:j1, i0:i1]
+        np.minimum(window, np.where(d < params.D, d, np.inf), out=window)
+    return FieldGrid(xs, ys, pa, pr, clearance, params, z)
 
 
 def choose_levels(grid: FieldGrid, potential: Potential, count: int = 16) -> Array:
@@ -191,7 +212,7 @@ def choose_levels(grid: FieldGrid, potential: Potential, count: int = 16) -> Arr
         levels = p.k_att * radii**2
         top = float(grid.pa.max())
         return levels[levels < top]
-    values = grid.composite[~grid.blocked]
+    values = grid.composite[~grid.mask("composite")]
     values = values[np.isfinite(values)]
     if values.size < 2:
         return np.zeros(0)
@@ -234,3 +255,18 @@ def level_curves(grid: FieldGrid, potential: Potential, levels: Array | None = N
     if not segs:
         return LevelCurves(potential, levels, np.zeros((0, 2, 2)), np.zeros(0, dtype=np.int32))
     return LevelCurves(potential, levels, np.concatenate(segs), np.concatenate(idx))
+
+
+def nearest_curve(grid: FieldGrid, potential: Potential, level: float, point: Array) -> Array:
+    """The connected level curve of ``potential`` at ``level`` nearest to ``point``.
+
+    A level set of ``Pr`` has a component around every obstacle; a controller
+    following one (the planned goal of stage B) follows the one it stands on.
+    Returns segments ``(S, 2, 2)`` (empty when the level does not occur).
+    """
+    lines = [ln for ln in grid.generator(potential).lines(float(level)) if len(ln) >= 2]  # type: ignore[union-attr]
+    if not lines:
+        return np.zeros((0, 2, 2))
+    p = np.asarray(point, dtype=float)[:2]
+    best = min(lines, key=lambda ln: float(np.min(np.sum((ln - p) ** 2, axis=1))))
+    return _segments([best])

@@ -16,12 +16,14 @@ booleans checkboxes and literals dropdowns.
 
 from __future__ import annotations
 
+import html
 import math
 import typing
 from collections.abc import Callable
 from typing import Any
 
 import annotated_types as at
+import numpy as np
 import viser
 from pydantic import BaseModel
 
@@ -29,6 +31,7 @@ from sandbox.core.controllers import CONTROLLERS
 from sandbox.ui import commands as c
 from sandbox.ui.fieldview import stationary_available
 from sandbox.ui.state import SPEEDS, SessionState
+from sandbox.ui.style import COLORS
 
 __all__ = ["Panel", "gain_widgets", "symbol"]
 
@@ -47,6 +50,30 @@ _OVERLAY_LABELS = {
     "regions": "Repelling regions",
     "stationary": "Stationary points",
 }
+
+
+def _dot(rgb: tuple[int, int, int], text: str) -> str:
+    return f'<span style="color:#{rgb[0]:02x}{rgb[1]:02x}{rgb[2]:02x}">&#9679;</span> {text}'
+
+
+LEGEND = (
+    "<small>Level curves of P: blue (low, near the goal) to red (high). "
+    + _dot(COLORS["region"], "repelling region (clearance < D, robot radius added)")
+    + " · "
+    + _dot(COLORS["highlight"], "level a controller follows (e.g. Pr(qp) in stage B)")
+    + "<br>Stationary points of P: "
+    + _dot(COLORS["stationary_min"], "local minimum")
+    + " · "
+    + _dot(COLORS["stationary_saddle"], "saddle")
+    + " · "
+    + _dot(COLORS["stationary_max"], "maximum")
+    + "</small>"
+)
+
+
+def escape(text: str) -> str:
+    """Scenario text as inert Markdown (viser renders raw HTML)."""
+    return html.escape(text, quote=False)
 
 
 def symbol(name: str) -> str:
@@ -87,20 +114,21 @@ def _bounds(info: Any) -> tuple[float | None, float | None, bool]:
 def slider_range(
     default: float, value: float, lo: float | None, hi: float | None, open_lo: bool, integer: bool
 ) -> tuple[float, float, float]:
-    """``(min, max, step)`` of a gain slider (see the module docstring)."""
+    """``(min, max, step)`` of a gain slider.
+
+    The slider covers the bounds when they are within a decade or so of the default,
+    else a practical range ``[default/10, 10·default]`` (always including the
+    current value); scenario files accept the full range.
+    """
     ref = max(abs(default), abs(value), 1e-3)
-    lo_use = lo if lo is not None else min(0.0, value)
-    hi_use = hi if hi is not None else 10.0 * ref
-    if hi_use - lo_use > 1000.0 * ref:
-        hi_use = min(hi_use, max(100.0 * ref, value))
-        if lo is None or lo_use < -100 * ref:
-            lo_use = max(lo_use, -100.0 * ref)
+    lo_use = max(lo if lo is not None else min(0.0, value), -10.0 * ref)
+    hi_use = min(hi if hi is not None else np.inf, 10.0 * ref)
     step = 1.0 if integer else _nice((hi_use - lo_use) / 1000.0)
-    if open_lo:
-        lo_use += step
+    if open_lo and lo is not None and lo_use <= lo:
+        lo_use = lo + step
     lo_use = min(lo_use, value)
     hi_use = max(hi_use, value, lo_use + step)
-    return lo_use, hi_use, step
+    return float(lo_use), float(hi_use), float(step)
 
 
 def gain_widgets(
@@ -117,7 +145,9 @@ def gain_widgets(
         hint = info.description or name
         if lo is not None or hi is not None:
             left = "(" if open_lo else "["
-            hint += f"  Range {left}{lo if lo is not None else '−∞'}, {hi if hi is not None else '∞'}]."
+            hint += (
+                f"  Range {left}{lo if lo is not None else '−∞'}, {hi if hi is not None else '∞'}]."
+            )
         ann = info.annotation
         args = typing.get_args(ann)
         if isinstance(value, bool):
@@ -161,6 +191,7 @@ class Panel:
         self._scene_rev = -1
         self._gains: list[Any] = []
         self._gains_folder: viser.GuiFolderHandle | None = None
+        self._robot_ids: list[str] = []
         self.status = gui.add_markdown("**Reactive Control Sandbox**", order=0)
         self.error = gui.add_markdown("", order=1, visible=False)
         with gui.add_folder("Scenario", order=2):
@@ -171,7 +202,9 @@ class Panel:
                 initial_value=state.scenario_label or labels[0],
                 hint="Scenario files in the scenario directory (REACTIVE_SANDBOX_SCENARIOS).",
             )
-            self.about = gui.add_markdown("")
+            self.title = gui.add_markdown("")
+            with gui.add_folder("About this scenario", expand_by_default=False):
+                self.about = gui.add_markdown("")
         with gui.add_folder("Run", order=3):
             self.play = gui.add_button("Play", icon=viser.Icon.PLAYER_PLAY, color="green")
             self.pause = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE)
@@ -201,6 +234,7 @@ class Panel:
                 if name == "stationary" and not stationary_available():
                     continue
                 self.overlays[name] = gui.add_checkbox(label, state.overlays[name])
+            gui.add_markdown(LEGEND)
         self._wire()
 
     def _wire(self) -> None:
@@ -238,8 +272,6 @@ class Panel:
 
             box.on_update(toggled)
 
-    _robot_ids: list[str] = []
-
     def sync(self, state: SessionState) -> None:
         """Bring the widgets in line with ``state`` (loop thread only)."""
         self.error.content = state.error or ""
@@ -251,7 +283,8 @@ class Panel:
             loaded = state.loaded
             if loaded is not None:
                 text = loaded.description.strip()
-                self.about.content = f"**{loaded.title}**\n\n{text}" if text else f"**{loaded.title}**"
+                self.title.content = f"**{escape(loaded.title)}**"
+                self.about.content = escape(text) or "_No description._"
             ids = [r.id for r in state.setup.robots] if state.setup else []
             self._robot_ids = ids
             self.robot.options = ids or ["—"]
@@ -263,6 +296,9 @@ class Panel:
         if state.controller_rev != self._controller_rev:
             self._controller_rev = state.controller_rev
             self._rebuild_gains(state)
+        speed = f"{state.speed:g}×"
+        if speed in self.speed.options and self.speed.value != speed:
+            self.speed.value = speed
         self.play.disabled = state.playing or state.setup is None
         self.pause.disabled = not state.playing
 

@@ -148,21 +148,26 @@ class SceneView:
 
         @node.on_drag
         async def _(event: viser.SceneNodeDragEvent) -> None:  # type: ignore[type-arg]
-            self._drag(event, f"obstacle:{i}", lambda p: c.MoveObstacle(i, p))
+            self._drag(event, lambda p: c.MoveObstacle(i, p))
 
         return node
 
     def _drag(
         self,
         event: viser.SceneNodeDragEvent,  # type: ignore[type-arg]
-        key: str,
         make: Callable[[tuple[float, ...]], c.Command],
+        origin: viser.SceneNodeHandle | None = None,
     ) -> None:
-        """Translate a drag of a node into a move command (runs on the event loop)."""
+        """Translate a drag of a node into a move command (runs on the event loop).
+
+        The new position is the node's position at the start of the drag plus the
+        pointer's travel in the drag plane; ``origin`` is the node whose position
+        moves (default: the dragged node itself).
+        """
         if event.phase == "start":
-            self.dragging.add(key)
+            node = origin if origin is not None else event.target
             self._grab = (
-                np.asarray(event.target.position, dtype=float),
+                np.asarray(node.position, dtype=float).copy(),
                 np.asarray(event.start_position, dtype=float),
             )
             return
@@ -174,7 +179,6 @@ class SceneView:
             pos = pos[:2]
         self.enqueue(make(tuple(float(v) for v in pos)))
         if event.phase == "end":
-            self.dragging.discard(key)
             self._grab = None
 
     def _target(self, tid: str, position: np.ndarray) -> viser.TransformControlsHandle:
@@ -197,8 +201,8 @@ class SceneView:
                 thickness=2.5,
                 thickness_units="screen",
             )
-        self.scene.add_icosphere(
-            f"{name}/dot", radius=s.marker * 0.5, color=COLORS["goal"], cast_shadow=False
+        dot = self.scene.add_icosphere(
+            f"{name}/dot", radius=s.marker * 0.8, color=COLORS["goal"], cast_shadow=False
         )
         self.scene.add_label(
             f"{name}/label",
@@ -207,6 +211,10 @@ class SceneView:
             anchor="bottom-left",
             font_screen_scale=0.9,
         )
+
+        @dot.on_drag
+        async def _(event: viser.SceneNodeDragEvent) -> None:  # type: ignore[type-arg]
+            self._drag(event, lambda p: c.MoveTarget(tid, p), origin=ctrl)
 
         @ctrl.on_update
         async def _(event: viser.TransformControlsEvent) -> None:
@@ -229,9 +237,7 @@ class SceneView:
         body_r = radius if radius > 0 else s.marker * 0.6
         z = 1.5 * s.height if self.dim == 2 else 0.0
         pos = state.sim.positions()[i]
-        frame = self.scene.add_frame(
-            f"{ROOT}/robots/{i}", show_axes=False, position=_xyz(pos, z)
-        )
+        frame = self.scene.add_frame(f"{ROOT}/robots/{i}", show_axes=False, position=_xyz(pos, z))
         if self.dim == 2:
             from sandbox.core.geometry import Circle
 
@@ -244,9 +250,14 @@ class SceneView:
                 f"{ROOT}/robots/{i}/body", radius=body_r, color=color, cast_shadow=False
             )
         if robot.model.kind != "double_integrator":
-            nose = np.array([[[0.0, 0.0, s.height], [max(body_r * 1.7, s.marker * 2), 0.0, s.height]]])
+            nose = np.array(
+                [[[0.0, 0.0, s.height], [max(body_r * 1.7, s.marker * 2), 0.0, s.height]]]
+            )
             self.scene.add_line_segments(
-                f"{ROOT}/robots/{i}/heading", nose, (20, 20, 20), thickness=2.5,
+                f"{ROOT}/robots/{i}/heading",
+                nose,
+                (20, 20, 20),
+                thickness=2.5,
                 thickness_units="screen",
             )
         rs = float(getattr(robot.model_params, "sensor_range", 0.0) or 0.0)
@@ -284,7 +295,7 @@ class SceneView:
 
         @body.on_drag
         async def _(event: viser.SceneNodeDragEvent) -> None:  # type: ignore[type-arg]
-            self._drag(event, f"robot:{i}", lambda p: c.MoveRobotStart(i, p))
+            self._drag(event, lambda p: c.MoveRobotStart(i, p), origin=frame)
 
     # -- per frame -------------------------------------------------------------
 
@@ -296,7 +307,7 @@ class SceneView:
         t = sim.t
         z_obs = 0.0
         for i, obstacle in enumerate(setup.world.obstacles):
-            if i < len(self.obstacles) and f"obstacle:{i}" not in self.dragging:
+            if i < len(self.obstacles):
                 ref = obstacle.motion.at(t, obstacle.shape.reference).position
                 self.obstacles[i].position = _xyz(ref, z_obs)
         for tid, ctrl in self.targets.items():
@@ -340,11 +351,12 @@ class SceneView:
             if tel is None:
                 continue
             telemetry, k = tel
-            for name, pts in telemetry.points.items():  # type: ignore[attr-defined]
+            points = telemetry.points  # type: ignore[attr-defined]
+            for slot, (name, pts) in enumerate(points.items()):
                 key = (i, name)
                 seen.add(key)
                 p = np.asarray(pts[k], dtype=float)
-                node = self.markers.get(key) or self._marker(i, name)
+                node = self.markers.get(key) or self._marker(i, name, slot)
                 ok = bool(np.all(np.isfinite(p))) and show
                 node.visible = ok
                 if ok:
@@ -353,19 +365,26 @@ class SceneView:
             if key not in seen:
                 node.visible = False
 
-    def _marker(self, i: int, name: str) -> viser.IcosphereHandle:
+    def _marker(self, i: int, name: str, slot: int) -> viser.IcosphereHandle:
+        """A telemetry point marker; ``slot`` picks the label corner (no overlaps)."""
         s = self.scale
+        corners = [(1, 1, "bottom-left"), (-1, -1, "top-right"), (-1, 1, "bottom-right")]
+        sx, sy, anchor = corners[slot % len(corners)] if slot < 3 else (1, -1, "top-left")
         base = f"{ROOT}/telemetry/{i}/{name}"
         node = self.scene.add_icosphere(
-            base, radius=s.marker * 0.55, color=telemetry_color(name), subdivisions=1,
-            flat_shading=True, cast_shadow=False,
+            base,
+            radius=s.marker * 0.55,
+            color=telemetry_color(name),
+            subdivisions=1,
+            flat_shading=True,
+            cast_shadow=False,
         )
         self.scene.add_label(
             f"{base}/label",
             name.replace("_", " "),
-            position=(s.marker * 0.9, s.marker * 0.9, 0.0),
-            anchor="bottom-left",
-            font_screen_scale=0.8,
+            position=(sx * s.marker * 0.8, sy * s.marker * 0.8, 0.0),
+            anchor=anchor,  # type: ignore[arg-type]
+            font_screen_scale=0.75,
         )
         self.markers[(i, name)] = node
         return node
@@ -392,13 +411,19 @@ class SceneView:
                 node = self.trail_nodes.get(key)
                 if node is None:
                     self.trail_nodes[key] = self.scene.add_line_segments(
-                        f"{ROOT}/trails/{i}/{k}", segs, color, thickness=2.0,
-                        thickness_units="screen", visible=show,
+                        f"{ROOT}/trails/{i}/{k}",
+                        segs,
+                        color,
+                        thickness=2.0,
+                        thickness_units="screen",
+                        visible=show,
                     )
                 else:
                     node.points = segs.astype(np.float32)
                 self.trail_drawn[key] = stop
-            for key in [k for k in self.trail_nodes if k[0] == i and (k[1] + 1) * _CHUNK < trail.first]:
+            for key in [
+                k for k in self.trail_nodes if k[0] == i and (k[1] + 1) * _CHUNK < trail.first
+            ]:
                 self.trail_nodes.pop(key).remove()
                 self.trail_drawn.pop(key, None)
         for node in self.trail_nodes.values():

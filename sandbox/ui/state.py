@@ -138,9 +138,10 @@ class SessionState:
         try:
             loaded = load(path)
         except LoadError as e:
-            self.error = f"**Cannot load `{path.name}`:**\n\n" + "\n".join(
-                f"- `{f}`" for f in e.faults[:12]
-            )
+            name = path.name.replace("`", "'")
+            self.error = f"**Cannot load `{name}`:**\n\n" + "\n".join(
+                "- `{}`".format(f.replace("`", "'")) for f in e.faults[:12]
+            )  # code spans: shown verbatim, never as HTML
             self.notices.append(Notice(f"Cannot load {path.name}", "; ".join(e.faults[:3])))
             return False
         self._install(loaded)
@@ -298,7 +299,9 @@ class SessionState:
                 return
         robots = list(self.setup.robots)
         for i, r in enumerate(robots):
-            robots[i] = replace(r, controller=spec, controller_params=self._scenario_params(i, kind))
+            robots[i] = replace(
+                r, controller=spec, controller_params=self._scenario_params(i, kind)
+            )
         self._swap(setup=replace(self.setup, robots=tuple(robots)))
         self.controller_rev += 1
 
@@ -354,7 +357,8 @@ class SessionState:
                 for k in np.flatnonzero(flags):
                     r = g.members[int(k)]
                     if self._limit.allow((r, name), sim.t):
-                        self.events.append(f"t = {sim.t:.2f} s: {ids[r]} {name}")
+                        label = name.replace("_", " ")
+                        self.events.append(f"t = {sim.t:.2f} s: {ids[r]} {label}")
         if len(self.events) > 200:
             del self.events[:100]
 

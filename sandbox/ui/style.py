@@ -12,7 +12,15 @@ import numpy as np
 
 from sandbox.core.types import Array
 
-__all__ = ["COLORS", "ROBOT_COLORS", "Scale", "TELEMETRY_COLORS", "level_colors", "tint"]
+__all__ = [
+    "COLORS",
+    "ROBOT_COLORS",
+    "TELEMETRY_COLORS",
+    "Scale",
+    "level_colors",
+    "telemetry_color",
+    "tint",
+]
 
 RGB = tuple[int, int, int]
 
@@ -21,7 +29,7 @@ COLORS: dict[str, RGB] = {
     "grid_cell": (226, 229, 235),
     "grid_section": (200, 205, 214),
     "bounds": (120, 128, 140),
-    "obstacle": (84, 94, 112),
+    "obstacle": (58, 66, 82),
     "obstacle_3d": (110, 122, 140),
     "region": (235, 140, 40),
     "goal": (22, 150, 70),

@@ -576,13 +576,14 @@ def _remark_221(inputs: ConditionInputs) -> Outcome:
     return Outcome(holds, detail, {"non_round": float(len(not_round)), "min_gap": worst})
 
 
-# -- Chapter 6 (and any controller with ka and ξ) --------------------------------
+# -- Chapters 4 and 6: tracking laws damped by ξ around ka -------------------------
 
 
 @register(
     "lemma-6.3",
     "ξ = 2√ka (critical damping)",
     "Ch. 6, Lemma 3 (6.3.9)",
+    applies_to=("tracking", "formation"),
     needs=("ka", "xi"),
 )
 def _lemma_6_3(inputs: ConditionInputs) -> Outcome:

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from sandbox.core.controllers import pfm
-from sandbox.core.controllers import switching
+from sandbox.core.controllers import pfm, switching
 from sandbox.core.controllers.registry import ControllerSpec
 
 __all__ = ["CONTROLLERS", "ControllerSpec", "get_controller"]

@@ -44,31 +44,39 @@ Interpretations (documented choices where the thesis is silent):
 - **δ.**  The bound (2.3.4) ``δ < sqrt(λmin(Q)/λmax(Q))·min(ε, v̄r)`` with
   ``Q = [[1, γ], [γ, ka + γξ]]`` is ≈ 0.092 for the §2.4 gains and ``ε = 0.3``:
   ``qp`` would crawl at ≈ 2 mm/s.  The default ``δ = 1.5`` moves ``qp`` at
-  ≈ 0.3 m/s, where the tracking error ``‖qr − qp‖`` stays ≈ 0.17 m, inside the
-  ε band (tests check it on the Fig. 2.9 scenario).  Telemetry reports both.
+  ≈ 0.3 m/s, where the tracking error ``‖qr − qp‖`` stays below ≈ 0.2 m, inside
+  the ε band (tests check it on the Fig. 2.9 scenario).  Telemetry reports both.
 - **ε** (2.3.6) is the half-width of the band around the followed equipotential
   that must stay clear of obstacles; default 0.3 m, conservative for ``D = 1.5``
-  and ``R = 0.5``, where a trapped robot sits ≈ 0.8–1 m clear of the obstacle.
+  and ``R = 0.5``, where a trapped robot sits ≈ 0.9–1.1 m clear of the obstacle.
 - ``u1`` is clipped to ``world.limits.max_accel`` when the model has one.
+- **Unicycle-type robots** (§2.5) run this law through the heading adapter (2.5.2)
+  of :mod:`sandbox.core.models`, which sets the robot's speed to ``‖u1‖`` in one
+  step.  The damping term ``−ξvr`` evaluated with the previous step's velocity
+  then closes a discrete loop ``v_{k+1} = F − ξ v_k`` whose gain ``−ξ`` diverges for
+  ``ξ ≥ 1``.  ``velocity_command = True`` solves the loop instead: ``vr = u1`` gives
+  ``u1 = F/(1 + ξ)`` with ``F = −∇Pa − ∇Pr`` (A) or ``−ka(qr − qp)`` (B).  Off by
+  default: double integrators integrate ``u1`` as an acceleration.
+
+Files: gains and the δ bound in ``switching_params``, the planned goal's geometry
+(tangent ``T``, ``n⊥``, Newton projection, level-set kinks) in ``switching_plan``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
-from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from sandbox.core.controllers.common import clip_norm, kinetic
 from sandbox.core.controllers.registry import ControllerSpec
+from sandbox.core.controllers.switching_params import SwitchingParams, delta_bound
 from sandbox.core.controllers.switching_plan import (
     TINY,
     escape_tangent,
     perp_direction,
     project_to_level,
-    repulsion_at,
 )
 from sandbox.core.potentials import attractive, repulsive
 from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
@@ -77,52 +85,6 @@ from sandbox.core.world import WorldView
 __all__ = ["SPEC", "SwitchingMemory", "SwitchingParams", "delta_bound", "init", "step"]
 
 STAGE_A, STAGE_B = 0, 1
-
-
-class SwitchingParams(BaseModel):
-    """Gains of §2.3 named after the thesis's symbols; defaults are §2.4's values."""
-
-    model_config = ConfigDict(frozen=True, extra="forbid")
-    k1: float = Field(1.0, gt=0, le=100, description="Attractive gain k1 in Pa = k1‖q − qg‖² (2.1.3).")
-    k2: float = Field(100.0, gt=0, le=1e4, description="Repulsive gain k2 of the log barrier (2.1.5).")
-    D: float = Field(1.5, gt=0, le=1e4, description="Repelling range Di (m): Pr = 0 beyond it.")
-    xi: float = Field(3.16, gt=0, le=100, description="Damping ξ (1/s) in (2.1.6) and (2.3.2); must exceed γ.")
-    ka: float = Field(6.0, gt=0, le=1e3, description="Tracking gain ka of the planned goal in (2.3.2).")
-    gamma: float = Field(1.0, gt=0, le=100, description="γ of (2.3.3) and of Q in (2.3.4), 0 < γ < ξ.")
-    sigma: float = Field(
-        0.01, gt=0, le=10, description="σ: trapped threshold on ‖v‖ and ‖u1‖ (Def. 7), and the Pa drop that stops qp (2.3.5)."
-    )
-    delta: float = Field(
-        1.5,
-        gt=0,
-        le=20,
-        description="δ of (2.3.3), sets the planned goal's speed (≈0.3 m/s at 1.5). The bound (2.3.4) (≈0.09) is reported as delta_bound.",
-    )
-    epsilon: float = Field(
-        0.3, gt=0, le=10, description="ε (m): half-width of the obstacle-free band around the followed equipotential (2.3.6)."
-    )
-    direction: Literal["ccw", "cw"] = Field(
-        "ccw",
-        description="Turning sense of the planned goal: 2-D T = +ẑ (ccw, obstacle on the left) or −ẑ (cw); 3-D flips T.",
-    )
-
-    @model_validator(mode="after")
-    def _xi_above_gamma(self) -> SwitchingParams:
-        if not self.xi > self.gamma:
-            raise ValueError(f"xi ({self.xi}) must exceed gamma ({self.gamma}): (2.3.3) needs ξ(·) > γ")
-        return self
-
-
-def delta_bound(params: SwitchingParams, max_speed: float | None) -> float:
-    """The right side of (2.3.4): ``sqrt(λmin(Q)/λmax(Q))·min(ε, v̄r)``.
-
-    ``Q = [[1, γ], [γ, ka + γξ]]``; ``max_speed = None`` (no bound) gives ``min = ε``.
-    """
-    g = params.gamma
-    q = np.array([[1.0, g], [g, params.ka + g * params.xi]])
-    lam = np.linalg.eigvalsh(q)
-    vbar = np.inf if max_speed is None else float(max_speed)
-    return float(np.sqrt(lam[0] / lam[1]) * min(params.epsilon, vbar))
 
 
 @dataclass(frozen=True)
@@ -185,7 +147,12 @@ def _sign(params: SwitchingParams) -> float:
 
 
 def _advance_planned_goal(
-    m: dict[str, Array], idx: Array, state: RobotState, world: WorldView, params: SwitchingParams, dt: float
+    m: dict[str, Array],
+    idx: Array,
+    state: RobotState,
+    world: WorldView,
+    params: SwitchingParams,
+    dt: float,
 ) -> None:
     """Move ``qp`` of the stage-B rows ``idx`` by (2.3.3) over ``dt``; updates ``m`` in place."""
     q, v = state.position[idx], state.velocity[idx]
@@ -244,6 +211,8 @@ def step(
     pr = repulsive(dist, params.D, params.k2)
     dmin = dist.value.min(axis=1) if dist.value.shape[1] else np.full(n, np.inf)
     u_std = -(pa.gradient + pr.gradient) - params.xi * v
+    # (2.5.2) realises u1 as the velocity itself: solve the loop v = u1 = −∇P − ξu1.
+    u_std_v = -(pa.gradient + pr.gradient) / (1.0 + params.xi) if params.velocity_command else u_std
     V = pa.value + pr.value + kinetic(state)
 
     m: dict[str, Array] = {
@@ -262,7 +231,7 @@ def step(
         _advance_planned_goal(m, idx_b, state, world, params, dt)
 
     # B → A once (2.3.5) has stopped qp and V fell below V(t_AB).
-    to_a = was_b & m["stopped"] & (V < m["V_AB"])
+    to_a = was_b & m["stopped"] & (m["V_AB"] > V)
     # A → B when trapped (Definition 7).
     speed = np.linalg.norm(v, axis=1)
     trapped = (
@@ -270,7 +239,7 @@ def step(
         & (dmin > 0.0)
         & (dmin < params.D)
         & (speed <= params.sigma)
-        & (np.linalg.norm(u_std, axis=1) <= params.sigma)
+        & (np.linalg.norm(u_std_v, axis=1) <= params.sigma)
     )
 
     if np.any(to_a):
@@ -300,8 +269,11 @@ def step(
 
     in_b = m["stage"] == STAGE_B
     e = q - m["qp"]
-    u_b = -params.ka * e - params.xi * v
-    u = np.where(in_b[:, None], u_b, u_std)
+    if params.velocity_command:
+        u_b = -params.ka * e / (1.0 + params.xi)
+        u = np.where(in_b[:, None], u_b, u_std_v)
+    else:
+        u = np.where(in_b[:, None], -params.ka * e - params.xi * v, u_std)
     u = clip_norm(u, world.limits.max_accel)
 
     nan = np.full(n, np.nan)

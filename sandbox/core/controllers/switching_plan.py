@@ -136,7 +136,7 @@ def project_to_level(
         gnorm = np.linalg.norm(g_full, axis=1)
         finite = np.isfinite(pr)
         ok = finite & (denom > TINY * TINY) & (gnorm > TINY)
-        resid = np.where(ok, pr - level[rows], 0.0)
+        resid = np.subtract(pr, level[rows], out=np.zeros_like(pr), where=ok)
         e = np.divide(np.abs(resid), gnorm, out=np.zeros_like(resid), where=ok)
         err[rows] = np.where(finite, e, np.inf)
         step = np.divide(resid, denom, out=np.zeros_like(resid), where=ok)[:, None] * g
