@@ -85,11 +85,45 @@ def test_differential_drive_wheel_limits_5_3_25() -> None:
 
 def test_heading_adapter_2_5_2() -> None:
     x = np.array([[0.0, 0.0, 0.0, 0.0]])
-    tw = heading_adapter(x, np.array([[0.0, 0.05]]), 0.1, None, 0.01)
+    tw = heading_adapter(x, np.array([[0.05, 0.0]]), 0.1, None, 0.01)
     assert tw[0, 0] == pytest.approx(0.05)  # v = min(V̄, ‖u‖)
-    assert tw[0, 1] * 0.01 == pytest.approx(np.pi / 2)  # heading atan2(u) reached
+    tw = heading_adapter(x, np.array([[0.0, 0.05]]), 0.1, None, 0.01)
+    assert tw[0, 1] * 0.01 == pytest.approx(np.pi / 2)  # heading atan2(u) reached in a step
     tw = heading_adapter(x, np.array([[3.0, 0.0]]), 0.1, 1.0, 0.01)
     assert tw[0, 0] == pytest.approx(0.1) and tw[0, 1] == 0.0
+    # Facing away from u with a bounded turn rate: turn on the spot first.
+    tw = heading_adapter(x, np.array([[-1.0, 0.1]]), 0.1, 1.0, 0.01)
+    assert tw[0, 0] == 0.0 and tw[0, 1] == pytest.approx(1.0)
+
+
+def test_integrating_adapter_realises_the_double_integrator_velocity() -> None:
+    x = np.array([[0.0, 0.0, 0.0, 0.5]])  # moving along +x at 0.5 m/s
+    tw = heading_adapter(x, np.array([[0.0, 10.0]]), 2.0, None, 0.01, "integrate")
+    w = np.array([0.5, 0.1])  # v + u·dt
+    assert tw[0, 0] == pytest.approx(np.linalg.norm(w))
+    assert tw[0, 1] * 0.01 == pytest.approx(np.arctan2(w[1], w[0]))
+
+
+def test_pfm_drives_a_unicycle_to_its_goal_through_the_adapter() -> None:
+    from sandbox.core.controllers import get_controller
+    from sandbox.core.world import Limits, Target, World
+
+    spec, model = get_controller("pfm"), MODELS["unicycle"]
+    p = UnicycleParams(max_speed=1.0, max_turn_rate=3.0)
+    world = World(2, (np.zeros(2), np.full(2, 10.0)), (), {"g": Target("g", np.array([8.0, 6.0]))})
+    x = np.array([[1.0, 1.0, np.pi, 0.0]])  # facing away from the goal
+    gains = spec.params()
+    mem = spec.init(
+        model.observe(p, x),
+        world.view(0, ("g",), radius=0.5, sensor_range=2, limits=Limits()),
+        gains,
+    )
+    for k in range(3000):
+        view = world.view(k * 0.01, ("g",), radius=0.5, sensor_range=2, limits=Limits(1.0))
+        cmd, mem, _ = spec.step(model.observe(p, x), view, k * 0.01, gains, mem)
+        x, _ = model.step(p, x, cmd, 0.01)
+    assert np.linalg.norm(x[0, :2] - [8.0, 6.0]) < 0.05
+    assert abs(x[0, 3]) < 0.05
 
 
 def test_dynamic_unicycle_compensator_is_a_double_integrator() -> None:

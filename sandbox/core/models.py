@@ -15,16 +15,17 @@ Integration holds the command constant over a step (zero-order hold).  The doubl
 integrator is integrated exactly (``q += v·dt + ½u·dt²``) and then projected onto
 the speed bound; the unicycles use RK4.
 
-An acceleration command drives a unicycle or differential drive through the
-heading adapter (2.5.2): ``v = min(v̄, ‖u‖)``, desired heading ``atan2(u_y, u_x)``,
-reached at the turn-rate bound.
+An acceleration command drives a unicycle or differential drive through
+:func:`heading_adapter`: by default it realises the double integrator's next
+velocity; ``accel_adapter: "heading"`` is the thesis's (2.5.2),
+``v = min(v̄, ‖u‖)``, desired heading ``atan2(u_y, u_x)``.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Annotated
+from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -68,6 +69,14 @@ class UnicycleParams(_BaseModelParams):
     max_speed: float = Field(2.0, gt=0, description="Forward speed bound v̄r (m/s).")
     max_turn_rate: float = Field(6.0, gt=0, description="Turn-rate bound ω̄r (rad/s).")
     max_accel: PositiveOrNone = Field(None, description="Not used by kinematic models.")
+    accel_adapter: Literal["integrate", "heading"] = Field(
+        "integrate",
+        description=(
+            "How an acceleration command u drives this robot. 'integrate': the velocity "
+            "v + u·dt of a double integrator is realised (heading atan2, speed its norm); "
+            "'heading': the thesis's (2.5.2), v = min(V̄, ‖u‖), heading atan2(u)."
+        ),
+    )
 
 
 class DynamicUnicycleParams(_BaseModelParams):
@@ -144,20 +153,38 @@ def _rk4(x: Array, v: Array, w: Array, a: Array, dt: float) -> Array:
 
 
 def heading_adapter(
-    x: Array, u: Array, max_speed: float, max_turn_rate: float | None, dt: float
+    x: Array,
+    u: Array,
+    max_speed: float,
+    max_turn_rate: float | None,
+    dt: float,
+    mode: str = "heading",
 ) -> Array:
-    """(2.5.2): acceleration ``u`` → twist ``(v, ω)``; ``v = min(v̄, ‖u‖)``, turn to ``atan2(u)``."""
+    """Acceleration ``u`` → twist ``(v, ω)`` for a unicycle state ``x = [x, y, θ, v]``.
+
+    ``mode == "heading"`` is (2.5.2): ``v = min(v̄, ‖u‖)``, turn towards ``atan2(u)``.
+    ``mode == "integrate"`` realises the double integrator's next velocity
+    ``w = v·(cos θ, sin θ) + u·dt``: ``v = min(v̄, ‖w‖)``, turn towards ``atan2(w)``.
+    Either way the robot turns at up to ``ω̄`` and its speed is scaled by
+    ``max(0, cos(heading error))``, so it turns on the spot before it drives off.
+    """
+    th = x[:, 2]
+    if mode == "integrate":
+        u = x[:, 3:4] * np.stack([np.cos(th), np.sin(th)], axis=1) + u * dt
     mag = np.linalg.norm(u, axis=1)
-    desired = np.where(mag > 1e-12, np.arctan2(u[:, 1], u[:, 0]), x[:, 2])
-    w = wrap_angle(desired - x[:, 2]) / dt
+    desired = np.where(mag > 1e-12, np.arctan2(u[:, 1], u[:, 0]), th)
+    err = wrap_angle(desired - th)
+    w = err / dt
     if max_turn_rate is not None:
         w = np.clip(w, -max_turn_rate, max_turn_rate)
-    return np.stack([np.minimum(max_speed, mag), w], axis=1)
+    residual = err - w * dt
+    speed = np.minimum(max_speed, mag) * np.maximum(0.0, np.cos(residual))
+    return np.stack([speed, w], axis=1)
 
 
 def _twist(p: UnicycleParams, x: Array, cmd: Command, dt: float) -> Array:
     if cmd.kind == "accel":
-        return heading_adapter(x, cmd.value, p.max_speed, p.max_turn_rate, dt)
+        return heading_adapter(x, cmd.value, p.max_speed, p.max_turn_rate, dt, p.accel_adapter)
     return cmd.value
 
 

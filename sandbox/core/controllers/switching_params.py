@@ -1,0 +1,89 @@
+"""Gains of the switching controller (Ch. 2, §2.3) and the δ bound (2.3.4).
+
+Names are the thesis's symbols in ASCII; defaults are the §2.4 simulation values
+(k1 = 1, k2 = 100, D = 1.5 m, ξ = 3.16, ka = 6, γ = 1, σ = 0.01) plus three
+sandbox choices documented in :mod:`sandbox.core.controllers.switching`: δ = 1.5,
+ε = 0.3 m and direction = ccw.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+__all__ = ["SwitchingParams", "delta_bound"]
+
+
+class SwitchingParams(BaseModel):
+    """Gains of §2.3 named after the thesis's symbols; defaults are §2.4's values."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+    k1: float = Field(
+        1.0, gt=0, le=100, description="Attractive gain k1 in Pa = k1‖q − qg‖² (2.1.3)."
+    )
+    k2: float = Field(
+        100.0, gt=0, le=1e4, description="Repulsive gain k2 of the log barrier (2.1.5)."
+    )
+    D: float = Field(1.5, gt=0, le=1e4, description="Repelling range Di (m): Pr = 0 beyond it.")
+    xi: float = Field(
+        3.16, gt=0, le=100, description="Damping ξ (1/s) in (2.1.6) and (2.3.2); must exceed γ."
+    )
+    ka: float = Field(
+        6.0, gt=0, le=1e3, description="Tracking gain ka of the planned goal in (2.3.2)."
+    )
+    gamma: float = Field(
+        1.0, gt=0, le=100, description="γ of (2.3.3) and of Q in (2.3.4), 0 < γ < ξ."
+    )
+    sigma: float = Field(
+        0.01,
+        gt=0,
+        le=10,
+        description="σ: trapped threshold on ‖v‖ and ‖u1‖ (Def. 7), and the Pa drop that stops qp (2.3.5).",
+    )
+    delta: float = Field(
+        1.5,
+        gt=0,
+        le=20,
+        description="δ of (2.3.3), sets the planned goal's speed (≈0.3 m/s at 1.5). The bound (2.3.4) (≈0.09) is reported as delta_bound.",
+    )
+    epsilon: float = Field(
+        0.3,
+        gt=0,
+        le=10,
+        description="ε (m): half-width of the obstacle-free band around the followed equipotential (2.3.6).",
+    )
+    direction: Literal["ccw", "cw"] = Field(
+        "ccw",
+        description="Turning sense of the planned goal: 2-D T = +ẑ (ccw, obstacle on the left) or −ẑ (cw); 3-D flips T.",
+    )
+
+    velocity_command: bool = Field(
+        False,
+        description=(
+            "Set for models that realise u1 as a velocity through the (2.5.2) heading adapter "
+            "(unicycle, differential_drive): the damping term then uses the commanded velocity, "
+            "u1 = F − ξu1, i.e. u1 = F/(1 + ξ) with F = −∇P (A) or −ka(qr − qp) (B)."
+        ),
+    )
+
+    @model_validator(mode="after")
+    def _xi_above_gamma(self) -> SwitchingParams:
+        if not self.xi > self.gamma:
+            raise ValueError(
+                f"xi ({self.xi}) must exceed gamma ({self.gamma}): (2.3.3) needs ξ(·) > γ"
+            )
+        return self
+
+
+def delta_bound(params: SwitchingParams, max_speed: float | None) -> float:
+    """The right side of (2.3.4): ``sqrt(λmin(Q)/λmax(Q))·min(ε, v̄r)``.
+
+    ``Q = [[1, γ], [γ, ka + γξ]]``; ``max_speed = None`` (no bound) gives ``min = ε``.
+    """
+    g = params.gamma
+    q = np.array([[1.0, g], [g, params.ka + g * params.xi]])
+    lam = np.linalg.eigvalsh(q)
+    vbar = np.inf if max_speed is None else float(max_speed)
+    return float(np.sqrt(lam[0] / lam[1]) * min(params.epsilon, vbar))
