@@ -122,3 +122,30 @@ def test_importing_core_does_not_import_viser() -> None:
     )
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert res.returncode == 0, res.stdout + res.stderr
+
+
+def test_moving_obstacle_and_moving_target() -> None:
+    from sandbox.core.motion import ConstantVelocity
+    from sandbox.core.world import Obstacle, Target
+
+    setup = point_mass_setup([(2, 10)], (2, 10), [], duration=8, k2=0.01, D=0.05)
+    # A disc sweeps along y = 10 at 2 m/s and runs over the robot resting on its goal.
+    disc = Obstacle("mover", Circle((12, 10), 1.0), ConstantVelocity((-2.0, 0.0)))
+    world = replace(setup.world, obstacles=(disc,))
+    sim = Simulation(replace(setup, world=world), record=False)
+    while not sim.collided[0] and sim.t < 8:
+        sim.step()
+    assert sim.collided[0]
+    # Clearance reaches 0 when the disc centre is R + 1 = 1.5 m away: t = (10 − 1.5)/2.
+    assert sim.collision_time[0] == pytest.approx(4.25, abs=0.02)
+
+    # A target moving at 0.2 m/s is followed with a bounded lag.
+    setup = point_mass_setup([(2, 2)], (2, 2), [], duration=30)
+    target = Target("goal", np.array([2.0, 2.0]), ConstantVelocity((0.2, 0.1)))
+    world = replace(setup.world, targets={"goal": target})
+    sim = Simulation(replace(setup, world=world), record=False)
+    sim.run()
+    assert sim.t == pytest.approx(30)  # a moving target never counts as done
+    lag = np.linalg.norm(sim.positions()[0] - sim.goals()[0])
+    # Steady state of q̈ = −2k1(q − g) − ξq̇ behind a ramp: lag = ξ‖vg‖/(2k1).
+    assert lag == pytest.approx(3.16 * np.hypot(0.2, 0.1) / 2.0, rel=0.02)
