@@ -65,6 +65,7 @@ Files: gains and the δ bound in ``switching_params``, the planned goal's geomet
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -147,8 +148,8 @@ def _sign(params: SwitchingParams) -> float:
 
 
 def _advance_planned_goal(
-    m: dict[str, Array],
-    idx: Array,
+    m: dict[str, Any],
+    idx: npt.NDArray[np.intp],
     state: RobotState,
     world: WorldView,
     params: SwitchingParams,
@@ -215,7 +216,7 @@ def step(
     u_std_v = -(pa.gradient + pr.gradient) / (1.0 + params.xi) if params.velocity_command else u_std
     V = pa.value + pr.value + kinetic(state)
 
-    m: dict[str, Array] = {
+    m: dict[str, Any] = {
         k: np.array(getattr(memory, k), copy=True)
         for k in (
             "stage", "qp", "level", "V_AB", "Pa_AB", "switch_point", "t_switch",

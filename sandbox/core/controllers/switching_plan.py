@@ -33,7 +33,7 @@ from __future__ import annotations
 import numpy as np
 
 from sandbox.core.potentials import repulsive
-from sandbox.core.types import Array
+from sandbox.core.types import Array, BoolArray
 from sandbox.core.world import WorldView
 
 __all__ = ["escape_tangent", "perp_direction", "project_to_level", "repulsion_at"]
@@ -42,7 +42,7 @@ __all__ = ["escape_tangent", "perp_direction", "project_to_level", "repulsion_at
 TINY = 1e-12
 
 
-def _unit(x: Array) -> tuple[Array, Array]:
+def _unit(x: Array) -> tuple[Array, BoolArray]:
     """Rows of ``x`` normalised, and a mask of rows that could be (norm > TINY)."""
     n = np.linalg.norm(x, axis=1)
     ok = n > TINY
@@ -71,7 +71,7 @@ def escape_tangent(grad: Array, sign: float) -> Array:
     return sign * t
 
 
-def perp_direction(grad: Array, sign: float, tangent: Array | None) -> tuple[Array, Array]:
+def perp_direction(grad: Array, sign: float, tangent: Array | None) -> tuple[Array, BoolArray]:
     """``n⊥ = ∇Pr × T / ‖∇Pr × T‖`` and a mask of rows where it is defined.
 
     2-D (``tangent is None``): ``T = sign·ẑ`` so ``n⊥ = sign·(gy, −gx)/‖g‖``.
