@@ -166,7 +166,7 @@ def cmd_basin(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from sandbox.sim.bench import bench
+    from sandbox.bench import bench
 
     return bench(args)
 

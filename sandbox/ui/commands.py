@@ -24,6 +24,7 @@ __all__ = [
     "Play",
     "Reset",
     "ResetGains",
+    "ResetView",
     "SelectRobot",
     "SetController",
     "SetGain",
@@ -64,6 +65,11 @@ class Step(Command):
 @dataclass(frozen=True)
 class Reset(Command):
     """Back to ``t = 0`` with the current (possibly edited) world, robots and gains."""
+
+
+@dataclass(frozen=True)
+class ResetView(Command):
+    """Frame the camera on the scene bounds again."""
 
 
 @dataclass(frozen=True)

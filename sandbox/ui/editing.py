@@ -11,7 +11,9 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
+from pydantic import BaseModel
 
+from sandbox.core.controllers import CONTROLLERS
 from sandbox.core.world import Obstacle, Target, World
 from sandbox.sim.engine import Setup, Simulation
 
@@ -20,9 +22,13 @@ __all__ = [
     "move_robot_start",
     "move_target",
     "obstacle_position",
+    "peers",
     "rebuild",
+    "reset_gains",
     "robot_start",
-    "set_robot_controller",
+    "scenario_params",
+    "set_gain",
+    "switch_controller",
 ]
 
 _STATS = (
@@ -80,11 +86,66 @@ def move_robot_start(setup: Setup, index: int, position: np.ndarray) -> Setup:
     return replace(setup, robots=tuple(robots))
 
 
-def set_robot_controller(setup: Setup, indices: list[int], spec: object, params: object) -> Setup:
-    """The setup with robots ``indices`` driven by controller ``spec`` with ``params``."""
+def peers(setup: Setup, index: int) -> list[int]:
+    """Robots sharing robot ``index``'s controller kind (gain edits apply to all)."""
+    kind = setup.robots[index].controller.kind
+    return [i for i, r in enumerate(setup.robots) if r.controller.kind == kind]
+
+
+def scenario_params(original: Setup | None, index: int, kind: str) -> BaseModel:
+    """Robot ``index``'s gains for ``kind``: the scenario's when it used ``kind``, else defaults."""
+    if original is not None and index < len(original.robots):
+        robot = original.robots[index]
+        if robot.controller.kind == kind:
+            return robot.controller_params
+    return CONTROLLERS[kind].params()
+
+
+def switch_controller(setup: Setup, original: Setup | None, kind: str) -> Setup | str:
+    """Every robot driven by controller ``kind``, or the reason it cannot be.
+
+    Raises ``KeyError`` for an unknown kind.
+    """
+    spec = CONTROLLERS.get(kind)
+    if spec is None:
+        raise KeyError(f"unknown controller {kind!r}")
+    for r in setup.robots:
+        why = spec.incompatibility(r.model.kind, r.model.accepts, setup.world.dim)
+        if why is not None:
+            return f"robot {r.id}: {why}"
+    robots = tuple(
+        replace(r, controller=spec, controller_params=scenario_params(original, i, kind))
+        for i, r in enumerate(setup.robots)
+    )
+    return replace(setup, robots=robots)
+
+
+def set_gain(setup: Setup, index: int, name: str, value: object) -> Setup:
+    """Gain ``name`` of robot ``index``'s controller (and its peers') set to ``value``.
+
+    Validated by the controller's params model (``ValueError`` when out of range);
+    returns ``setup`` itself when nothing changes.
+    """
+    robot = setup.robots[index]
+    data = robot.controller_params.model_dump()
+    if name not in data:
+        raise KeyError(f"controller {robot.controller.kind!r} has no gain {name!r}")
+    if data[name] == value:
+        return setup
+    data[name] = value
+    params = robot.controller.params(**data)
     robots = list(setup.robots)
-    for i in indices:
-        robots[i] = replace(robots[i], controller=spec, controller_params=params)
+    for i in peers(setup, index):
+        robots[i] = replace(robots[i], controller_params=params)
+    return replace(setup, robots=tuple(robots))
+
+
+def reset_gains(setup: Setup, original: Setup | None, index: int) -> Setup:
+    """Robot ``index``'s peers back to the scenario's (or default) gains."""
+    kind = setup.robots[index].controller.kind
+    robots = list(setup.robots)
+    for i in peers(setup, index):
+        robots[i] = replace(robots[i], controller_params=scenario_params(original, i, kind))
     return replace(setup, robots=tuple(robots))
 
 

@@ -225,18 +225,18 @@ class FieldView:
                     break
         for name in set(self._highlight) | set(wanted):
             node_name = f"{ROOT}/field/highlight_{name}"
-            level = wanted.get(name)
+            wanted_level = wanted.get(name)
             old = self._highlight.get(name)
-            if level is None:
+            if wanted_level is None:
                 if old is not None:
                     self.scene.remove_by_name(node_name)
                     del self._highlight[name]
                 continue
-            if old is not None and abs(level - old) <= 1e-6 * max(1.0, abs(old)):
+            if old is not None and abs(wanted_level - old) <= 1e-6 * max(1.0, abs(old)):
                 continue
             assert self.grid is not None
-            segs = nearest_curve(self.grid, name, level, anchor)  # type: ignore[arg-type]
-            self._highlight[name] = level
+            segs = nearest_curve(self.grid, name, wanted_level, anchor)  # type: ignore[arg-type]
+            self._highlight[name] = wanted_level
             if len(segs) == 0:
                 self.scene.remove_by_name(node_name)
                 continue

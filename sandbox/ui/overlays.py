@@ -212,7 +212,8 @@ def choose_levels(grid: FieldGrid, potential: Potential, count: int = 16) -> Arr
         levels = p.k_att * radii**2
         top = float(grid.pa.max())
         return levels[levels < top]
-    values = grid.composite[~grid.mask("composite")]
+    mask = grid.mask("composite")
+    values = grid.composite if mask is None else grid.composite[~mask]
     values = values[np.isfinite(values)]
     if values.size < 2:
         return np.zeros(0)
@@ -264,7 +265,8 @@ def nearest_curve(grid: FieldGrid, potential: Potential, level: float, point: Ar
     following one (the planned goal of stage B) follows the one it stands on.
     Returns segments ``(S, 2, 2)`` (empty when the level does not occur).
     """
-    lines = [ln for ln in grid.generator(potential).lines(float(level)) if len(ln) >= 2]  # type: ignore[union-attr]
+    raw: list[Array] = grid.generator(potential).lines(float(level))  # type: ignore[assignment]
+    lines = [np.asarray(ln, dtype=float) for ln in raw if len(ln) >= 2]
     if not lines:
         return np.zeros((0, 2, 2))
     p = np.asarray(point, dtype=float)[:2]

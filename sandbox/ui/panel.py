@@ -101,13 +101,13 @@ def _bounds(info: Any) -> tuple[float | None, float | None, bool]:
     open_lo = False
     for m in info.metadata:
         if isinstance(m, at.Gt):
-            lo, open_lo = float(m.gt), True
+            lo, open_lo = float(m.gt), True  # type: ignore[arg-type]
         elif isinstance(m, at.Ge):
-            lo = float(m.ge)
+            lo = float(m.ge)  # type: ignore[arg-type]
         elif isinstance(m, at.Lt):
-            hi = float(m.lt)
+            hi = float(m.lt)  # type: ignore[arg-type]
         elif isinstance(m, at.Le):
-            hi = float(m.le)
+            hi = float(m.le)  # type: ignore[arg-type]
     return lo, hi, open_lo
 
 
@@ -150,6 +150,7 @@ def gain_widgets(
             )
         ann = info.annotation
         args = typing.get_args(ann)
+        h: Any
         if isinstance(value, bool):
             h = gui.add_checkbox(label, value, hint=hint)
         elif typing.get_origin(ann) is typing.Literal:
@@ -219,6 +220,9 @@ class Panel:
                 hint="Simulated seconds per real second.",
             )
             self.robot = gui.add_dropdown("Robot", ["—"], hint="Robot shown in plots and field.")
+            self.view = gui.add_button(
+                "Reset view", icon=viser.Icon.FOCUS_CENTERED, hint="Frame the scene again."
+            )
         with gui.add_folder("Controller", order=4) as folder:
             self.controller_folder = folder
             self.controller = gui.add_dropdown(
@@ -228,7 +232,7 @@ class Panel:
                 hint="Every registered controller; one that cannot drive the robot is refused.",
             )
             self.controller_about = gui.add_markdown("")
-        with gui.add_folder("Overlays", order=5, expand_by_default=False):
+        with gui.add_folder("Overlays", order=5):
             self.overlays = {}
             for name, label in _OVERLAY_LABELS.items():
                 if name == "stationary" and not stationary_available():
@@ -243,6 +247,7 @@ class Panel:
         self.pause.on_click(lambda e: put(c.Pause()) if e.client else None)
         self.step.on_click(lambda e: put(c.Step()) if e.client else None)
         self.reset.on_click(lambda e: put(c.Reset()) if e.client else None)
+        self.view.on_click(lambda e: put(c.ResetView()) if e.client else None)
 
         @self.scenario.on_update
         def _(e: Any) -> None:
@@ -279,7 +284,7 @@ class Panel:
         if state.scene_rev != self._scene_rev:
             self._scene_rev = state.scene_rev
             if state.scenario_label is not None:
-                self.scenario.value = state.scenario_label
+                self.scenario.value = state.scenario_label  # type: ignore[misc]
             loaded = state.loaded
             if loaded is not None:
                 text = loaded.description.strip()
@@ -292,13 +297,13 @@ class Panel:
         if state.setup is not None and state.setup.robots:
             rid = state.setup.robots[state.robot].id
             if self.robot.value != rid:
-                self.robot.value = rid
+                self.robot.value = rid  # type: ignore[misc]
         if state.controller_rev != self._controller_rev:
             self._controller_rev = state.controller_rev
             self._rebuild_gains(state)
         speed = f"{state.speed:g}×"
         if speed in self.speed.options and self.speed.value != speed:
-            self.speed.value = speed
+            self.speed.value = speed  # type: ignore[misc]
         self.play.disabled = state.playing or state.setup is None
         self.pause.disabled = not state.playing
 
@@ -307,7 +312,7 @@ class Panel:
         if kind is None or state.setup is None:
             return
         if self.controller.value != kind:
-            self.controller.value = kind
+            self.controller.value = kind  # type: ignore[misc]
         spec = CONTROLLERS[kind]
         self.controller_about.content = (
             f"**{spec.title}** — {spec.chapter}\n\n{spec.description}".strip()

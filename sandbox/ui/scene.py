@@ -5,6 +5,8 @@ client's ``client.scene``.  :meth:`SceneView.build` creates every node for a new
 scenario; :meth:`SceneView.update` moves them each frame.  Meshes are built in
 each object's local frame, so moving an object only changes a node's position.
 
+Trails and telemetry markers are drawn by :class:`~sandbox.ui.tracks.TrackView`.
+
 Dragging: obstacles and robots are dragged directly (viser ``on_drag``; in a
 top-down 2-D view the drag plane is the XY plane), targets by transform controls
 restricted to XY translation in 2-D.  The callbacks only enqueue commands.
@@ -17,16 +19,17 @@ from collections.abc import Callable
 import numpy as np
 import viser
 
-from sandbox.core.geometry import Box, Sphere
+from sandbox.core.geometry import Box, Circle, Shape, Sphere
 from sandbox.ui import commands as c
 from sandbox.ui.meshes import box_edges, circle_ring, obstacle_mesh, polyline_segments
 from sandbox.ui.state import SessionState
-from sandbox.ui.style import COLORS, ROBOT_COLORS, Scale, telemetry_color, tint
+from sandbox.ui.style import COLORS, ROBOT_COLORS, Scale, tint
+from sandbox.ui.tracks import TrackView
 
 __all__ = ["SceneView"]
 
 ROOT = "/sandbox"
-_CHUNK = 256
+ObstacleNode = viser.MeshHandle | viser.IcosphereHandle | viser.BoxHandle
 
 
 def _xyz(p: np.ndarray, z: float = 0.0) -> np.ndarray:
@@ -46,18 +49,15 @@ class SceneView:
         self.enqueue = enqueue
         self.scale = Scale(1.0)
         self.dim = 2
-        self.obstacles: list[viser.MeshHandle | viser.IcosphereHandle | viser.BoxHandle] = []
+        self.obstacles: list[ObstacleNode] = []
         self.targets: dict[str, viser.TransformControlsHandle] = {}
         self.robots: list[viser.FrameHandle] = []
         self.labels: list[viser.LabelHandle] = []
         self.sensors: list[viser.LineSegmentsHandle] = []
         self.starts: list[viser.LineSegmentsHandle] = []
-        self.markers: dict[tuple[int, str], viser.IcosphereHandle] = {}
-        self.trail_nodes: dict[tuple[int, int], viser.LineSegmentsHandle] = {}
-        self.trail_drawn: dict[tuple[int, int], int] = {}
+        self.tracks = TrackView(scene)
         self.dragging: set[str] = set()
         self._label_text: list[str] = []
-        self._reset_rev = -1
         self._grab: tuple[np.ndarray, np.ndarray] | None = None
 
     # -- building --------------------------------------------------------------
@@ -66,7 +66,8 @@ class SceneView:
         """Remove every node of the sandbox."""
         self.scene.remove_by_name(ROOT)
         self.obstacles, self.robots, self.labels, self.sensors, self.starts = [], [], [], [], []
-        self.targets, self.markers, self.trail_nodes, self.trail_drawn = {}, {}, {}, {}
+        self.targets = {}
+        self.tracks.clear(self.scale, self.dim)
         self.dragging = set()
         self._label_text = []
 
@@ -80,6 +81,7 @@ class SceneView:
         self.dim = world.dim
         lo, hi = (np.asarray(b, dtype=float) for b in world.bounds)
         self.scale = Scale(float(np.max(hi - lo)))
+        self.tracks.clear(self.scale, self.dim)
         self._floor(lo, hi)
         shapes, _, _ = world.shapes_at(state.sim.t if state.sim else 0.0)
         for i, shape in enumerate(shapes):
@@ -122,9 +124,10 @@ class SceneView:
             thickness_units="screen",
         )
 
-    def _obstacle(self, i: int, shape: object) -> viser.MeshHandle:
+    def _obstacle(self, i: int, shape: Shape) -> ObstacleNode:
         name = f"{ROOT}/obstacles/{i}"
-        ref = _xyz(shape.reference)  # type: ignore[attr-defined]
+        ref = _xyz(shape.reference)
+        node: ObstacleNode
         if isinstance(shape, Sphere):
             node = self.scene.add_icosphere(
                 name, radius=shape.radius, color=COLORS["obstacle_3d"], position=ref
@@ -134,7 +137,7 @@ class SceneView:
                 name, color=COLORS["obstacle_3d"], dimensions=shape.size, position=ref
             )
         else:
-            verts, faces = obstacle_mesh(shape, self.scale.height)  # type: ignore[arg-type]
+            verts, faces = obstacle_mesh(shape, self.scale.height)
             node = self.scene.add_mesh_simple(
                 name,
                 verts,
@@ -238,9 +241,8 @@ class SceneView:
         z = 1.5 * s.height if self.dim == 2 else 0.0
         pos = state.sim.positions()[i]
         frame = self.scene.add_frame(f"{ROOT}/robots/{i}", show_axes=False, position=_xyz(pos, z))
+        body: viser.MeshHandle | viser.IcosphereHandle
         if self.dim == 2:
-            from sandbox.core.geometry import Circle
-
             verts, faces = obstacle_mesh(Circle((0.0, 0.0), body_r), s.height * 0.5)
             body = self.scene.add_mesh_simple(
                 f"{ROOT}/robots/{i}/body", verts, faces, color=color, cast_shadow=False
@@ -325,8 +327,7 @@ class SceneView:
             self.sensors[i].visible = state.overlays["sensors"]
             self.starts[i].position = _xyz(setup.robots[i].x0[: self.dim], z * 0.9)
             self._update_label(state, i)
-        self._update_markers(state)
-        self._update_trails(state)
+        self.tracks.update(state)
 
     def _update_label(self, state: SessionState, i: int) -> None:
         assert state.setup is not None
@@ -342,92 +343,6 @@ class SceneView:
         if self._label_text[i] != text:
             self._label_text[i] = text
             self.labels[i].text = text
-
-    def _update_markers(self, state: SessionState) -> None:
-        show = state.overlays["telemetry"]
-        seen: set[tuple[int, str]] = set()
-        for i in range(len(self.robots)):
-            tel = state.telemetry_of(i)
-            if tel is None:
-                continue
-            telemetry, k = tel
-            points = telemetry.points  # type: ignore[attr-defined]
-            for slot, (name, pts) in enumerate(points.items()):
-                key = (i, name)
-                seen.add(key)
-                p = np.asarray(pts[k], dtype=float)
-                node = self.markers.get(key) or self._marker(i, name, slot)
-                ok = bool(np.all(np.isfinite(p))) and show
-                node.visible = ok
-                if ok:
-                    node.position = _xyz(p, 2.5 * self.scale.height if self.dim == 2 else 0.0)
-        for key, node in self.markers.items():
-            if key not in seen:
-                node.visible = False
-
-    def _marker(self, i: int, name: str, slot: int) -> viser.IcosphereHandle:
-        """A telemetry point marker; ``slot`` picks the label corner (no overlaps)."""
-        s = self.scale
-        corners = [(1, 1, "bottom-left"), (-1, -1, "top-right"), (-1, 1, "bottom-right")]
-        sx, sy, anchor = corners[slot % len(corners)] if slot < 3 else (1, -1, "top-left")
-        base = f"{ROOT}/telemetry/{i}/{name}"
-        node = self.scene.add_icosphere(
-            base,
-            radius=s.marker * 0.55,
-            color=telemetry_color(name),
-            subdivisions=1,
-            flat_shading=True,
-            cast_shadow=False,
-        )
-        self.scene.add_label(
-            f"{base}/label",
-            name.replace("_", " "),
-            position=(sx * s.marker * 0.8, sy * s.marker * 0.8, 0.0),
-            anchor=anchor,  # type: ignore[arg-type]
-            font_screen_scale=0.75,
-        )
-        self.markers[(i, name)] = node
-        return node
-
-    def _update_trails(self, state: SessionState) -> None:
-        if self._reset_rev != state.reset_rev:
-            self._reset_rev = state.reset_rev
-            for node in self.trail_nodes.values():
-                node.remove()
-            self.trail_nodes, self.trail_drawn = {}, {}
-        show = state.overlays["trails"]
-        z = 0.5 * self.scale.height if self.dim == 2 else 0.0
-        for i, trail in enumerate(state.trails):
-            color = tint(ROBOT_COLORS[i % len(ROBOT_COLORS)], 0.25)
-            last = (trail.total - 1) // _CHUNK if trail.total > 1 else -1
-            for k in range(max(0, trail.first // _CHUNK), last + 1):
-                key = (i, k)
-                stop = min(trail.total, (k + 1) * _CHUNK + 1)
-                if self.trail_drawn.get(key) == stop:
-                    continue
-                segs = polyline_segments(trail.points(k * _CHUNK, stop), z)
-                if len(segs) == 0:
-                    continue
-                node = self.trail_nodes.get(key)
-                if node is None:
-                    self.trail_nodes[key] = self.scene.add_line_segments(
-                        f"{ROOT}/trails/{i}/{k}",
-                        segs,
-                        color,
-                        thickness=2.0,
-                        thickness_units="screen",
-                        visible=show,
-                    )
-                else:
-                    node.points = segs.astype(np.float32)
-                self.trail_drawn[key] = stop
-            for key in [
-                k for k in self.trail_nodes if k[0] == i and (k[1] + 1) * _CHUNK < trail.first
-            ]:
-                self.trail_nodes.pop(key).remove()
-                self.trail_drawn.pop(key, None)
-        for node in self.trail_nodes.values():
-            node.visible = show
 
 
 def _headings(sim: object) -> list[float | None]:

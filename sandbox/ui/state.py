@@ -10,7 +10,8 @@ renderers read it.  Revision counters tell renderers what to redraw:
   field, level curves and repelling regions);
 - ``controller_rev``: the selected robot's controller or gains changed (rebuild the
   gain controls);
-- ``reset_rev``: the run restarted (clear trails and plots).
+- ``reset_rev``: the run restarted (clear trails and plots);
+- ``view_rev``: the user asked to frame the camera again.
 """
 
 from __future__ import annotations
@@ -86,7 +87,9 @@ class SessionState:
         self.robot = 0
         self.overlays = dict(OVERLAYS)
         self.scene_rev = self.world_rev = self.controller_rev = self.reset_rev = 0
+        self.view_rev = 0
         self.notices: list[Notice] = []
+        self._last_notice: tuple[Notice, float] | None = None
         self.events: list[str] = []
         self.plots: list[Decimating] = []
         self.trails: list[Trail] = []
@@ -132,6 +135,16 @@ class SessionState:
                 return None if tel is None else (tel, g.members.index(i))
         return None
 
+    def notify(self, notice: Notice) -> None:
+        """Queue a toast, dropping a repeat of the same one within 2 s (e.g. per drag step)."""
+        now = time.perf_counter()
+        if self._last_notice is not None:
+            last, when = self._last_notice
+            if last == notice and now - when < 2.0:
+                return
+        self._last_notice = (notice, now)
+        self.notices.append(notice)
+
     # -- loading ---------------------------------------------------------------
 
     def _load_path(self, path: Path) -> bool:
@@ -142,7 +155,7 @@ class SessionState:
             self.error = f"**Cannot load `{name}`:**\n\n" + "\n".join(
                 "- `{}`".format(f.replace("`", "'")) for f in e.faults[:12]
             )  # code spans: shown verbatim, never as HTML
-            self.notices.append(Notice(f"Cannot load {path.name}", "; ".join(e.faults[:3])))
+            self.notify(Notice(f"Cannot load {path.name}", "; ".join(e.faults[:3])))
             return False
         self._install(loaded)
         return True
@@ -181,12 +194,15 @@ class SessionState:
         if isinstance(command, c.LoadScenario):
             choice = next((ch for ch in self.choices if ch.label == command.label), None)
             if choice is None:
-                self.notices.append(Notice("Unknown scenario", command.label))
+                self.notify(Notice("Unknown scenario", command.label))
             else:
                 self._load_path(choice.path)
             return
         if isinstance(command, c.SetSpeed):
             self.speed = float(np.clip(command.multiplier, 0.1, 100.0))
+            return
+        if isinstance(command, c.ResetView):
+            self.view_rev += 1
             return
         if isinstance(command, c.SetOverlay):
             self.overlays[command.name] = bool(command.on)
@@ -196,7 +212,7 @@ class SessionState:
         try:
             self._apply_sim(command)
         except (ValueError, KeyError, IndexError, SimulationError) as e:
-            self.notices.append(Notice(type(command).__name__, str(e)))
+            self.notify(Notice(type(command).__name__, str(e)))
 
     def _apply_sim(self, command: c.Command) -> None:
         assert self.setup is not None and self.sim is not None
@@ -238,7 +254,7 @@ class SessionState:
             self._swap(world=world)
         elif isinstance(command, c.MoveRobotStart):
             if self.playing:
-                self.notices.append(
+                self.notify(
                     Notice("Pause first", "A robot's start can be moved while paused.", "yellow")
                 )
                 return
@@ -264,69 +280,36 @@ class SessionState:
         """Continue the run in an edited world/setup, keeping the robots' states."""
         assert self.setup is not None and self.sim is not None
         if setup is None:
+            assert world is not None
             setup = replace(self.setup, world=world)
         self.setup = setup
         self.sim = editing.rebuild(self.sim, setup, keep_memory=keep)
         self.finished = False
         self.world_rev += 1
 
-    def _peers(self) -> list[int]:
-        """Robots sharing the selected robot's controller kind."""
-        assert self.setup is not None
-        kind = self.setup.robots[self.robot].controller.kind
-        return [i for i, r in enumerate(self.setup.robots) if r.controller.kind == kind]
-
-    def _scenario_params(self, i: int, kind: str) -> object:
-        spec = CONTROLLERS[kind]
-        if self.loaded is not None and i < len(self.loaded.setup.robots):
-            orig = self.loaded.setup.robots[i]
-            if orig.controller.kind == kind:
-                return orig.controller_params
-        return spec.params()
-
     def _set_controller(self, kind: str) -> None:
         assert self.setup is not None
-        spec = CONTROLLERS.get(kind)
-        if spec is None:
-            raise KeyError(f"unknown controller {kind!r}")
         if kind == self.controller_kind():
             return
-        for r in self.setup.robots:
-            why = spec.incompatibility(r.model.kind, r.model.accepts, self.setup.world.dim)
-            if why is not None:
-                self.notices.append(Notice(f"Cannot use {spec.title}", f"robot {r.id}: {why}"))
-                self.controller_rev += 1  # the dropdown snaps back
-                return
-        robots = list(self.setup.robots)
-        for i, r in enumerate(robots):
-            robots[i] = replace(
-                r, controller=spec, controller_params=self._scenario_params(i, kind)
-            )
-        self._swap(setup=replace(self.setup, robots=tuple(robots)))
+        original = self.loaded.setup if self.loaded is not None else None
+        result = editing.switch_controller(self.setup, original, kind)
+        if isinstance(result, str):
+            self.notify(Notice(f"Cannot use {CONTROLLERS[kind].title}", result))
+            self.controller_rev += 1  # the dropdown snaps back
+            return
+        self._swap(setup=result)
         self.controller_rev += 1
 
-    def _set_gain(self, name: str, value: float) -> None:
+    def _set_gain(self, name: str, value: object) -> None:
         assert self.setup is not None
-        robot = self.setup.robots[self.robot]
-        data = robot.controller_params.model_dump()
-        if name not in data:
-            raise KeyError(f"controller {robot.controller.kind!r} has no gain {name!r}")
-        if data[name] == value:
-            return
-        data[name] = value
-        params = robot.controller.params(**data)
-        self._swap(
-            setup=editing.set_robot_controller(self.setup, self._peers(), robot.controller, params),
-            keep=True,
-        )
+        new = editing.set_gain(self.setup, self.robot, name, value)
+        if new is not self.setup:
+            self._swap(setup=new, keep=True)
 
     def _reset_gains(self) -> None:
         assert self.setup is not None
-        kind = self.setup.robots[self.robot].controller.kind
-        robots = list(self.setup.robots)
-        for i in self._peers():
-            robots[i] = replace(robots[i], controller_params=self._scenario_params(i, kind))
-        self._swap(setup=replace(self.setup, robots=tuple(robots)), keep=True)
+        original = self.loaded.setup if self.loaded is not None else None
+        self._swap(setup=editing.reset_gains(self.setup, original, self.robot), keep=True)
         self.controller_rev += 1
 
     # -- running ---------------------------------------------------------------
@@ -340,7 +323,7 @@ class SessionState:
             sim.step()
         except SimulationError as e:
             self.playing = False
-            self.notices.append(Notice("Simulation stopped", str(e)))
+            self.notify(Notice("Simulation stopped", str(e)))
             self.events.append(f"t = {sim.t:.2f} s: stopped ({e})")
             return
         ids = [r.id for r in self.setup.robots]

@@ -1,0 +1,141 @@
+"""Live plots (uPlot) and the status line of one tab.
+
+Three plots of the selected robot against simulated time (a numeric x axis, not
+dates): the controller's Lyapunov function ``V(t)``, the clearance to the nearest
+obstacle with the repelling range ``D``, and the speed with its bound ``v̄``.  The
+status line shows time, play state, achieved speed, stage and the latest events.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import viser
+import viser.uplot as up
+
+from sandbox.ui.overlays import field_params
+from sandbox.ui.state import PLOT_COLUMNS, SessionState
+
+__all__ = ["Plots", "status_text"]
+
+_COL = {name: i for i, name in enumerate(PLOT_COLUMNS)}
+_PERIOD = 0.2  # seconds between plot refreshes
+
+
+def _empty() -> tuple[np.ndarray, ...]:
+    return (np.zeros(1), np.zeros(1))
+
+
+def status_text(state: SessionState) -> str:
+    """The Markdown status line."""
+    sim, setup = state.sim, state.setup
+    if sim is None or setup is None:
+        return "**No scenario loaded**"
+    if state.playing:
+        run = f"▶ playing {state.speed:g}×"
+        if state.effective_speed < 0.8 * state.speed:
+            run += f" (achieving {state.effective_speed:.2g}×)"
+    elif state.finished:
+        run = "■ finished"
+    else:
+        run = "❚❚ paused"
+    parts = [f"**t = {sim.t:.2f} s**", run]
+    tel = state.telemetry_of(state.robot)
+    if tel is not None:
+        telemetry, k = tel
+        names = telemetry.stage_names  # type: ignore[attr-defined]
+        if names:
+            parts.append(f"stage **{names[int(telemetry.stage[k])]}**")  # type: ignore[attr-defined]
+    n_col = int(np.count_nonzero(sim.collided))
+    n_goal = int(np.count_nonzero(np.isfinite(sim.time_to_goal)))
+    n = len(setup.robots)
+    if n_col:
+        parts.append(f"⚠ **{n_col} collided**")
+    if n_goal:
+        parts.append(f"✓ {n_goal}/{n} reached goal")
+    text = " · ".join(parts)
+    if state.events:
+        text += "\n\n" + "  \n".join(state.events[-3:])
+    return text
+
+
+class Plots:
+    """The plots folder; only the session loop thread calls :meth:`update`."""
+
+    def __init__(self, gui: viser.GuiApi) -> None:
+        self.gui = gui
+        self._last = 0.0
+        self._key: object = None
+        axes_x: up.Axis = {"label": "t (s)", "size": 34}
+        x_scale: dict[str, up.Scale] = {"x": {"time": False}}
+        with gui.add_folder("Plots", order=3.5):
+            self.lyapunov = gui.add_uplot(
+                _empty(),
+                ({"label": "t"}, {"label": "V", "stroke": "#1f5fbf", "width": 2}),
+                title="Lyapunov function V(t)",
+                scales=x_scale,
+                axes=(axes_x, {"size": 48}),
+                aspect=1.8,
+                padding=(14, 18, 0, 4),
+            )
+            self.clearance = gui.add_uplot(
+                (np.zeros(1), np.zeros(1), np.zeros(1)),
+                (
+                    {"label": "t"},
+                    {"label": "clearance", "stroke": "#e0682a", "width": 2},
+                    {"label": "D", "stroke": "#999999", "width": 1, "dash": (6.0, 4.0)},
+                ),
+                title="Clearance to nearest obstacle (m)",
+                scales=x_scale,
+                axes=(axes_x, {"size": 48}),
+                aspect=1.8,
+                padding=(14, 18, 0, 4),
+            )
+            self.speed = gui.add_uplot(
+                (np.zeros(1), np.zeros(1), np.zeros(1)),
+                (
+                    {"label": "t"},
+                    {"label": "speed", "stroke": "#168f46", "width": 2},
+                    {"label": "bound", "stroke": "#999999", "width": 1, "dash": (6.0, 4.0)},
+                ),
+                title="Speed ‖v‖ and its bound (m/s)",
+                scales=x_scale,
+                axes=(axes_x, {"size": 48}),
+                aspect=1.8,
+                padding=(14, 18, 0, 4),
+            )
+        with gui.add_folder("Events", order=7, expand_by_default=False):
+            self.events = gui.add_markdown("_none yet_")
+
+    def update(self, state: SessionState, now: float) -> None:
+        """Refresh the plots at most every 0.2 s, and whenever the run restarts."""
+        if not state.plots:
+            return
+        key = (state.reset_rev, state.robot, state.scene_rev)
+        if key == self._key and now - self._last < _PERIOD:
+            return
+        self._key, self._last = key, now
+        i = min(state.robot, len(state.plots) - 1)
+        data = state.plots[i].columns()
+        if data.shape[1] == 0:
+            return
+        t = data[_COL["t"]]
+        self._set(self.lyapunov, t, [data[_COL["V"]]])
+        assert state.setup is not None
+        robot = state.setup.robots[i]
+        D = field_params(robot.controller_params, 0.0, np.zeros(state.dim)).D
+        clear = data[_COL["clearance"]]
+        self.clearance.visible = bool(np.any(np.isfinite(clear)))
+        self._set(self.clearance, t, [clear, np.full_like(t, D)])
+        self._set(self.speed, t, [data[_COL["speed"]], data[_COL["max_speed"]]])
+        log = state.events[-40:]
+        self.events.content = "  \n".join(reversed(log)) if log else "_none yet_"
+
+    @staticmethod
+    def _set(handle: viser.GuiUplotHandle, t: np.ndarray, ys: list[np.ndarray]) -> None:
+        ok = np.isfinite(ys[0])
+        if not np.any(ok):
+            handle.data = (np.zeros(1), *[np.zeros(1) for _ in ys])
+            return
+        cols = [np.where(np.isfinite(y[ok]), y[ok], np.nan) for y in ys]
+        cols = [np.nan_to_num(y, nan=float(np.nanmax(cols[0]))) for y in cols]
+        handle.data = (t[ok], *cols)

@@ -1,0 +1,249 @@
+"""One browser tab's session: its state, command queue and simulation loop thread.
+
+Threads: viser calls GUI/scene callbacks on its thread pool (or event loop); they
+only :meth:`Session.put` commands.  The session's own thread (``session-<id>``)
+is the only one that touches the :class:`~sandbox.ui.state.SessionState` and this
+client's scene and GUI handles.  Each iteration it
+
+1. drains the queue and applies the commands in order (repeated drags of one
+   object coalesce to the last position),
+2. advances the simulation by ``speed × elapsed`` seconds within a wall-time budget,
+3. publishes one frame inside ``client.atomic()``: scene poses, field overlays (only
+   recomputed when something they depend on changed), panel, plots,
+
+then sleeps until the next frame *or* the next command, whichever comes first, so a
+drag is applied as soon as it arrives.  A second thread (``session-<id>-analysis``)
+searches stationary points off the frame path.  :meth:`Session.stop` ends both.
+"""
+
+from __future__ import annotations
+
+import collections
+import threading
+import time
+import traceback
+from pathlib import Path
+
+import numpy as np
+import viser
+
+from sandbox.ui import commands as c
+from sandbox.ui.fieldview import FieldView, LatestWorker
+from sandbox.ui.loader import Loaded, ScenarioChoice
+from sandbox.ui.panel import Panel
+from sandbox.ui.plots import Plots, status_text
+from sandbox.ui.scene import SceneView
+from sandbox.ui.state import SessionState
+
+__all__ = ["Session", "frame_camera"]
+
+
+def canvas_size(client: viser.ClientHandle) -> tuple[int, int] | None:
+    """The client's canvas size in pixels, once the browser has reported it."""
+    cam = client.camera
+    if cam.update_timestamp == 0.0 or cam.image_height <= 0:
+        return None
+    return int(cam.image_width), int(cam.image_height)
+
+
+def frame_camera(client: viser.ClientHandle, bounds: tuple[np.ndarray, np.ndarray]) -> None:
+    """Point the client's camera at ``bounds``: top-down and narrow in 2-D, orbit in 3-D."""
+    lo, hi = (np.asarray(b, dtype=float) for b in bounds)
+    cam = client.camera
+    aspect = 1.4
+    for _ in range(20):  # the browser reports its canvas size shortly after connecting
+        if cam.update_timestamp != 0.0 and cam.image_height > 0:
+            aspect = max(0.3, cam.aspect)
+            break
+        time.sleep(0.05)
+    if lo.shape[0] == 2:
+        center = np.array([*(lo + hi) / 2.0, 0.0])
+        size = hi - lo
+        fov = np.deg2rad(12.0)
+        dist = max(size[1] * 1.14, size[0] * 1.14 / aspect) / (2.0 * np.tan(fov / 2.0))
+        with client.atomic():
+            cam.fov = float(fov)
+            cam.up_direction = (0.0, 0.0, 1.0)
+            cam.position = tuple(center + np.array([0.0, -1e-3 * dist, dist]))
+            cam.look_at = tuple(center)
+            cam.near = float(dist * 0.02)
+            cam.far = float(dist * 20.0)
+    else:
+        center = (lo + hi) / 2.0
+        span = float(np.max(hi - lo))
+        with client.atomic():
+            cam.fov = float(np.deg2rad(50.0))
+            cam.up_direction = (0.0, 0.0, 1.0)
+            cam.position = tuple(center + span * np.array([1.1, -1.5, 0.9]))
+            cam.look_at = tuple(center)
+            cam.near = span * 0.01
+            cam.far = span * 20.0
+
+
+class Session:
+    """A tab's sandbox; see the module docstring.
+
+    ``client`` may be ``None`` for a headless session (tests, benchmarks): the loop
+    then runs without publishing.
+    """
+
+    def __init__(
+        self,
+        client: viser.ClientHandle | None,
+        choices: list[ScenarioChoice],
+        initial: Path | Loaded | None,
+        *,
+        fps: float = 60.0,
+    ) -> None:
+        self.client = client
+        self.queue = c.CommandQueue()
+        self.state = SessionState(choices, initial)
+        self.fps = fps
+        cid = client.client_id if client is not None else id(self)
+        self.name = f"session-{cid}"
+        self.frames = 0
+        self.frame_times: collections.deque[float] = collections.deque(maxlen=300)
+        self.latencies: collections.deque[float] = collections.deque(maxlen=300)
+        self.errors: list[str] = []
+        self.ready = threading.Event()
+        self._stop = threading.Event()
+        self._worker: LatestWorker | None = None
+        self._thread = threading.Thread(target=self._run, name=self.name, daemon=True)
+        self.panel: Panel | None = None
+        self.plots: Plots | None = None
+        self.view: SceneView | None = None
+        self.field: FieldView | None = None
+        self._scene_rev = -1
+        self._view_rev = 0
+        self._framed_size: tuple[int, int] | None = None
+        self._framed_pose: np.ndarray | None = None
+
+    # -- control (any thread) ------------------------------------------------
+
+    def start(self) -> Session:
+        self._thread.start()
+        return self
+
+    def put(self, command: c.Command) -> None:
+        """Enqueue a command; safe from any thread."""
+        self.queue.put(command)
+
+    def stop(self, timeout: float = 3.0) -> None:
+        """End the loop and the analysis thread; waits up to ``timeout`` s."""
+        self._stop.set()
+        self.queue.put(c.Pause())  # wake the loop
+        if self._thread.is_alive() and threading.current_thread() is not self._thread:
+            self._thread.join(timeout)
+        if self._worker is not None:
+            self._worker.stop(timeout)
+
+    @property
+    def alive(self) -> bool:
+        return self._thread.is_alive()
+
+    def fps_measured(self, window: float = 2.0) -> float:
+        """Frames per second over the last ``window`` seconds."""
+        ts = list(self.frame_times)
+        ts = [t for t in ts if t >= time.perf_counter() - window]
+        if len(ts) < 2 or ts[-1] <= ts[0]:
+            return 0.0
+        return (len(ts) - 1) / (ts[-1] - ts[0])
+
+    # -- the loop (session thread) -------------------------------------------
+
+    def _build(self) -> None:
+        client = self.client
+        assert client is not None
+        self._worker = LatestWorker(f"{self.name}-analysis")
+        with client.atomic():
+            client.gui.configure_theme(
+                show_share_button=False,
+                brand_color=(33, 102, 214),
+                control_width="large",
+            )
+            client.gui.set_panel_label("Reactive Control Sandbox")
+            client.gui.main_panel.dock_right()
+            client.scene.set_up_direction("+z")
+            client.scene.configure_default_lights(cast_shadow=False)
+            self.panel = Panel(client.gui, self.state, self.put)
+            self.plots = Plots(client.gui)
+            self.view = SceneView(client.scene, self.put)
+            self.field = FieldView(client.scene, self._worker)
+
+    def _run(self) -> None:
+        try:
+            if self.client is not None:
+                self._build()
+        except Exception:
+            self.errors.append(traceback.format_exc())
+            traceback.print_exc()
+        self.ready.set()
+        period = 1.0 / self.fps
+        last = time.perf_counter()
+        while not self._stop.is_set():
+            start = time.perf_counter()
+            try:
+                applied = self.queue.drain()
+                for command in applied:
+                    self.state.apply(command)
+                if self._stop.is_set():
+                    break
+                elapsed = min(start - last, 0.25)
+                last = start
+                self.state.advance(elapsed, budget=0.55 * period)
+                if self.client is not None:
+                    self._publish()
+                now = time.perf_counter()
+                for command in applied:
+                    self.latencies.append(now - command.issued)
+                self.frames += 1
+                self.frame_times.append(now)
+            except Exception:  # never let one bad frame kill the tab
+                msg = traceback.format_exc()
+                self.errors.append(msg)
+                traceback.print_exc()
+                self.state.playing = False
+                self._notify("Internal error", msg.strip().splitlines()[-1])
+            idle = not self.state.playing
+            wait = (0.25 if idle else period) - (time.perf_counter() - start)
+            self.queue.wait(max(0.0, wait))
+
+    def _notify(self, title: str, body: str, color: str = "red") -> None:
+        if self.client is not None:
+            self.client.add_notification(  # type: ignore[call-overload]
+                title, body, color=color, auto_close_seconds=8.0, with_close_button=True
+            )
+
+    def _publish(self) -> None:
+        client, state = self.client, self.state
+        assert client is not None and self.view is not None and self.field is not None
+        assert self.panel is not None and self.plots is not None
+        rebuild = state.scene_rev != self._scene_rev
+        reframe = rebuild or state.view_rev != self._view_rev
+        self._view_rev = state.view_rev
+        with client.atomic():
+            for notice in state.notices:
+                self._notify(notice.title, notice.body, notice.color)
+            state.notices.clear()
+            if rebuild:
+                self._scene_rev = state.scene_rev
+                self.view.build(state)
+                self.field.clear()
+            self.view.update(state)
+            self.field.update(state)
+            self.panel.sync(state)
+            self.panel.status.content = status_text(state)
+            self.plots.update(state, time.perf_counter())
+        # The canvas shrinks once the docked panel appears, and windows get resized:
+        # frame again when the size changes, unless the user has moved the camera.
+        size = canvas_size(client)
+        if not reframe and size != self._framed_size and self._framed_pose is not None:
+            cam = client.camera
+            pose = np.concatenate([cam.position, cam.look_at])
+            reframe = bool(np.allclose(pose, self._framed_pose, rtol=1e-4, atol=1e-6))
+            self._framed_size = size
+        if reframe and state.setup is not None:
+            frame_camera(client, state.setup.world.bounds)
+            self._framed_size = canvas_size(client)
+            cam = client.camera
+            self._framed_pose = np.concatenate([cam.position, cam.look_at])

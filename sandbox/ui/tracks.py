@@ -1,0 +1,135 @@
+"""Things that follow the robots: trails and telemetry markers.
+
+Telemetry is drawn generically: every ``points`` entry of a controller's
+telemetry (``planned_goal``, ``virtual_goal``, ...) becomes a labelled marker.
+Trails are drawn in chunks of 256 points; a finished chunk is sent once, only the
+growing one is updated each frame.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import viser
+
+from sandbox.ui.meshes import polyline_segments
+from sandbox.ui.state import SessionState
+from sandbox.ui.style import ROBOT_COLORS, Scale, telemetry_color, tint
+
+__all__ = ["TrackView"]
+
+ROOT = "/sandbox"
+_CHUNK = 256
+
+
+def _xyz(p: np.ndarray, z: float = 0.0) -> np.ndarray:
+    p = np.asarray(p, dtype=float)
+    return np.array([p[0], p[1], z]) if p.shape[0] == 2 else p[:3].copy()
+
+
+class TrackView:
+    """Trail and marker nodes of one tab; only the session loop thread calls it."""
+
+    def __init__(self, scene: viser.SceneApi) -> None:
+        self.scene = scene
+        self.scale = Scale(1.0)
+        self.dim = 2
+        self.markers: dict[tuple[int, str], viser.IcosphereHandle] = {}
+        self.trail_nodes: dict[tuple[int, int], viser.LineSegmentsHandle] = {}
+        self.trail_drawn: dict[tuple[int, int], int] = {}
+        self._reset_rev = -1
+
+    def clear(self, scale: Scale, dim: int) -> None:
+        """Forget every node (the scene root was removed) and set the world size."""
+        self.scale, self.dim = scale, dim
+        self.markers, self.trail_nodes, self.trail_drawn = {}, {}, {}
+        self._reset_rev = -1
+
+    def update(self, state: SessionState) -> None:
+        self._update_markers(state)
+        self._update_trails(state)
+
+    def _update_markers(self, state: SessionState) -> None:
+        show = state.overlays["telemetry"]
+        seen: set[tuple[int, str]] = set()
+        for i in range(len(state.trails)):
+            tel = state.telemetry_of(i)
+            if tel is None:
+                continue
+            telemetry, k = tel
+            points = telemetry.points  # type: ignore[attr-defined]
+            for slot, (name, pts) in enumerate(points.items()):
+                key = (i, name)
+                seen.add(key)
+                p = np.asarray(pts[k], dtype=float)
+                node = self.markers.get(key) or self._marker(i, name, slot)
+                ok = bool(np.all(np.isfinite(p))) and show
+                node.visible = ok
+                if ok:
+                    node.position = _xyz(p, 2.5 * self.scale.height if self.dim == 2 else 0.0)
+        for key, node in self.markers.items():
+            if key not in seen:
+                node.visible = False
+
+    def _marker(self, i: int, name: str, slot: int) -> viser.IcosphereHandle:
+        """A telemetry point marker; ``slot`` picks the label corner (no overlaps)."""
+        s = self.scale
+        corners = [(1, 1, "bottom-left"), (-1, -1, "top-right"), (-1, 1, "bottom-right")]
+        sx, sy, anchor = corners[slot % len(corners)] if slot < 3 else (1, -1, "top-left")
+        base = f"{ROOT}/telemetry/{i}/{name}"
+        node = self.scene.add_icosphere(
+            base,
+            radius=s.marker * 0.55,
+            color=telemetry_color(name),
+            subdivisions=1,
+            flat_shading=True,
+            cast_shadow=False,
+        )
+        self.scene.add_label(
+            f"{base}/label",
+            name.replace("_", " "),
+            position=(sx * s.marker * 0.8, sy * s.marker * 0.8, 0.0),
+            anchor=anchor,  # type: ignore[arg-type]
+            font_screen_scale=0.75,
+        )
+        self.markers[(i, name)] = node
+        return node
+
+    def _update_trails(self, state: SessionState) -> None:
+        if self._reset_rev != state.reset_rev:
+            self._reset_rev = state.reset_rev
+            for node in self.trail_nodes.values():
+                node.remove()
+            self.trail_nodes, self.trail_drawn = {}, {}
+        show = state.overlays["trails"]
+        z = 0.5 * self.scale.height if self.dim == 2 else 0.0
+        for i, trail in enumerate(state.trails):
+            color = tint(ROBOT_COLORS[i % len(ROBOT_COLORS)], 0.25)
+            last = (trail.total - 1) // _CHUNK if trail.total > 1 else -1
+            for k in range(max(0, trail.first // _CHUNK), last + 1):
+                key = (i, k)
+                stop = min(trail.total, (k + 1) * _CHUNK + 1)
+                if self.trail_drawn.get(key) == stop:
+                    continue
+                segs = polyline_segments(trail.points(k * _CHUNK, stop), z)
+                if len(segs) == 0:
+                    continue
+                existing = self.trail_nodes.get(key)
+                if existing is None:
+                    self.trail_nodes[key] = self.scene.add_line_segments(
+                        f"{ROOT}/trails/{i}/{k}",
+                        segs,
+                        color,
+                        thickness=2.0,
+                        thickness_units="screen",
+                        visible=show,
+                    )
+                else:
+                    existing.points = segs.astype(np.float32)
+                self.trail_drawn[key] = stop
+            for key in [
+                k for k in self.trail_nodes if k[0] == i and (k[1] + 1) * _CHUNK < trail.first
+            ]:
+                self.trail_nodes.pop(key).remove()
+                self.trail_drawn.pop(key, None)
+        for node in self.trail_nodes.values():
+            node.visible = show
