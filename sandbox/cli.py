@@ -8,6 +8,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
+import socket
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -41,6 +44,55 @@ def _progress_bar(label: str) -> Callable[[float], None]:
         sys.stderr.flush()
 
     return update
+
+
+def _check_duration(duration: float | None, dt: float) -> None:
+    """``--duration`` must be finite, > 0 and give at most 10⁷ steps of ``dt``."""
+    from sandbox.scenario import MAX_STEPS
+
+    if duration is None:
+        return
+    if not math.isfinite(duration) or duration <= 0:
+        raise UsageError("--duration must be a finite number > 0")
+    if duration / dt > MAX_STEPS:
+        raise UsageError(
+            f"--duration {duration:g} s with dt = {dt:g} s gives more than {MAX_STEPS:.0e} steps"
+        )
+
+
+def _check_writable(path: Path) -> None:
+    """Refuse an output path that cannot be written, before any work is done."""
+    if path.is_dir():
+        raise UsageError(f"cannot write {path}: it is a directory")
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise UsageError(f"cannot write {path}: no directory {parent}")
+    if not os.access(parent, os.W_OK):
+        raise UsageError(f"cannot write {path}: {parent} is not writable")
+
+
+def _port(text: str) -> int:
+    try:
+        port = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a port number: {text!r}") from None
+    if not 0 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"port must be in 0..65535, got {port}")
+    return port
+
+
+def _check_host(host: str) -> None:
+    """The address must be one this machine can bind."""
+    try:
+        infos = socket.getaddrinfo(host, None, type=socket.SOCK_STREAM)
+    except (socket.gaierror, UnicodeError) as e:
+        raise UsageError(f"--host {host!r} is not an address: {e}") from None
+    family, _, _, _, sockaddr = infos[0]
+    with socket.socket(family, socket.SOCK_STREAM) as sock:
+        try:
+            sock.bind((sockaddr[0], 0))
+        except OSError as e:
+            raise UsageError(f"--host {host!r} cannot be bound here: {e.strerror or e}") from None
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
@@ -104,12 +156,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     from sandbox.sim.setup import setup_from_scenario, with_controller
     from sandbox.sim.trace import TRACE_FORMATS, summary, write_trace
 
-    if args.duration is not None and not args.duration > 0:
-        raise UsageError("--duration must be > 0")
     out = Path(args.out) if args.out else None
-    if out is not None and out.suffix.lower() not in TRACE_FORMATS:
-        raise UsageError(f"--out must end in one of {', '.join(TRACE_FORMATS)}")
+    if out is not None:
+        if out.suffix.lower() not in TRACE_FORMATS:
+            raise UsageError(f"--out must end in one of {', '.join(TRACE_FORMATS)}")
+        _check_writable(out)
     scenario = _load(args.scenario)
+    _check_duration(args.duration, scenario.sim.dt)
     setup = setup_from_scenario(scenario, duration=args.duration)
     if args.controller:
         try:
@@ -126,7 +179,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     wall = time.perf_counter() - start
     result = summary(sim, wall, args.controller)
     if out is not None:
-        write_trace(sim, out)
+        try:
+            write_trace(sim, out)
+        except OSError as e:
+            raise UsageError(f"cannot write {out}: {e.strerror or e}") from None
     if args.json:
         print(json.dumps(result))
     else:
@@ -148,6 +204,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
+    _check_host(args.host)
     from sandbox.ui.app import serve
 
     return serve(args.scenario, host=args.host, port=args.port)
@@ -182,7 +239,7 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("serve", help="the sandbox in the browser")
     s.add_argument("scenario", nargs="?", help="scenario JSON (default: the embedded one)")
     s.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
-    s.add_argument("--port", type=int, default=8080, help="port (default 8080)")
+    s.add_argument("--port", type=_port, default=8080, help="port (default 8080)")
     s.set_defaults(func=cmd_serve)
 
     r = sub.add_parser("run", help="run a scenario headless")

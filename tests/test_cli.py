@@ -67,7 +67,7 @@ def test_run_check_exit_code_1_when_goal_missed(capsys: pytest.CaptureFixture[st
         (["run", "missing.json"], "missing.json"),
         (["run", str(ROUND), "--controller", "nope"], "unknown controller 'nope'"),
         (["run", str(ROUND), "--out", "x.txt"], "--out must end in"),
-        (["run", str(ROUND), "--duration", "-1"], "--duration must be > 0"),
+        (["run", str(ROUND), "--duration", "-1"], "--duration must be a finite number > 0"),
         (["validate", "missing.json"], "missing.json"),
     ],
 )

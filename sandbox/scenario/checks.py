@@ -213,6 +213,8 @@ def check_document(data: Any) -> list[Fault]:
     if not isinstance(data, Mapping):
         return faults
     checker = _Checker(data)
+    if isinstance(data.get("version"), bool):  # JSON true is not the number 1
+        checker.fault(("version",), "must be the number 1")
     checker.bounds()
     checker.obstacles()
     checker.targets()
@@ -234,8 +236,33 @@ def check_scenario(scenario: Scenario) -> list[Fault]:
             faults.append(Fault(("obstacles", i), str(exc)))
             continue
         placed.append((obs.id, shape))
+    lo = np.asarray(scenario.bounds.min, dtype=float)
+    hi = np.asarray(scenario.bounds.max, dtype=float)
+
+    def outside(p: tuple[float, ...]) -> bool:
+        q = np.asarray(p, dtype=float)
+        return bool(np.any(q < lo) or np.any(q > hi))
+
+    for i, target in enumerate(scenario.targets):
+        if outside(target.position):
+            faults.append(
+                Fault(("targets", i, "position"), f"target {target.id} lies outside bounds")
+            )
+        for oid, shape in placed:
+            inside = float(shape.distance(np.asarray([target.position], dtype=float)).value[0])
+            if inside < 0.0:
+                faults.append(
+                    Fault(
+                        ("targets", i, "position"),
+                        f"target {target.id} lies inside obstacle {oid}: no robot can reach it",
+                    )
+                )
     for i, robot in enumerate(scenario.robots):
         q = np.asarray([robot.position], dtype=float)
+        if outside(robot.position):
+            faults.append(
+                Fault(("robots", i, "start", "position"), f"robot {robot.id} starts outside bounds")
+            )
         for oid, shape in placed:
             clearance = float(shape.distance(q).value[0]) - robot.radius
             if clearance <= 0.0:

@@ -162,9 +162,11 @@ class Simulation:
         return out
 
     def velocities(self) -> Array:
+        """``(n_robots, dim)`` current velocities; zero for a robot stopped by a collision."""
         out = np.zeros((len(self.setup.robots), self.setup.world.dim))
         for g, x in zip(self.groups, self.x, strict=True):
             out[list(g.members)] = g.model.observe(g.model_params, x).velocity
+        out[self.collided] = 0.0
         return out
 
     def goals(self) -> Array:
@@ -226,11 +228,17 @@ class Simulation:
             shapes, _, _ = self.setup.world.shapes_at(t + dt)
             radius = float(getattr(g.model_params, "radius", 0.0))
             if shapes:
-                dist = (
-                    stack_distances(shapes, new_state.position, cutoff=radius + 1.0).value - radius
-                )
-                self.min_clearance[idx] = np.minimum(self.min_clearance[idx], dist.min(axis=1))
-                hit = (dist.min(axis=1) <= 0.0) & ~frozen
+                cutoff = radius + 1.0
+                dist = stack_distances(shapes, new_state.position, cutoff=cutoff).value - radius
+                nearest = dist.min(axis=1)
+                # Beyond the cutoff a clearance is only a lower bound: make it exact
+                # where it would lower the running minimum.
+                rough = (nearest >= 1.0) & (nearest < self.min_clearance[idx])
+                if np.any(rough):
+                    exact = stack_distances(shapes, new_state.position[rough]).value - radius
+                    nearest[rough] = exact.min(axis=1)
+                self.min_clearance[idx] = np.minimum(self.min_clearance[idx], nearest)
+                hit = (nearest <= 0.0) & ~frozen
                 for k in np.flatnonzero(hit):
                     r = idx[k]
                     self.collided[r] = True
@@ -252,8 +260,8 @@ class Simulation:
             self.memory[gi] = memory
             self.telemetry[gi] = tel
             self.commands[gi] = cmd
-        self.t = t + dt
         self.steps += 1
+        self.t = self.steps * dt
         self._update_goal_times()
         if self.record:
             self._record()

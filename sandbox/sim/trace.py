@@ -51,7 +51,7 @@ def summary(sim: Simulation, wall_time_s: float, controller: str | None = None) 
     kinds = sorted({r.controller.kind for r in sim.setup.robots})
     return {
         "scenario": sim.setup.name,
-        "controller": controller or (kinds[0] if len(kinds) == 1 else ",".join(kinds)),
+        "controller": controller or (",".join(kinds) if kinds else None),
         "sim_time": round(sim.t, 9),
         "steps": sim.steps,
         "wall_time_s": round(wall_time_s, 4),

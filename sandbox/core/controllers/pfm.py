@@ -13,7 +13,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from sandbox.core.controllers.common import kinetic, standard_field
 from sandbox.core.controllers.registry import ControllerSpec
-from sandbox.core.types import Command, RobotState, Telemetry
+from sandbox.core.types import BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import WorldView
 
 __all__ = ["SPEC", "PfmParams", "step"]
@@ -31,15 +31,24 @@ class PfmParams(BaseModel):
     )
     D: float = Field(1.5, gt=0, le=1e4, description="Repelling range Di (m): Pr = 0 beyond it.")
     xi: float = Field(3.16, gt=0, le=100, description="Damping ξ (1/s) in u1 = −∇P − ξv (2.1.6).")
+    sigma: float = Field(
+        0.01,
+        gt=0,
+        le=10,
+        description="σ of Definition 7, for reporting only: the robot counts as trapped "
+        "when it is in a repelling region with ‖v‖ ≤ σ and ‖u1‖ ≤ σ.",
+    )
 
 
 @dataclass(frozen=True)
 class PfmMemory:
-    """The standard law is memoryless."""
+    """The law is memoryless; this only remembers who was trapped, to report entries."""
+
+    trapped: BoolArray
 
 
 def init(state: RobotState, world: WorldView, params: PfmParams) -> PfmMemory:
-    return PfmMemory()
+    return PfmMemory(np.zeros(state.n, dtype=bool))
 
 
 def step(
@@ -49,13 +58,19 @@ def step(
     pa, pr, p = standard_field(state.position, world.goal, world, params.k1, params.k2, params.D)
     u = -p.gradient - params.xi * state.velocity
     n = state.n
+    sigma = params.sigma
+    speed = np.linalg.norm(state.velocity, axis=1)
+    at_rest = (pr.value > 0.0) & (speed <= sigma) & (np.linalg.norm(u, axis=1) <= sigma)  # Def. 7
+    # Hysteresis: a trapped robot counts as freed only once it moves at 10σ again.
+    trapped = at_rest | (memory.trapped & (speed <= 10.0 * sigma))
     telemetry = Telemetry(
         stage=np.zeros(n, dtype=np.int64),
         stage_names=SPEC.stage_names,
         lyapunov=p.value + kinetic(state),
         scalars={"Pa": pa.value, "Pr": pr.value},
+        events={"trapped": trapped & ~memory.trapped},
     )
-    return Command("accel", u), memory, telemetry
+    return Command("accel", u), PfmMemory(trapped), telemetry
 
 
 SPEC = ControllerSpec(
