@@ -72,7 +72,7 @@ def log_barrier_profile(d: Array, D: float, kr: float) -> tuple[Array, Array, Ar
     d = np.asarray(d, dtype=float)
     active = d < D
     dd = np.maximum(d, _FLOOR * D)
-    with np.errstate(divide="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         value = np.where(active, kr * (np.log(D / dd) - (D - dd) / D), 0.0)
     value = np.where(d <= 0.0, np.inf, value)
     d1 = np.where(active, kr * (1.0 / D - 1.0 / dd), 0.0)

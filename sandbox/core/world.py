@@ -96,11 +96,6 @@ class WorldView:
         dist = stack_distances(self.shapes, points, hessian=hessian, cutoff=cutoff)
         return replace(dist, value=dist.value - self.radius)
 
-    def with_goal(self, goal: Array) -> WorldView:
-        """The same view with other goals (e.g. a planned or virtual goal)."""
-        g = np.broadcast_to(goal, self.goal.shape).copy()
-        return replace(self, goal=g)
-
 
 @dataclass(frozen=True)
 class World:
