@@ -5,10 +5,13 @@ from __future__ import annotations
 import json
 import threading
 import time
+from collections.abc import Iterator
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
+import viser
 
 from sandbox.core.controllers import CONTROLLERS
 from sandbox.core.geometry import Circle, Rectangle
@@ -16,8 +19,10 @@ from sandbox.ui import commands as c
 from sandbox.ui.editing import move_obstacle, rebuild
 from sandbox.ui.history import Decimating, Trail
 from sandbox.ui.loader import LoadError, ScenarioChoice, catalog, from_setup, load
+from sandbox.ui.scene import SceneView, gizmo_drag_command, node_drag_command
 from sandbox.ui.session import Session
 from sandbox.ui.state import SessionState
+from tests.browser_util import free_port
 from tests.engine_util import point_mass_setup
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -54,6 +59,21 @@ def test_queue_is_fifo_and_coalesces_runs_of_the_same_drag():
     assert out[1].position == (4, 0.0) and out[2].index == 1 and out[3].position == (7.0, 7.0)
     assert out[4].value == 3.0
     assert q.drain() == [] and len(q) == 0
+
+
+def test_queue_coalesces_drag_phases_of_one_object_but_keeps_begin_and_end():
+    q = c.CommandQueue()
+    q.put(c.BeginDrag("obstacle", 0, (1.0, 1.0, 0.0)))
+    for k in range(4):
+        q.put(c.Drag("obstacle", 0, (k, 1.0, 0.0)))
+    q.put(c.Drag("robot", 0, (5.0, 5.0, 0.0)))
+    q.put(c.Drag("obstacle", 0, (6.0, 1.0, 0.0)))
+    q.put(c.EndDrag("obstacle", 0, (7.0, 1.0, 0.0)))
+    q.put(c.BeginDrag("obstacle", 0, (7.0, 1.0, 0.0)))
+    out = q.drain()
+    assert [type(x).__name__ for x in out] == ["BeginDrag", "Drag", "Drag", "EndDrag", "BeginDrag"]
+    assert out[1].pointer == (3, 1.0, 0.0) and out[2].kind == "robot"
+    assert out[3].pointer == (7.0, 1.0, 0.0)
 
 
 def test_queue_wait_wakes_on_put_from_another_thread():
@@ -272,14 +292,81 @@ def test_headless_session_thread_runs_and_stops():
     session = Session(None, [], from_setup(setup), fps=60).start()
     assert session.ready.wait(5)
     session.put(c.Play())
-    time.sleep(0.5)
+    time.sleep(0.3)
+    frames0, t0 = session.frames, time.perf_counter()
+    time.sleep(0.2)
+    fps = (session.frames - frames0) / (time.perf_counter() - t0)
     assert session.state.sim.t > 0.2
     session.put(c.MoveObstacle(0, (12.0, 9.0)))
     time.sleep(0.1)
     assert np.allclose(session.state.setup.world.obstacles[0].shape.reference, [12.0, 9.0])
     assert max(session.latencies) < 0.15
-    assert session.fps_measured() > 30
+    assert fps > 30
     session.stop()
     assert not session.alive and not session.errors
     names = [t.name for t in threading.enumerate()]
     assert session.name not in names
+
+
+# -- drags: callbacks only make commands, the scene view tracks grabs -------------
+
+
+def test_drag_callbacks_only_translate_the_event():
+    def node_event(phase: str) -> object:
+        return SimpleNamespace(phase=phase, start_position=(1, 2, 3), end_position=(4, 5, 6))
+
+    begin = node_drag_command(node_event("start"), "obstacle", 2)  # type: ignore[arg-type]
+    assert begin == c.BeginDrag("obstacle", 2, (1.0, 2.0, 3.0))
+    assert node_drag_command(node_event("update"), "robot", 0) == c.Drag("robot", 0, (4, 5, 6))  # type: ignore[arg-type]
+    assert node_drag_command(node_event("end"), "target", "g") == c.EndDrag(
+        "target", "g", (4, 5, 6)
+    )  # type: ignore[arg-type]
+    gizmo = SimpleNamespace(phase="update", target=SimpleNamespace(position=np.array([7, 8, 9])))
+    assert gizmo_drag_command(gizmo, "goal") == c.Drag("gizmo", "goal", (7.0, 8.0, 9.0))  # type: ignore[arg-type]
+
+
+@pytest.fixture
+def view() -> Iterator[tuple[SceneView, SessionState]]:
+    server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
+    try:
+        state = make_state()
+        v = SceneView(server.scene, lambda cmd: None)
+        v.build(state)
+        v.update(state)
+        yield v, state
+    finally:
+        server.stop()
+
+
+def test_node_drag_moves_by_the_pointer_travel_from_the_grab(view):
+    v, state = view
+    assert v.drag(c.BeginDrag("obstacle", 0, (10.5, 8.0, 0.0))) is None  # grab, no move
+    move = v.drag(c.Drag("obstacle", 0, (11.5, 9.0, 0.0)))
+    assert move == c.MoveObstacle(0, (11.0, 9.5))  # reference (10, 8.5) + (1, 1)
+    state.apply(move)
+    v.update(state)  # the node follows; the grab stays where it was
+    end = c.EndDrag("obstacle", 0, (12.5, 9.0, 0.0))
+    move = v.drag(end)
+    assert move == c.MoveObstacle(0, (12.0, 9.5)) and move.issued == end.issued
+    assert v.drag(c.Drag("obstacle", 0, (0.0, 0.0, 0.0))) is None  # ended
+    v.drag(c.BeginDrag("target", "goal", (18.0, 13.5, 0.3)))
+    assert v.drag(c.Drag("target", "goal", (17.0, 13.0, 0.3))) == c.MoveTarget("goal", (17.0, 13.0))
+    v.drag(c.BeginDrag("robot", 1, (2.0, 12.0, 0.0)))
+    assert v.drag(c.EndDrag("robot", 1, (3.0, 11.0, 0.0))) == c.MoveRobotStart(1, (3.0, 11.0))
+    assert v.drag(c.BeginDrag("obstacle", 9, (0.0, 0.0, 0.0))) is None  # no such obstacle
+    assert v.drag(c.Drag("obstacle", 9, (1.0, 0.0, 0.0))) is None
+
+
+def test_gizmo_drag_moves_the_target_and_keeps_the_gizmo_where_the_user_put_it(view):
+    v, state = view
+    z = float(v.targets["goal"].position[2])
+    move = v.drag(c.BeginDrag("gizmo", "goal", (17.0, 13.0, z)))
+    assert move == c.MoveTarget("goal", (17.0, 13.0)) and v.dragging == {"goal"}
+    v.targets["goal"].position = (16.0, 12.0, z)  # the browser moved it further
+    v.update(state)  # the model still says (18, 13.5): the gizmo is left alone
+    assert np.allclose(v.targets["goal"].position[:2], [16.0, 12.0])
+    state.apply(v.drag(c.EndDrag("gizmo", "goal", (16.0, 12.0, z))))
+    assert not v.dragging
+    v.update(state)
+    assert np.allclose(v.targets["goal"].position[:2], [16.0, 12.0])
+    assert np.allclose(state.setup.world.targets["goal"].position, [16.0, 12.0])

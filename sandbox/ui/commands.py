@@ -12,10 +12,16 @@ from __future__ import annotations
 import queue
 import time
 from dataclasses import dataclass, field
+from typing import Literal
 
 __all__ = [
+    "BeginDrag",
     "Command",
     "CommandQueue",
+    "Drag",
+    "DragCommand",
+    "DragKind",
+    "EndDrag",
     "LoadScenario",
     "MoveObstacle",
     "MoveRobotStart",
@@ -158,6 +164,49 @@ class MoveRobotStart(Command):
 
     def coalesce_key(self) -> object:
         return ("start", self.index)
+
+
+#: What a drag grabs: an obstacle, a target's marker, a robot (moves its start), or a
+#: target's transform gizmo.
+DragKind = Literal["obstacle", "target", "robot", "gizmo"]
+
+
+@dataclass(frozen=True)
+class DragCommand(Command):
+    """One phase of a pointer drag of scene object ``kind``/``key`` (an index or target id).
+
+    ``pointer`` is the grab point on the drag plane (world coordinates) or, for a
+    ``"gizmo"``, the gizmo's position.  The scene view turns drags into moves on the
+    session thread (:meth:`sandbox.ui.scene.SceneView.drag`).
+    """
+
+    kind: DragKind
+    key: int | str
+    pointer: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class BeginDrag(DragCommand):
+    """The user grabbed the object with the pointer at ``pointer``."""
+
+
+@dataclass(frozen=True)
+class Drag(DragCommand):
+    """The pointer moved to ``pointer`` while dragging."""
+
+    def coalesce_key(self) -> object:
+        return ("drag", self.kind, self.key)
+
+
+@dataclass(frozen=True)
+class EndDrag(DragCommand):
+    """The user released the object with the pointer at ``pointer``.
+
+    It coalesces with the drags before it: it makes the same move, and ends the drag.
+    """
+
+    def coalesce_key(self) -> object:
+        return ("drag", self.kind, self.key)
 
 
 class CommandQueue:

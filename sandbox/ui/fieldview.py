@@ -4,8 +4,8 @@ stationary points.
 The field of the selected robot (its goal, radius and gains) is recomputed only
 when something it depends on changes: the world or gains (``world_rev``), the
 selected robot, a moving goal or obstacle (at most 5 times a second), or the
-slice height in 3-D.  Stationary points (``sandbox.core.analysis.stationary``,
-optional) are searched on a background thread, latest request wins.
+slice height in 3-D.  Stationary points (``sandbox.core.analysis.stationary``) are
+searched on a background thread, latest request wins.
 """
 
 from __future__ import annotations
@@ -18,6 +18,8 @@ from typing import Any
 import numpy as np
 import viser
 
+from sandbox.core.analysis.field import PotentialField
+from sandbox.core.analysis.stationary import find_stationary_points
 from sandbox.ui.meshes import region_outline
 from sandbox.ui.overlays import (
     POTENTIALS,
@@ -31,24 +33,13 @@ from sandbox.ui.overlays import (
 from sandbox.ui.state import SessionState
 from sandbox.ui.style import COLORS, Scale, level_colors
 
-try:  # optional: lands separately
-    from sandbox.core.analysis.field import PotentialField
-    from sandbox.core.analysis.stationary import find_stationary_points
-except ImportError:  # pragma: no cover - depends on the checkout
-    PotentialField = None  # type: ignore[assignment,misc]
-    find_stationary_points = None  # type: ignore[assignment]
-
-__all__ = ["FieldView", "LatestWorker", "stationary_available"]
+__all__ = ["FieldView", "LatestWorker"]
 
 ROOT = "/sandbox"
 _DYNAMIC_PERIOD = 0.2
 #: Stationary points are searched once the field has not changed for this long
 #: (not on every step of a drag).
 _SETTLE = 0.25
-
-
-def stationary_available() -> bool:
-    return find_stationary_points is not None
 
 
 class LatestWorker:
@@ -266,7 +257,7 @@ class FieldView:
 
     def _request_stationary(self, state: SessionState, params: FieldParams) -> None:
         assert state.setup is not None and state.sim is not None
-        assert self.worker is not None and PotentialField is not None
+        assert self.worker is not None
         shapes, _, _ = state.setup.world.shapes_at(state.sim.t)
         lo, hi = (np.asarray(b, dtype=float) for b in state.setup.world.bounds)
         goal = np.asarray(params.goal, dtype=float)
@@ -274,7 +265,6 @@ class FieldView:
         field = PotentialField(tuple(shapes), goal, p.k_att, p.k_rep, p.D, p.radius, (lo, hi))
 
         def job() -> list[tuple[np.ndarray, str]]:
-            assert find_stationary_points is not None
             found = find_stationary_points(field)
             return [(np.asarray(pt.position, dtype=float), str(pt.kind)) for pt in found.points]
 
@@ -282,9 +272,9 @@ class FieldView:
         self.worker.submit(self._key, job)
 
     def _draw_stationary(self, state: SessionState, params: FieldParams) -> None:
-        """Markers of the stationary points of the current field (when available)."""
+        """Markers of the stationary points of the current field (needs a worker)."""
         on = bool(state.overlays.get("stationary", True))
-        if self.worker is None or PotentialField is None:
+        if self.worker is None:
             return
         settled = time.perf_counter() - self._last >= _SETTLE
         if on and settled and self._stationary_for != self._key and self._requested != self._key:

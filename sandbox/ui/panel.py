@@ -29,7 +29,6 @@ from pydantic import BaseModel
 
 from sandbox.core.controllers import CONTROLLERS
 from sandbox.ui import commands as c
-from sandbox.ui.fieldview import stationary_available
 from sandbox.ui.state import SPEEDS, SessionState
 from sandbox.ui.style import COLORS
 
@@ -235,8 +234,6 @@ class Panel:
         with gui.add_folder("Overlays", order=5):
             self.overlays = {}
             for name, label in _OVERLAY_LABELS.items():
-                if name == "stationary" and not stationary_available():
-                    continue
                 self.overlays[name] = gui.add_checkbox(label, state.overlays[name])
             gui.add_markdown(LEGEND)
         self._wire()

@@ -7,9 +7,12 @@ each object's local frame, so moving an object only changes a node's position.
 
 Trails and telemetry markers are drawn by :class:`~sandbox.ui.tracks.TrackView`.
 
-Dragging: obstacles and robots are dragged directly (viser ``on_drag``; in a
-top-down 2-D view the drag plane is the XY plane), targets by transform controls
-restricted to XY translation in 2-D.  The callbacks only enqueue commands.
+Dragging: obstacles, robots and target markers are dragged directly (viser
+``on_drag``; in a top-down 2-D view the drag plane is the XY plane), targets also by
+transform controls restricted to XY translation in 2-D.  The callbacks only enqueue
+drag commands (:class:`~sandbox.ui.commands.DragCommand`); the session thread hands
+them to :meth:`SceneView.drag`, which keeps the grab bookkeeping and turns them into
+moves.
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ from sandbox.ui.state import SessionState
 from sandbox.ui.style import COLORS, ROBOT_COLORS, Scale, tint
 from sandbox.ui.tracks import TrackView
 
-__all__ = ["SceneView"]
+__all__ = ["SceneView", "gizmo_drag_command", "node_drag_command"]
 
 ROOT = "/sandbox"
 ObstacleNode = viser.MeshHandle | viser.IcosphereHandle | viser.BoxHandle
@@ -35,6 +38,29 @@ ObstacleNode = viser.MeshHandle | viser.IcosphereHandle | viser.BoxHandle
 def _xyz(p: np.ndarray, z: float = 0.0) -> np.ndarray:
     p = np.asarray(p, dtype=float)
     return np.array([p[0], p[1], z]) if p.shape[0] == 2 else p[:3].copy()
+
+
+_PHASES: dict[str, type[c.DragCommand]] = {
+    "start": c.BeginDrag,
+    "update": c.Drag,
+    "end": c.EndDrag,
+}
+
+
+def node_drag_command(
+    event: viser.SceneNodeDragEvent,  # type: ignore[type-arg]
+    kind: c.DragKind,
+    key: int | str,
+) -> c.DragCommand:
+    """The command for one phase of a node drag (callback side: reads only the event)."""
+    pointer = event.start_position if event.phase == "start" else event.end_position
+    return _PHASES[event.phase](kind, key, tuple(float(v) for v in pointer))
+
+
+def gizmo_drag_command(event: viser.TransformControlsEvent, tid: str) -> c.DragCommand:
+    """The command for one phase of a target gizmo drag (callback side)."""
+    pos = tuple(float(v) for v in event.target.position)
+    return _PHASES[event.phase]("gizmo", tid, pos)
 
 
 def _yaw(theta: float) -> tuple[float, float, float, float]:
@@ -56,9 +82,12 @@ class SceneView:
         self.sensors: list[viser.LineSegmentsHandle] = []
         self.starts: list[viser.LineSegmentsHandle] = []
         self.tracks = TrackView(scene)
+        #: Targets whose gizmo is being dragged (the browser moves it; :meth:`update`
+        #: leaves it alone).
         self.dragging: set[str] = set()
         self._label_text: list[str] = []
-        self._grab: tuple[np.ndarray, np.ndarray] | None = None
+        #: Per dragged object: its node's position and the pointer at the grab.
+        self._grabs: dict[tuple[str, int | str], tuple[np.ndarray, np.ndarray]] = {}
 
     # -- building --------------------------------------------------------------
 
@@ -69,6 +98,7 @@ class SceneView:
         self.targets = {}
         self.tracks.clear(self.scale, self.dim)
         self.dragging = set()
+        self._grabs = {}
         self._label_text = []
 
     def build(self, state: SessionState) -> None:
@@ -151,38 +181,55 @@ class SceneView:
 
         @node.on_drag
         async def _(event: viser.SceneNodeDragEvent) -> None:  # type: ignore[type-arg]
-            self._drag(event, lambda p: c.MoveObstacle(i, p))
+            self.enqueue(node_drag_command(event, "obstacle", i))
 
         return node
 
-    def _drag(
-        self,
-        event: viser.SceneNodeDragEvent,  # type: ignore[type-arg]
-        make: Callable[[tuple[float, ...]], c.Command],
-        origin: viser.SceneNodeHandle | None = None,
-    ) -> None:
-        """Translate a drag of a node into a move command (runs on the event loop).
+    def drag(self, command: c.DragCommand) -> c.Command | None:
+        """Track one drag phase and return the move it makes, if any (session thread).
 
-        The new position is the node's position at the start of the drag plus the
-        pointer's travel in the drag plane; ``origin`` is the node whose position
-        moves (default: the dragged node itself).
+        A node drag moves the object to its node's position at the grab plus the
+        pointer's travel in the drag plane; a gizmo drag moves the target to the
+        gizmo.  Drags of objects that no longer exist (the scene was rebuilt) are
+        dropped.
         """
-        if event.phase == "start":
-            node = origin if origin is not None else event.target
-            self._grab = (
-                np.asarray(node.position, dtype=float).copy(),
-                np.asarray(event.start_position, dtype=float),
-            )
-            return
-        grab = self._grab
-        if grab is None:
-            return
-        pos = grab[0] + (np.asarray(event.end_position, dtype=float) - grab[1])
-        if self.dim == 2:
-            pos = pos[:2]
-        self.enqueue(make(tuple(float(v) for v in pos)))
-        if event.phase == "end":
-            self._grab = None
+        kind, key = command.kind, command.key
+        pointer = np.asarray(command.pointer, dtype=float)
+        if kind == "gizmo":
+            if isinstance(command, c.BeginDrag):
+                self.dragging.add(str(key))
+            elif isinstance(command, c.EndDrag):
+                self.dragging.discard(str(key))
+            if str(key) not in self.targets:
+                return None
+            pos = pointer
+        elif isinstance(command, c.BeginDrag):
+            node = self._drag_origin(kind, key)
+            if node is not None:
+                origin = np.asarray(node.position, dtype=float).copy()
+                self._grabs[(kind, key)] = (origin, pointer)
+            return None
+        else:
+            end = isinstance(command, c.EndDrag)
+            grab = self._grabs.pop((kind, key), None) if end else self._grabs.get((kind, key))
+            if grab is None:
+                return None
+            pos = grab[0] + (pointer - grab[1])
+        p = tuple(float(v) for v in pos[: self.dim])
+        if kind == "obstacle":
+            return c.MoveObstacle(int(key), p, issued=command.issued)
+        if kind == "robot":
+            return c.MoveRobotStart(int(key), p, issued=command.issued)
+        return c.MoveTarget(str(key), p, issued=command.issued)
+
+    def _drag_origin(self, kind: str, key: int | str) -> viser.SceneNodeHandle | None:
+        """The node whose position a drag of ``kind``/``key`` moves."""
+        nodes: list[ObstacleNode] | list[viser.FrameHandle]
+        if kind == "target":
+            return self.targets.get(str(key))
+        nodes = self.obstacles if kind == "obstacle" else self.robots
+        k = int(key)
+        return nodes[k] if 0 <= k < len(nodes) else None
 
     def _target(self, tid: str, position: np.ndarray) -> viser.TransformControlsHandle:
         s = self.scale
@@ -217,17 +264,11 @@ class SceneView:
 
         @dot.on_drag
         async def _(event: viser.SceneNodeDragEvent) -> None:  # type: ignore[type-arg]
-            self._drag(event, lambda p: c.MoveTarget(tid, p), origin=ctrl)
+            self.enqueue(node_drag_command(event, "target", tid))
 
         @ctrl.on_update
         async def _(event: viser.TransformControlsEvent) -> None:
-            key = f"target:{tid}"
-            if event.phase == "start":
-                self.dragging.add(key)
-            pos = np.asarray(event.target.position, dtype=float)
-            self.enqueue(c.MoveTarget(tid, tuple(float(v) for v in pos[: self.dim])))
-            if event.phase == "end":
-                self.dragging.discard(key)
+            self.enqueue(gizmo_drag_command(event, tid))
 
         return ctrl
 
@@ -297,7 +338,7 @@ class SceneView:
 
         @body.on_drag
         async def _(event: viser.SceneNodeDragEvent) -> None:  # type: ignore[type-arg]
-            self._drag(event, lambda p: c.MoveRobotStart(i, p), origin=frame)
+            self.enqueue(node_drag_command(event, "robot", i))
 
     # -- per frame -------------------------------------------------------------
 
@@ -313,7 +354,7 @@ class SceneView:
                 ref = obstacle.motion.at(t, obstacle.shape.reference).position
                 self.obstacles[i].position = _xyz(ref, z_obs)
         for tid, ctrl in self.targets.items():
-            if f"target:{tid}" in self.dragging:
+            if tid in self.dragging:
                 continue
             p = setup.world.targets[tid].at(t).position
             ctrl.position = _xyz(p, 3.0 * self.scale.height if self.dim == 2 else 0.0)

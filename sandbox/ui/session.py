@@ -6,7 +6,9 @@ is the only one that touches the :class:`~sandbox.ui.state.SessionState` and thi
 client's scene and GUI handles.  Each iteration it
 
 1. drains the queue and applies the commands in order (repeated drags of one
-   object coalesce to the last position),
+   object coalesce to the last position; drag phases go through
+   :meth:`~sandbox.ui.scene.SceneView.drag`, which keeps the grab bookkeeping and
+   turns them into moves),
 2. advances the simulation by ``speed × elapsed`` seconds within a wall-time budget,
 3. publishes one frame inside ``client.atomic()``: scene poses, field overlays (only
    recomputed when something they depend on changed), panel, plots,
@@ -102,7 +104,6 @@ class Session:
         cid = client.client_id if client is not None else id(self)
         self.name = f"session-{cid}"
         self.frames = 0
-        self.frame_times: collections.deque[float] = collections.deque(maxlen=300)
         self.latencies: collections.deque[float] = collections.deque(maxlen=300)
         self.errors: list[str] = []
         self.ready = threading.Event()
@@ -141,14 +142,6 @@ class Session:
     def alive(self) -> bool:
         return self._thread.is_alive()
 
-    def fps_measured(self, window: float = 2.0) -> float:
-        """Frames per second over the last ``window`` seconds."""
-        ts = list(self.frame_times)
-        ts = [t for t in ts if t >= time.perf_counter() - window]
-        if len(ts) < 2 or ts[-1] <= ts[0]:
-            return 0.0
-        return (len(ts) - 1) / (ts[-1] - ts[0])
-
     # -- the loop (session thread) -------------------------------------------
 
     def _build(self) -> None:
@@ -185,7 +178,7 @@ class Session:
             try:
                 applied = self.queue.drain()
                 for command in applied:
-                    self.state.apply(command)
+                    self._apply(command)
                 if self._stop.is_set():
                     break
                 elapsed = min(start - last, 0.25)
@@ -197,7 +190,6 @@ class Session:
                 for command in applied:
                     self.latencies.append(now - command.issued)
                 self.frames += 1
-                self.frame_times.append(now)
             except Exception:  # never let one bad frame kill the tab
                 msg = traceback.format_exc()
                 self.errors.append(msg)
@@ -207,6 +199,15 @@ class Session:
             idle = not self.state.playing
             wait = (0.25 if idle else period) - (time.perf_counter() - start)
             self.queue.wait(max(0.0, wait))
+
+    def _apply(self, command: c.Command) -> None:
+        """Apply one command; drags go through the scene view, which owns the grabs."""
+        if isinstance(command, c.DragCommand):
+            move = self.view.drag(command) if self.view is not None else None
+            if move is None:
+                return
+            command = move
+        self.state.apply(command)
 
     def _notify(self, title: str, body: str, color: str = "red") -> None:
         if self.client is not None:
