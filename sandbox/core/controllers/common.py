@@ -3,12 +3,28 @@
 from __future__ import annotations
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict
+from pydantic import Field as Gain
 
 from sandbox.core.potentials import Field, attractive, composite, repulsive
 from sandbox.core.types import Array, RobotState
 from sandbox.core.world import WorldView
 
-__all__ = ["clip_norm", "kinetic", "standard_field"]
+__all__ = ["FieldGains", "clip_norm", "kinetic", "standard_field"]
+
+
+class FieldGains(BaseModel):
+    """The gains of the standard field and law (2.1.3), (2.1.5), (2.1.6); §2.4 defaults."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+    k1: float = Gain(
+        1.0, gt=0, le=100, description="Attractive gain k1 in Pa = k1‖q − qg‖² (2.1.3)."
+    )
+    k2: float = Gain(
+        100.0, gt=0, le=1e4, description="Repulsive gain k2 of the log barrier (2.1.5)."
+    )
+    D: float = Gain(1.5, gt=0, le=1e4, description="Repelling range Di (m): Pr = 0 beyond it.")
+    xi: float = Gain(3.16, gt=0, le=100, description="Damping ξ (1/s) in u1 = −∇P − ξv (2.1.6).")
 
 
 def standard_field(

@@ -9,9 +9,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
-from sandbox.core.controllers.common import kinetic, standard_field
+from sandbox.core.controllers.common import FieldGains, kinetic, standard_field
 from sandbox.core.controllers.registry import ControllerSpec
 from sandbox.core.types import BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import WorldView
@@ -19,18 +19,9 @@ from sandbox.core.world import WorldView
 __all__ = ["SPEC", "PfmParams", "step"]
 
 
-class PfmParams(BaseModel):
+class PfmParams(FieldGains):
     """Gains of (2.1.6); defaults are the thesis's §2.4 values."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
-    k1: float = Field(
-        1.0, gt=0, le=100, description="Attractive gain k1 in Pa = k1‖q − qg‖² (2.1.3)."
-    )
-    k2: float = Field(
-        100.0, gt=0, le=1e4, description="Repulsive gain k2 of the log barrier (2.1.5)."
-    )
-    D: float = Field(1.5, gt=0, le=1e4, description="Repelling range Di (m): Pr = 0 beyond it.")
-    xi: float = Field(3.16, gt=0, le=100, description="Damping ξ (1/s) in u1 = −∇P − ξv (2.1.6).")
     sigma: float = Field(
         0.01,
         gt=0,

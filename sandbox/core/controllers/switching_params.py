@@ -11,22 +11,16 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
+
+from sandbox.core.controllers.common import FieldGains
 
 __all__ = ["SwitchingParams", "delta_bound"]
 
 
-class SwitchingParams(BaseModel):
+class SwitchingParams(FieldGains):
     """Gains of §2.3 named after the thesis's symbols; defaults are §2.4's values."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
-    k1: float = Field(
-        1.0, gt=0, le=100, description="Attractive gain k1 in Pa = k1‖q − qg‖² (2.1.3)."
-    )
-    k2: float = Field(
-        100.0, gt=0, le=1e4, description="Repulsive gain k2 of the log barrier (2.1.5)."
-    )
-    D: float = Field(1.5, gt=0, le=1e4, description="Repelling range Di (m): Pr = 0 beyond it.")
     xi: float = Field(
         3.16, gt=0, le=100, description="Damping ξ (1/s) in (2.1.6) and (2.3.2); must exceed γ."
     )
