@@ -1,11 +1,14 @@
 """``reactive-sandbox analyze`` and ``reactive-sandbox basin`` (CONTRACTS.md).
 
 ``analyze SCENARIO [--robot ID] [--json]``: stationary points of the field the
-robot sees at ``t = 0`` (its target, radius and its controller's ``k1``, ``k2``,
-``D``; pfm's defaults, said so, for controllers without them), Theorem 2.2.1's
-curvature test at each, the centripetal threshold ``Pc`` and the share of the free
-space in the region of attraction ``M`` (Lemma 2.3.3), and the theorem conditions
-that apply to the robot's controller and model.
+robot sees at ``t = 0`` (its target, radius and the field gains ``k1``, ``k2``,
+``D`` of :func:`~sandbox.core.analysis.field.field_gains`; pfm's defaults, said
+so, for controllers without them), Theorem 2.2.1's curvature test at each, the
+centripetal threshold ``Pc`` and the share of the free space in the region of
+attraction ``M`` (Lemma 2.3.3), and the theorem conditions that apply to the
+robot's controller and model.  When the goal lies inside a repelling region the
+lemma does not apply: ``region_of_attraction`` is ``null`` and
+``region_of_attraction_reason`` says why (it is ``null`` otherwise).
 
 ``basin SCENARIO --out FILE.{png,json} [--controller KIND] [--robot ID]
 [--grid N] [--duration S]``: the basin map of :func:`sandbox.sim.batch.basin_map`,
@@ -26,9 +29,14 @@ from typing import Any
 
 import numpy as np
 
-from sandbox.core.analysis.attraction import centripetal_threshold, region_of_attraction
+from sandbox.core.analysis.attraction import (
+    attraction_obstruction,
+    centripetal_threshold,
+    region_of_attraction,
+)
 from sandbox.core.analysis.conditions import ConditionInputs, check_conditions
 from sandbox.core.analysis.curvature import curvature_test
+from sandbox.core.analysis.field import field_gain_sources
 from sandbox.core.analysis.stationary import find_stationary_points
 from sandbox.core.types import Array
 
@@ -130,7 +138,12 @@ def analyze_setup(setup: Any, robot: str | None = None) -> dict[str, Any]:
             }
         )
     pc = centripetal_threshold(search.points)
-    region = region_of_attraction(field, pc)
+    names = [o.id for o in setup.world.obstacles]
+    reason = attraction_obstruction(field, names)
+    roa: dict[str, Any] | None = None
+    if reason is None:
+        region = region_of_attraction(field, pc)
+        roa = {"fraction_of_free_space": region.fraction, "grid": [len(a) for a in region.axes]}
     conditions = [c.to_json() for c in check_conditions(condition_inputs(setup, idx))]
     return {
         "scenario": setup.name,
@@ -143,15 +156,14 @@ def analyze_setup(setup: Any, robot: str | None = None) -> dict[str, Any]:
             "D": field.D,
             "radius": field.radius,
             "gains_from": r.controller.kind,
+            "gain_sources": field_gain_sources(r.controller_params),
             "pfm_defaults": list(defaulted),
         },
         "goal_is_global_minimum": search.goal_is_minimum,
         "stationary_points": points,
         "centripetal_threshold": _num(pc),
-        "region_of_attraction": {
-            "fraction_of_free_space": region.fraction,
-            "grid": [len(a) for a in region.axes],
-        },
+        "region_of_attraction": roa,
+        "region_of_attraction_reason": reason,
         "conditions": conditions,
         "search": {
             "seeds": search.seeds,
@@ -174,6 +186,9 @@ def _print_text(doc: dict[str, Any]) -> None:
         if missing
         else ""
     )
+    derived = [f"{k} = {v}" for k, v in f["gain_sources"].items() if v not in (k, "default")]
+    if derived:
+        note += f"  [{', '.join(derived)}]"
     print(
         f"  field: goal {_fmt_vec(f['goal'])}, k1 = {f['k1']:g}, k2 = {f['k2']:g}, "
         f"D = {f['D']:g}, R = {f['radius']:g}{note}"
@@ -195,12 +210,17 @@ def _print_text(doc: dict[str, Any]) -> None:
             )
         print(line)
     pc = doc["centripetal_threshold"]
-    frac = doc["region_of_attraction"]["fraction_of_free_space"]
-    if pc is None:
-        print("Centripetal threshold Pc: none (no local minimum); M = all collision-free states")
+    roa = doc["region_of_attraction"]
+    pc_text = ": none (no local minimum)" if pc is None else f" = {pc:.4f}"
+    if roa is None:
+        print(f"Centripetal threshold Pc{pc_text}")
+        print(f"Region of attraction: none; {doc['region_of_attraction_reason']}")
+    elif pc is None:
+        print(f"Centripetal threshold Pc{pc_text}; M = all collision-free states")
     else:
         print(
-            f"Centripetal threshold Pc = {pc:.4f}; at rest M = {{P < Pc}} covers {frac:.1%} of the free space"
+            f"Centripetal threshold Pc{pc_text}; at rest M = {{P < Pc}} covers "
+            f"{roa['fraction_of_free_space']:.1%} of the free space"
         )
     print("Conditions:")
     for c in doc["conditions"]:

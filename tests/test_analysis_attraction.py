@@ -5,7 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sandbox.core.analysis.attraction import centripetal_threshold, region_of_attraction
+from sandbox.core.analysis.attraction import (
+    attraction_obstruction,
+    centripetal_threshold,
+    region_of_attraction,
+)
 from sandbox.core.analysis.field import PotentialField
 from sandbox.core.analysis.stationary import find_stationary_points
 from sandbox.core.controllers import get_controller
@@ -110,3 +114,25 @@ def test_starts_in_m_converge_and_the_trap_lies_outside():
     assert np.all(d[:-1] < 0.1), d
     # The start outside M ends at the local minimum q* = (0, 22.7986).
     np.testing.assert_allclose(sim.positions()[-1], [0.0, 22.7986], atol=2e-3)
+
+
+def test_no_region_when_the_goal_is_in_a_repelling_region():
+    """Lemma 2.3.3 needs qg outside every repelling region (qg ∉ Ω̄o)."""
+
+    def field(D, goal=(18.0, 13.5)):
+        return PotentialField.of(
+            [Circle((10.0, 8.5), 2.5)], goal, D=D, radius=0.5, bounds=((0, 0), (20, 16))
+        )
+
+    assert attraction_obstruction(field(1.5)) is None
+    clearance = float(np.hypot(8.0, 5.0)) - 2.5 - 0.5  # the goal's clearance, 6.43 m
+    assert attraction_obstruction(field(clearance + 1e-6)) is not None
+    assert attraction_obstruction(field(clearance - 1e-6)) is None
+    why = attraction_obstruction(field(20.0), ["c1"])
+    assert why is not None and "c1" in why and "repelling region" in why
+    assert "2.3.3" in why
+    # With the goal inside the obstacle the message says so.
+    inside = attraction_obstruction(field(1.5, goal=(10.0, 8.5)), ["c1"])
+    assert inside is not None and "inside" in inside
+    # No obstacle: nothing to obstruct.
+    assert attraction_obstruction(PotentialField.of([], (0.0, 0.0), D=20.0)) is None

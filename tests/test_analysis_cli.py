@@ -87,6 +87,30 @@ def test_analyze_example_2_has_a_local_minimum(tmp_path, capsys):
     assert next(c for c in doc["conditions"] if c["id"] == "remark-2.2.1")["holds"] is False
 
 
+def test_analyze_reports_no_region_when_the_goal_is_repelled(tmp_path, capsys):
+    """D = 20 on round_obstacle: the goal lies in the repelling region (Lemma 2.3.3)."""
+    doc = json.loads((Path(__file__).parents[1] / "scenarios" / "round_obstacle.json").read_text())
+    doc.pop("$schema", None)
+    doc["robots"][0]["controller"]["D"] = 20.0
+    path = write(tmp_path, doc)
+    assert main(["analyze", path, "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["goal_is_global_minimum"] is False
+    assert out["region_of_attraction"] is None
+    reason = out["region_of_attraction_reason"]
+    assert "repelling region" in reason and "c1" in reason
+    assert {"scenario", "stationary_points", "centripetal_threshold", "conditions"} <= set(out)
+    assert main(["analyze", path]) == 0
+    text = capsys.readouterr().out
+    assert "Region of attraction: none" in text and "all collision-free" not in text
+    # The default D = 1.5 keeps the goal clear: the region is reported, no reason.
+    doc["robots"][0]["controller"]["D"] = 1.5
+    assert main(["analyze", write(tmp_path, doc, "ok.json"), "--json"]) == 0
+    ok = json.loads(capsys.readouterr().out)
+    assert ok["region_of_attraction"]["fraction_of_free_space"] == 1.0
+    assert ok["region_of_attraction_reason"] is None
+
+
 def test_analyze_text_output(tmp_path, capsys):
     assert main(["analyze", write(tmp_path, example2())]) == 0
     out = capsys.readouterr().out

@@ -119,8 +119,31 @@ def test_delta_bound_flips_and_matches_the_controller():
         p = params.model_copy(update={"delta": delta})
         gains = {**SWITCHING, "delta": delta}
         assert holds("eq-2.3.4", make(gains=gains, params=p)) is expect
-        assert holds("eq-2.3.4", make(gains=gains)) is expect  # own formula, no params
+        assert holds("eq-2.3.4", make(gains=gains)) is expect  # gains only: same bound
     assert not holds("eq-2.3.4", make())  # the default δ = 1.5 is above the bound
+
+
+def test_sensor_range_flips_at_d_plus_r():
+    # Ch. 2's numbers: R = 0.5, D = 1.5, Rs = 2: repulsion switches on exactly at Rs.
+    assert holds("sensor-range", make(model={"radius": 0.5, "sensor_range": 2.0}))
+    assert holds("sensor-range", make(model={"radius": 0.5, "sensor_range": 2.0 + 1e-6}))
+    assert not holds("sensor-range", make(model={"radius": 0.5, "sensor_range": 2.0 - 1e-6}))
+    # The radius counts: Rs is a centre distance, D a clearance.
+    assert not holds("sensor-range", make(model={"radius": 0.6, "sensor_range": 2.0}))
+    res = check_conditions(
+        make(gains={**SWITCHING, "D": 3.0}, model={"radius": 0.5, "sensor_range": 2.0}),
+        ["sensor-range"],
+    )[0]
+    assert not res.holds and res.values["reach"] == pytest.approx(3.5)
+    pfm = {"k1": 1, "k2": 100, "D": 1.5, "xi": 3.16}
+    for rs, expect in ((2.0, True), (1.9, False)):
+        inputs = make(controller="pfm", gains=pfm, model={"radius": 0.5, "sensor_range": rs})
+        assert holds("sensor-range", inputs) is expect
+    # No sensor bound given: Rs = ∞.
+    assert holds("sensor-range", make(model={"radius": 0.5}))
+    # Not a condition of the other chapters' laws.
+    tracking = make(controller="tracking", gains={"ka": 1, "kr": 1, "D": 1, "xi": 2})
+    assert "sensor-range" not in {c.id for c in applicable_conditions(tracking)}
 
 
 def test_lemma_232_flips_with_the_passage_width():
@@ -296,7 +319,8 @@ def test_registry_selects_by_controller_model_and_gains():
             make(controller="pfm", gains={"k1": 1, "k2": 100, "D": 1.5, "xi": 3.16})
         )
     }
-    assert ids_pfm == {"lemma-2.3.1-2", "remark-2.3.2-3", "remark-2.2.1"}
+    assert ids_pfm == {"lemma-2.3.1-2", "remark-2.3.2-3", "remark-2.2.1", "sensor-range"}
+    assert "sensor-range" in ids_switch
 
     @register("test-only", "x > 1", "tests", applies_to=("pfm",), needs=("x",))
     def _x(inputs):

@@ -372,3 +372,75 @@ def test_kink_minimum_behind_a_sharp_concave_corner():
     (m2,) = r2.local_minima
     assert m2.residual < 0.1 * k.residual
     assert np.linalg.norm(m2.position - k.position) > 0.1
+
+
+# -- large repelling ranges -----------------------------------------------------------
+
+
+def grid_minima(f: PotentialField, n: int = 401) -> tuple[np.ndarray, float]:
+    """Brute force: interior nodes of an ``n × n`` grid where ``P`` is below its 8 neighbours."""
+    axes, pts = f.grid(n)
+    p = f.potential(pts).reshape(n, n)
+    centre = p[1:-1, 1:-1]
+    is_min = np.isfinite(centre)
+    for di in (-1, 0, 1):
+        for dj in (-1, 0, 1):
+            if (di, dj) != (0, 0):
+                is_min &= centre < p[1 + di : n - 1 + di, 1 + dj : n - 1 + dj]
+    i, j = np.nonzero(is_min)
+    cell = float(max(axes[0][1] - axes[0][0], axes[1][1] - axes[1][0]))
+    return np.column_stack([axes[0][i + 1], axes[1][j + 1]]), cell
+
+
+# Two small rectangles whose D = 20 repelling regions overlap leave a local minimum
+# in the gap between them; with seeds at D/4 = 5 m (the old spacing, larger than
+# the obstacles) the search missed it.
+GAP_SHAPES = [
+    Rectangle((22.15, 14.66), (3.03, 3.44), 2.67),
+    Circle((11.81, 23.70), 2.55),
+    Rectangle((28.61, 12.18), (0.94, 3.02), 0.45),
+]
+
+
+def test_large_D_minima_match_a_brute_force_grid():
+    f = PotentialField.of(
+        GAP_SHAPES, (18.0, 31.85), k1=1, k2=100, D=20, radius=0.5, bounds=((0, 0), (40, 40))
+    )
+    res = find_stationary_points(f)
+    found = np.array([p.position for p in res.local_minima]).reshape(-1, 2)
+    ref, cell = grid_minima(f)
+    assert len(ref) >= 2  # the gap's minimum and the one near the goal (pushed off it)
+    # Every grid minimum is a found one, and every found one a grid minimum.
+    for q in ref:
+        assert np.min(np.linalg.norm(found - q, axis=1)) < 2 * cell, (q, found)
+    for q in found:
+        assert np.min(np.linalg.norm(ref - q, axis=1)) < 2 * cell, (q, ref)
+    for p in res.local_minima:
+        assert p.residual < 1e-6
+        # The grid minimum next to it is no lower: it is that minimum, refined.
+        near = ref[np.linalg.norm(ref - p.position, axis=1) < 2 * cell]
+        assert p.potential <= f.potential(near).min() + 1e-9
+    # The old spacing (D/4) misses the gap's minimum: the test has teeth.
+    old = find_stationary_points(f, spacing=f.D / 4.0)
+    assert len(old.local_minima) < len(res.local_minima)
+
+
+def test_seed_spacing_is_capped_by_the_extents():
+    def field(D):
+        return PotentialField.of(
+            [Circle((10.0, 8.5), 2.5)], (18.0, 13.5), D=D, radius=0.5, bounds=((0, 0), (20, 16))
+        )
+
+    small, big = seed_points(field(1.5)), seed_points(field(1000.0))
+    assert big.shape[0] >= 20  # was 1 (the goal alone) with spacing D/4 = 250 m
+    assert seed_points(field(20.0)).shape[0] >= 20  # was 19
+    assert small.shape[0] > 10
+    # The saddle behind the circle is found whatever D: P there matches a fine grid.
+    for D in (20.0, 1000.0):
+        f = field(D)
+        res = find_stationary_points(f)
+        (s,) = res.of_kind("saddle")
+        assert s.residual < 1e-6
+        assert res.local_minima == ()  # the goal is repelled: P's minimum is past the bounds
+        ref, _ = grid_minima(f, 201)
+        assert len(ref) == 0

@@ -24,6 +24,7 @@ from typing import Literal
 import contourpy
 import numpy as np
 
+from sandbox.core.analysis.field import field_gains
 from sandbox.core.geometry import Shape, stack_distances
 from sandbox.core.potentials import log_barrier_profile
 from sandbox.core.types import Array
@@ -68,24 +69,15 @@ class FieldParams:
 def field_params(controller_params: object, radius: float, goal: Array) -> FieldParams:
     """The standard field a controller's gains describe.
 
-    Gains are looked up by their thesis names: attractive ``k1`` (Ch. 2), else
-    ``ka`` (``Pa = (ka/2)‖·‖²``, 4.3.5), else 1; repulsive ``k2``, ``kr`` or ``ko``,
-    else 100; range ``D``, else 1.5 m (the §2.4 values).
+    The gains are :func:`sandbox.core.analysis.field.field_gains`: attractive ``k1``
+    (Ch. 2), else ``ka/2`` (``Pa = (ka/2)‖·‖²``, 4.3.5), else 1; repulsive ``k2``,
+    ``kr`` or ``ko``, else 100; range ``D`` or ``Di``, else 1.5 m (the §2.4 values)
+    — the same rule as ``analyze`` and the basin maps.
     """
-
-    def gain(*names: str) -> float | None:
-        for n in names:
-            v = getattr(controller_params, n, None)
-            if isinstance(v, (int, float)) and np.isfinite(v) and v > 0:
-                return float(v)
-        return None
-
-    k1 = gain("k1")
-    ka = gain("ka")
-    k_att = k1 if k1 is not None else (ka / 2.0 if ka is not None else 1.0)
-    k_rep = gain("k2", "kr", "ko") or 100.0
-    D = gain("D", "Di") or 1.5
-    return FieldParams(k_att, k_rep, D, float(radius), tuple(float(c) for c in goal))
+    gains, _ = field_gains(controller_params)
+    return FieldParams(
+        gains["k1"], gains["k2"], gains["D"], float(radius), tuple(float(c) for c in goal)
+    )
 
 
 @dataclass(frozen=True)

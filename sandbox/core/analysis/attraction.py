@@ -9,11 +9,18 @@ the mask computed here, on a regular grid over the workspace bounds.
 Without local minima the minimum over an empty set is ``+∞``: every collision-free
 state is in ``M``, and :func:`centripetal_threshold` returns ``None`` (the JSON
 output's ``null``).
+
+The lemma needs the goal outside every repelling region (``qg ∉ Ω̄o``, i.e. its
+clearance ``≥ D``): only then is ``qg`` the global minimum ``P = 0`` that the
+sublevel sets of ``V`` shrink to.  With the goal inside a repelling region
+``P(qg) > 0`` and the robot comes to rest where ``∇Pa = −∇Pr``, not at ``qg``;
+:func:`attraction_obstruction` says so, and callers must then report no region
+(:func:`region_of_attraction` computes the sublevel set regardless).
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,7 +29,40 @@ from sandbox.core.analysis.field import PotentialField
 from sandbox.core.analysis.stationary import StationaryPoint
 from sandbox.core.types import Array, BoolArray
 
-__all__ = ["RegionOfAttraction", "centripetal_threshold", "region_of_attraction"]
+__all__ = [
+    "RegionOfAttraction",
+    "attraction_obstruction",
+    "centripetal_threshold",
+    "region_of_attraction",
+]
+
+
+def attraction_obstruction(field: PotentialField, names: Sequence[str] | None = None) -> str | None:
+    """Why Lemma 2.3.3 gives no region of attraction for ``field``; ``None`` if it applies.
+
+    The lemma assumes ``qg ∉ Ω̄o``: the goal's clearance to every obstacle is at
+    least ``D``.  ``names`` labels the obstacles in the message (default: indices).
+    """
+    goal = np.asarray(field.goal, dtype=float)[None, :]
+    if not field.shapes:
+        return None
+    d = field.distances(goal).value[0]
+    if float(d.min()) >= field.D:
+        return None
+    labels = list(names) if names is not None else [str(i) for i in range(len(field.shapes))]
+    if float(d.min()) <= 0.0:
+        hit = ", ".join(labels[i] for i in np.flatnonzero(d <= 0.0))
+        return (
+            f"the goal is inside (or touching) obstacle {hit}: Lemma 2.3.3 needs qg outside "
+            "every obstacle and its repelling region"
+        )
+    hit = ", ".join(f"{labels[i]} (clearance {d[i]:.4g} m)" for i in np.flatnonzero(d < field.D))
+    p = float(field.potential(goal)[0])
+    return (
+        f"the goal lies inside the repelling region of obstacle {hit} < D = {field.D:g} m: "
+        f"P(qg) = {p:.4g} > 0, so qg is not the minimum of P and Lemma 2.3.3 (which needs "
+        "qg outside every repelling region) gives no region of attraction"
+    )
 
 
 def centripetal_threshold(points: Iterable[StationaryPoint]) -> float | None:
@@ -67,7 +107,10 @@ class RegionOfAttraction:
 def region_of_attraction(
     field: PotentialField, threshold: float | None, *, resolution: int | None = None
 ) -> RegionOfAttraction:
-    """``{q : P(q) < Pc}`` on a grid over ``field.bounds`` (default 128² or 48³ cells)."""
+    """``{q : P(q) < Pc}`` on a grid over ``field.bounds`` (default 128² or 48³ cells).
+
+    This is the lemma's ``M`` only where :func:`attraction_obstruction` is ``None``.
+    """
     res = resolution if resolution is not None else (128 if field.dim == 2 else 48)
     axes, pts = field.grid(res)
     shape = tuple(len(a) for a in axes)

@@ -7,6 +7,13 @@ as the thesis writes it, the ``source``, which controllers and robot models it
 :func:`register` adds one (a later controller issue adds its own there), and
 :func:`check_conditions` evaluates every applicable one for one robot.
 
+This module is the mechanism and the shared geometry (:func:`shape_gap`,
+:func:`safety_degree`); the conditions themselves live in
+:mod:`~sandbox.core.analysis.conditions_ch2` (Ch. 2) and
+:mod:`~sandbox.core.analysis.conditions_ch3_6` (Ch. 3–6), imported (hence
+registered, in that order) at the end of this module.  The field a condition sees
+(``inputs.field``) takes its gains by :func:`~sandbox.core.analysis.field.field_gains`.
+
 Interpretations (where the thesis leaves a quantity open):
 
 - ``Fa = max ‖∇Pa‖`` over the workspace bounds (a box: at a corner), i.e.
@@ -29,6 +36,11 @@ Interpretations (where the thesis leaves a quantity open):
 - Assumption 6 (Ch. 3) reads the "Hausdorff distance" of two obstacles as the
   distance between the sets (their gap), and uses the gain ``r`` (3 m, §3.3, when
   the controller has none).
+- ``sensor-range``: repulsion is active for clearance ``d = dist − R < D``, i.e.
+  centre distances below ``D + R``; the sensor range ``Rs`` is a centre distance
+  (the digest: with ``R = 0.5``, ``Di = 1.5``, ``Rs = 2`` "repulsion switches on
+  exactly at sensor range"), so the robot senses every repelling region iff
+  ``D + R ≤ Rs``.
 """
 
 from __future__ import annotations
@@ -42,8 +54,8 @@ from typing import Any
 
 import numpy as np
 
-from sandbox.core.analysis.field import PotentialField
-from sandbox.core.geometry import Box, Circle, Shape, Sphere
+from sandbox.core.analysis.field import PotentialField, field_gains
+from sandbox.core.geometry import Box, Circle, Shape, Sphere, stack_distances
 from sandbox.core.types import Array
 
 __all__ = [
@@ -54,6 +66,9 @@ __all__ = [
     "Outcome",
     "applicable_conditions",
     "check_conditions",
+    "disjoint_repelling",
+    "fmt",
+    "pair_gaps",
     "register",
     "safety_degree",
     "shape_gap",
@@ -62,7 +77,8 @@ __all__ = [
 INF = math.inf
 
 
-def _fmt(x: float | None) -> str:
+def fmt(x: float | None) -> str:
+    """A number for a condition's detail: 4 significant digits, ``∞``, ``none``."""
     if x is None:
         return "none"
     if math.isinf(x):
@@ -129,13 +145,14 @@ class ConditionInputs:
 
     @cached_property
     def field(self) -> PotentialField:
-        """The Ch. 2 field with this robot's ``k1``, ``k2``, ``D`` and radius."""
+        """The Ch. 2 field with this robot's radius and the gains of :func:`field_gains`."""
+        gains, _ = field_gains(self.gains)
         return PotentialField(
             self.shapes,
             np.asarray(self.goal, dtype=float),
-            self.gain("k1", 1.0),
-            self.gain("k2", 100.0),
-            self.gain("D", 1.5),
+            gains["k1"],
+            gains["k2"],
+            gains["D"],
             self.radius,
             (np.asarray(self.bounds[0], float), np.asarray(self.bounds[1], float)),
         )
@@ -279,7 +296,8 @@ def shape_gap(a: Shape, b: Shape) -> float:
     return float(a.to_shapely().distance(b.to_shapely()))
 
 
-def _pair_gaps(shapes: tuple[Shape, ...]) -> list[tuple[int, int, float]]:
+def pair_gaps(shapes: tuple[Shape, ...]) -> list[tuple[int, int, float]]:
+    """``(i, j, gap)`` for every pair of obstacles."""
     return [(i, j, shape_gap(shapes[i], shapes[j])) for i, j in combinations(range(len(shapes)), 2)]
 
 
@@ -302,8 +320,6 @@ def safety_degree(field: PotentialField, start: Array, *, resolution: int | None
     axes, pts = field.grid(res)
     shape = tuple(len(a) for a in axes)
     if field.shapes:
-        from sandbox.core.geometry import stack_distances
-
         clear = stack_distances(field.shapes, pts).value.min(axis=1) - field.radius
     else:
         clear = np.full(pts.shape[0], INF)
@@ -344,440 +360,21 @@ def safety_degree(field: PotentialField, start: Array, *, resolution: int | None
     return max(0.0, min(tau, c_start, c_goal))
 
 
-def _start_energy(inputs: ConditionInputs) -> float:
-    """``V(t0) = P(q0) + ½‖v0‖²`` (``+∞`` for a start inside an obstacle)."""
-    if "V0" not in inputs._cache:
-        p0 = float(inputs.field.potential(np.asarray(inputs.start, float)[None, :])[0])
-        v0 = (
-            np.zeros(inputs.dim)
-            if inputs.start_velocity is None
-            else np.asarray(inputs.start_velocity)
-        )
-        inputs._cache["V0"] = p0 + 0.5 * float(v0 @ v0)
-    return float(inputs._cache["V0"])
+def disjoint_repelling(inputs: ConditionInputs, D: float) -> tuple[bool, list[str], float]:
+    """Whether every two repelling regions are disjoint (gap ≥ ``2(D + R)``).
 
-
-def _fa(inputs: ConditionInputs) -> float:
-    lo, hi = inputs.bounds
-    corners = (
-        np.array(np.meshgrid(*[[lo[k], hi[k]] for k in range(inputs.dim)]))
-        .reshape(inputs.dim, -1)
-        .T
-    )
-    return 2.0 * inputs.gain("k1") * float(np.max(np.linalg.norm(corners - inputs.goal, axis=1)))
-
-
-def _pa_bar(inputs: ConditionInputs) -> float:
-    lo, hi = inputs.bounds
-    corners = (
-        np.array(np.meshgrid(*[[lo[k], hi[k]] for k in range(inputs.dim)]))
-        .reshape(inputs.dim, -1)
-        .T
-    )
-    return inputs.gain("k1") * float(np.max(np.sum((corners - inputs.goal) ** 2, axis=1)))
-
-
-def _barrier_inverse(level: float, k2: float, D: float) -> float:
-    """The clearance ``d`` in ``(0, D]`` with ``k2(ln(D/d) − (D − d)/D) = level``."""
-    if level <= 0.0:
-        return D
-    if not math.isfinite(level):
-        return 0.0
-    lo, hi = 0.0, D
-    # Pr is decreasing in d; bisect in log space for the tiny clearances.
-    lo = D * 1e-300
-    for _ in range(200):
-        mid = math.sqrt(lo * hi)
-        if k2 * (math.log(D / mid) - (D - mid) / D) > level:
-            lo = mid
-        else:
-            hi = mid
-        if hi / lo < 1.0 + 1e-12:
-            break
-    return hi
-
-
-def _fr(inputs: ConditionInputs) -> tuple[float, float]:
-    """``(Fr, d_min)`` for the region ``{V ≤ V(t0)}``."""
-    k2, D = inputs.gain("k2"), inputs.gain("D")
-    if not inputs.shapes:
-        return 0.0, INF
-    d_min = _barrier_inverse(_start_energy(inputs), k2, D)
-    if d_min <= 0.0:
-        return INF, 0.0
-    return k2 * (1.0 / d_min - 1.0 / D), d_min
-
-
-# -- Chapter 2 -------------------------------------------------------------------
-
-_CH2 = ("pfm", "switching")
-
-
-@register(
-    "lemma-2.3.1-1",
-    "(ka+ξ)·v̄ < ā",
-    "Ch. 2, Lemma 2.3.1 (1)",
-    applies_to=("switching",),
-    needs=("ka", "xi"),
-)
-def _lemma_231_1(inputs: ConditionInputs) -> Outcome:
-    ka, xi = inputs.gain("ka"), inputs.gain("xi")
-    vbar, abar = inputs.bound("max_speed"), inputs.bound("max_accel")
-    lhs = (ka + xi) * vbar
-    holds = lhs < abar if math.isfinite(lhs) else False
-    return Outcome(
-        holds,
-        f"(ka+ξ)·v̄ = ({_fmt(ka)}+{_fmt(xi)})·{_fmt(vbar)} = {_fmt(lhs)} "
-        f"{'<' if holds else '≥'} ā = {_fmt(abar)}",
-        {"lhs": lhs, "max_accel": abar, "max_speed": vbar},
-    )
-
-
-@register(
-    "lemma-2.3.1-2",
-    "Fa + Fr ≤ min(ξv̄, ā − ξv̄)",
-    "Ch. 2, Lemma 2.3.1 (2)",
-    applies_to=_CH2,
-    needs=("k1", "k2", "D", "xi"),
-)
-def _lemma_231_2(inputs: ConditionInputs) -> Outcome:
-    xi = inputs.gain("xi")
-    vbar, abar = inputs.bound("max_speed"), inputs.bound("max_accel")
-    fa = _fa(inputs)
-    fr, d_min = _fr(inputs)
-    rhs = min(xi * vbar, abar - xi * vbar) if math.isfinite(vbar) else -INF
-    holds = fa + fr <= rhs
-    return Outcome(
-        holds,
-        f"Fa = {_fmt(fa)} (max ‖∇Pa‖ over the bounds), Fr = {_fmt(fr)} (max ‖∇Pr‖ where "
-        f"V ≤ V(t0) = {_fmt(_start_energy(inputs))}: clearance ≥ {_fmt(d_min)} m); "
-        f"Fa + Fr = {_fmt(fa + fr)} {'≤' if holds else '>'} min(ξv̄, ā − ξv̄) = {_fmt(rhs)}",
-        {"Fa": fa, "Fr": fr, "rhs": rhs, "d_min": d_min},
-    )
-
-
-@register(
-    "remark-2.3.2-3",
-    "P̄r > P̄a + ½v̄²",
-    "Ch. 2, Remark 2.3.2 (3)",
-    applies_to=_CH2,
-    needs=("k1",),
-)
-def _remark_232_3(inputs: ConditionInputs) -> Outcome:
-    vbar = inputs.bound("max_speed")
-    pa_bar = _pa_bar(inputs)
-    pr_bar = INF if inputs.pr_cap is None else float(inputs.pr_cap)
-    rhs = pa_bar + 0.5 * vbar * vbar
-    holds = pr_bar > rhs
-    what = "the log barrier is unbounded" if inputs.pr_cap is None else "capped repulsion"
-    return Outcome(
-        holds,
-        f"P̄r = {_fmt(pr_bar)} ({what}) {'>' if holds else '≤'} P̄a + ½v̄² = "
-        f"{_fmt(pa_bar)} + {_fmt(0.5 * vbar * vbar)} = {_fmt(rhs)} (P̄a: max Pa over the bounds)",
-        {"Pr_bar": pr_bar, "Pa_bar": pa_bar, "rhs": rhs},
-    )
-
-
-def _delta_bound(inputs: ConditionInputs) -> float:
-    vmax = inputs.model.get("max_speed")
-    params = inputs.params
-    if params is not None:
-        try:
-            from sandbox.core.controllers import switching
-
-            return float(switching.delta_bound(params, vmax))
-        except (ImportError, AttributeError, TypeError):
-            pass
-    g, ka, xi, eps = (inputs.gain(n) for n in ("gamma", "ka", "xi", "epsilon"))
-    lam = np.linalg.eigvalsh(np.array([[1.0, g], [g, ka + g * xi]]))
-    vbar = INF if vmax is None else float(vmax)
-    return float(np.sqrt(lam[0] / lam[1]) * min(eps, vbar))
-
-
-@register(
-    "eq-2.3.4",
-    "δ < √(λmin(Q)/λmax(Q))·min(ε, v̄), Q = [[1, γ], [γ, ka + γξ]]",
-    "Ch. 2, (2.3.4)",
-    applies_to=("switching",),
-    needs=("delta", "gamma", "ka", "xi", "epsilon"),
-)
-def _eq_234(inputs: ConditionInputs) -> Outcome:
-    delta = inputs.gain("delta")
-    bound = _delta_bound(inputs)
-    holds = delta < bound
-    return Outcome(
-        holds,
-        f"δ = {_fmt(delta)} {'<' if holds else '≥'} bound {_fmt(bound)} "
-        f"(γ = {_fmt(inputs.gain('gamma'))}, ka = {_fmt(inputs.gain('ka'))}, "
-        f"ξ = {_fmt(inputs.gain('xi'))}, ε = {_fmt(inputs.gain('epsilon'))}, "
-        f"v̄ = {_fmt(inputs.bound('max_speed'))})",
-        {"delta": delta, "bound": bound},
-    )
-
-
-@register(
-    "lemma-2.3.2",
-    "D ≤ 0.5τ",
-    "Ch. 2, Lemma 2.3.2",
-    applies_to=("switching",),
-    needs=("D",),
-)
-def _lemma_232(inputs: ConditionInputs) -> Outcome:
-    D = inputs.gain("D")
-    if "tau" not in inputs._cache:
-        inputs._cache["tau"] = safety_degree(inputs.field, np.asarray(inputs.start, float))
-    tau = float(inputs._cache["tau"])
-    holds = 0.5 * tau >= D
-    return Outcome(
-        holds,
-        f"D = {_fmt(D)} {'≤' if holds else '>'} 0.5τ = {_fmt(0.5 * tau)}; τ = {_fmt(tau)} m is "
-        "the largest clearance a path from the start to the goal can keep (Definition 3)",
-        {"D": D, "tau": tau},
-    )
-
-
-def _disjoint_repelling(inputs: ConditionInputs, D: float) -> tuple[bool, list[str], float]:
+    Returns ``(disjoint, the offending pairs described, the smallest gap)``.
+    """
     need = 2.0 * (D + inputs.radius)
     bad = []
     worst = INF
-    for i, j, gap in _pair_gaps(inputs.shapes):
+    for i, j, gap in pair_gaps(inputs.shapes):
         worst = min(worst, gap)
         if gap < need:
-            bad.append(f"obstacles {i} and {j}: gap {_fmt(gap)} m < 2(D + R) = {_fmt(need)} m")
+            bad.append(f"obstacles {i} and {j}: gap {fmt(gap)} m < 2(D + R) = {fmt(need)} m")
     return not bad, bad, worst
 
 
-@register(
-    "remark-2.2.1",
-    "only disjoint round obstacles (Ω̄oi ∩ Ω̄oj = ∅) ⇒ no local minima",
-    "Ch. 2, Remark 2.2.1",
-    applies_to=_CH2,
-    needs=("D",),
-)
-def _remark_221(inputs: ConditionInputs) -> Outcome:
-    D = inputs.gain("D")
-    not_round = [
-        f"{i} ({type(s).__name__.lower()})"
-        for i, s in enumerate(inputs.shapes)
-        if not isinstance(s, Circle | Sphere)
-    ]
-    disjoint, bad, worst = _disjoint_repelling(inputs, D)
-    holds = not not_round and disjoint
-    parts = []
-    if not_round:
-        parts.append("not round: obstacles " + ", ".join(not_round))
-    parts.extend(bad)
-    detail = (
-        f"all {len(inputs.shapes)} obstacles are circles/spheres with disjoint repelling regions: "
-        "every stationary point is a saddle"
-        if holds
-        else "; ".join(parts) + " (local minima are possible, not certain)"
-    )
-    return Outcome(holds, detail, {"non_round": float(len(not_round)), "min_gap": worst})
-
-
-# -- Chapters 4 and 6: tracking laws damped by ξ around ka -------------------------
-
-
-@register(
-    "lemma-6.3",
-    "ξ = 2√ka (critical damping)",
-    "Ch. 6, Lemma 3 (6.3.9)",
-    applies_to=("tracking", "formation"),
-    needs=("ka", "xi"),
-)
-def _lemma_6_3(inputs: ConditionInputs) -> Outcome:
-    ka, xi = inputs.gain("ka"), inputs.gain("xi")
-    crit = 2.0 * math.sqrt(ka)
-    rel = (xi - crit) / crit
-    holds = abs(rel) <= 0.01
-    kind = (
-        "critically damped" if holds else ("overdamped" if rel > 0 else "underdamped: oscillates")
-    )
-    return Outcome(
-        holds,
-        f"ξ = {_fmt(xi)} vs 2√ka = {_fmt(crit)} ({rel:+.1%}, {kind}; tolerance 1 %)",
-        {"xi": xi, "critical": crit},
-    )
-
-
-# -- Chapter 5 ---------------------------------------------------------------------
-
-
-@register(
-    "eq-5.3.25-1",
-    "v̄r ≥ d·ω̄r/2",
-    "Ch. 5, Remark 5.3.2 (5.3.25)",
-    models=("differential_drive",),
-)
-def _eq_5325_1(inputs: ConditionInputs) -> Outcome:
-    v, w, d = inputs.bound("max_speed"), inputs.bound("max_turn_rate"), inputs.bound("axle_length")
-    rhs = d * w / 2.0
-    holds = v >= rhs
-    return Outcome(
-        holds,
-        f"v̄r = {_fmt(v)} {'≥' if holds else '<'} d·ω̄r/2 = {_fmt(d)}·{_fmt(w)}/2 = {_fmt(rhs)}",
-        {"max_speed": v, "rhs": rhs},
-    )
-
-
-@register(
-    "eq-5.3.25-2",
-    "Ω ≥ (2v̄r + d·ω̄r)/(2r)",
-    "Ch. 5, Remark 5.3.2 (5.3.25)",
-    models=("differential_drive",),
-)
-def _eq_5325_2(inputs: ConditionInputs) -> Outcome:
-    v, w = inputs.bound("max_speed"), inputs.bound("max_turn_rate")
-    d, r, big = (
-        inputs.bound("axle_length"),
-        inputs.bound("wheel_radius"),
-        inputs.bound("max_wheel_speed"),
-    )
-    rhs = (2.0 * v + d * w) / (2.0 * r)
-    holds = big >= rhs
-    return Outcome(
-        holds,
-        f"Ω = {_fmt(big)} {'≥' if holds else '<'} (2v̄r + dω̄r)/(2r) = "
-        f"(2·{_fmt(v)} + {_fmt(d)}·{_fmt(w)})/(2·{_fmt(r)}) = {_fmt(rhs)} rad/s",
-        {"max_wheel_speed": big, "rhs": rhs},
-    )
-
-
-@register(
-    "assumption-10",
-    "v̄r ≥ k1·vg and v̄r ≥ k2·voi with k1, k2 > 2",
-    "Ch. 5, Assumption 10 (5.2.9)",
-    applies_to=("polar",),
-)
-def _assumption_10(inputs: ConditionInputs) -> Outcome:
-    v, vg, vo = inputs.bound("max_speed"), inputs.target_speed, inputs.obstacle_speed
-    holds = v > 2.0 * vg and v > 2.0 * vo
-    return Outcome(
-        holds,
-        f"v̄r = {_fmt(v)} vs 2·vg = {_fmt(2 * vg)} and 2·voi = {_fmt(2 * vo)} "
-        f"({'both exceeded' if holds else 'not exceeded'})",
-        {"max_speed": v, "target_speed": vg, "obstacle_speed": vo},
-    )
-
-
-@register(
-    "theorem-5.3.1",
-    "D > (v̄r + vg)/ω̄r",
-    "Ch. 5, Theorem 5.3.1",
-    applies_to=("polar",),
-    needs=("D",),
-)
-def _theorem_531(inputs: ConditionInputs) -> Outcome:
-    D, v, w, vg = (
-        inputs.gain("D"),
-        inputs.bound("max_speed"),
-        inputs.bound("max_turn_rate"),
-        inputs.target_speed,
-    )
-    rhs = (v + vg) / w
-    holds = rhs < D
-    return Outcome(
-        holds,
-        f"D = {_fmt(D)} {'>' if holds else '≤'} (v̄r + vg)/ω̄r = ({_fmt(v)} + {_fmt(vg)})/{_fmt(w)} = {_fmt(rhs)}",
-        {"D": D, "rhs": rhs},
-    )
-
-
-@register(
-    "eq-5.3.5",
-    "k ≤ (ω̄r − (v̄r + vg)/D)/π",
-    "Ch. 5, (5.3.5)",
-    applies_to=("polar",),
-    needs=("k", "D"),
-)
-def _eq_535(inputs: ConditionInputs) -> Outcome:
-    k, D = inputs.gain("k"), inputs.gain("D")
-    v, w, vg = inputs.bound("max_speed"), inputs.bound("max_turn_rate"), inputs.target_speed
-    rhs = (w - (v + vg) / D) / math.pi
-    holds = k <= rhs
-    return Outcome(
-        holds,
-        f"k = {_fmt(k)} {'≤' if holds else '>'} (ω̄r − (v̄r + vg)/D)/π = {_fmt(rhs)}",
-        {"k": k, "rhs": rhs},
-    )
-
-
-@register(
-    "eq-5.3.20",
-    "Do − (ln 3/ko)(v̄r + voi) > 0",
-    "Ch. 5, Theorem 5.3.2 (5.3.20)",
-    applies_to=("polar",),
-    needs=("ko", "Do"),
-)
-def _eq_5320(inputs: ConditionInputs) -> Outcome:
-    ko, Do = inputs.gain("ko"), inputs.gain("Do")
-    lhs = Do - math.log(3.0) / ko * (inputs.bound("max_speed") + inputs.obstacle_speed)
-    holds = lhs > 0.0
-    return Outcome(
-        holds, f"Do − (ln 3/ko)(v̄r + voi) = {_fmt(lhs)} {'>' if holds else '≤'} 0", {"lhs": lhs}
-    )
-
-
-@register(
-    "eq-5.3.21",
-    "ko·π + (v̄r + voi)/(Do − (ln 3/ko)(v̄r + voi)) < ω̄r",
-    "Ch. 5, Theorem 5.3.2 (5.3.21)",
-    applies_to=("polar",),
-    needs=("ko", "Do"),
-)
-def _eq_5321(inputs: ConditionInputs) -> Outcome:
-    ko, Do = inputs.gain("ko"), inputs.gain("Do")
-    s = inputs.bound("max_speed") + inputs.obstacle_speed
-    den = Do - math.log(3.0) / ko * s
-    lhs = ko * math.pi + (s / den if den > 0 else INF)
-    w = inputs.bound("max_turn_rate")
-    holds = lhs < w
-    return Outcome(
-        holds,
-        f"koπ + (v̄r + voi)/(Do − ln3·(v̄r + voi)/ko) = {_fmt(lhs)} {'<' if holds else '≥'} ω̄r = {_fmt(w)}",
-        {"lhs": lhs, "max_turn_rate": w},
-    )
-
-
-# -- Chapters 3 and 4: obstacle separation -----------------------------------------
-
-
-@register(
-    "assumption-6",
-    "h(Ω′oi, Ω′oj) ≥ r + 2R",
-    "Ch. 3, Assumption 6",
-    applies_to=("time_varying",),
-)
-def _assumption_6(inputs: ConditionInputs) -> Outcome:
-    r = inputs.gain("r", 3.0)
-    need = r + 2.0 * inputs.radius
-    gaps = _pair_gaps(inputs.shapes)
-    bad = [f"obstacles {i} and {j}: {_fmt(g)} m" for i, j, g in gaps if g < need]
-    worst = min((g for _, _, g in gaps), default=INF)
-    holds = not bad
-    note = "" if "r" in inputs.gains else " (r = 3 m, §3.3: the controller has no gain r)"
-    return Outcome(
-        holds,
-        f"smallest gap between obstacles {_fmt(worst)} m {'≥' if holds else '<'} r + 2R = {_fmt(need)} m{note}"
-        + ("" if holds else "; too close: " + ", ".join(bad)),
-        {"min_gap": worst, "rhs": need},
-    )
-
-
-@register(
-    "assumption-7",
-    "Ω̄oj ∩ Ω̄ok = ∅ for j ≠ k",
-    "Ch. 4, Assumption 7",
-    applies_to=("tracking",),
-    needs=("D",),
-)
-def _assumption_7(inputs: ConditionInputs) -> Outcome:
-    D = inputs.gain("D")
-    holds, bad, worst = _disjoint_repelling(inputs, D)
-    return Outcome(
-        holds,
-        f"smallest gap between obstacles {_fmt(worst)} m {'≥' if holds else '<'} 2(D + R) = "
-        f"{_fmt(2 * (D + inputs.radius))} m" + ("" if holds else "; " + "; ".join(bad)),
-        {"min_gap": worst, "rhs": 2 * (D + inputs.radius)},
-    )
+# The conditions register themselves on import, Ch. 2 first (the registry order is
+# the order of ``analyze``'s output).
+from sandbox.core.analysis import conditions_ch2, conditions_ch3_6  # noqa: E402, F401

@@ -5,11 +5,15 @@
 ``d_i = dist(q, Ω_oi) − R``.  Everything is vectorised over ``(N, dim)`` points and
 comes from :mod:`sandbox.core.potentials` and :mod:`sandbox.core.geometry`, so the
 analyses see exactly the field the controllers use.
+
+:func:`field_gains` is the one rule for which of a controller's gains define that
+field; the analyses, the basin maps and the UI overlays all use it.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -19,7 +23,66 @@ from sandbox.core.potentials import Field, attractive, composite, repulsive
 from sandbox.core.types import Array, BoolArray
 from sandbox.core.world import World
 
-__all__ = ["FieldSample", "PotentialField"]
+__all__ = ["FIELD_DEFAULTS", "FieldSample", "PotentialField", "field_gain_sources", "field_gains"]
+
+#: The §2.4 values (pfm's defaults), for controllers that lack a field gain.
+FIELD_DEFAULTS: dict[str, float] = {"k1": 1.0, "k2": 100.0, "D": 1.5}
+
+#: Where each field gain may come from, in order: ``(name, factor)`` with the
+#: field gain ``= factor · controller gain``.  ``Pa = (ka/2)‖q − qg‖²`` (4.3.5) is
+#: ``k1‖q − qg‖²`` with ``k1 = ka/2``; ``kr`` (Ch. 3/4) and ``ko`` (Ch. 5) are the
+#: repulsive gains of their chapters; ``Di`` is the thesis's per-obstacle range.
+_FIELD_SOURCES: dict[str, tuple[tuple[str, float], ...]] = {
+    "k1": (("k1", 1.0), ("ka", 0.5)),
+    "k2": (("k2", 1.0), ("kr", 1.0), ("ko", 1.0)),
+    "D": (("D", 1.0), ("Di", 1.0)),
+}
+
+
+def _lookup(params: object, name: str) -> float | None:
+    value = params.get(name) if isinstance(params, Mapping) else getattr(params, name, None)
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return None
+    v = float(value)
+    return v if math.isfinite(v) and v > 0.0 else None
+
+
+def field_gain_sources(controller_params: object) -> dict[str, str]:
+    """For ``k1``, ``k2``, ``D``: the controller gain each is taken from.
+
+    Values are ``"k1"``, ``"ka/2"``, ``"kr"``, … or ``"default"`` (:data:`FIELD_DEFAULTS`).
+    """
+    out = {}
+    for gain, sources in _FIELD_SOURCES.items():
+        out[gain] = "default"
+        for name, factor in sources:
+            if _lookup(controller_params, name) is not None:
+                out[gain] = name if factor == 1.0 else f"{name}/{round(1 / factor):d}"
+                break
+    return out
+
+
+def field_gains(controller_params: object) -> tuple[dict[str, float], tuple[str, ...]]:
+    """The Ch. 2 field gains ``{k1, k2, D}`` a controller's parameters describe.
+
+    ``controller_params`` is a parameter object (attributes) or a mapping of gains
+    by thesis name.  The rule: ``k1`` from ``k1``, else ``ka/2`` (``Pa = (ka/2)‖·‖²``,
+    4.3.5); ``k2`` from ``k2``, ``kr`` or ``ko``; ``D`` from ``D`` or ``Di``; only
+    finite positive numbers count.  A gain found nowhere takes pfm's default
+    (:data:`FIELD_DEFAULTS`); the second value names those, in ``k1, k2, D`` order.
+    """
+    gains: dict[str, float] = {}
+    defaulted: list[str] = []
+    for gain, sources in _FIELD_SOURCES.items():
+        for name, factor in sources:
+            v = _lookup(controller_params, name)
+            if v is not None:
+                gains[gain] = factor * v
+                break
+        else:
+            gains[gain] = FIELD_DEFAULTS[gain]
+            defaulted.append(gain)
+    return gains, tuple(defaulted)
 
 
 @dataclass(frozen=True)

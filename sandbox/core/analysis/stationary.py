@@ -6,16 +6,19 @@ point lies where some clearance is in ``(0, D)``.  The search is a multi-start
 damped Newton iteration on ``∇P = 0``, vectorised over all seeds at once:
 
 1. **Seeds**: for each obstacle, a regular grid over its bounding box grown by
-   ``D + R`` (spacing ``D/3``, at most ``seeds_per_axis`` points per axis), kept
+   ``D + R`` and clipped to the bounds (spacing ``min(D, 2·size, ℓ)/4`` with
+   ``size`` the obstacle's largest bounding-box side and ``ℓ = min(D, shortest
+   side of the bounds)``, at most ``seeds_per_axis`` points per axis), kept
    where ``0 < d < D`` and the forces face each other (``⟨∇Pa, −∇Pr⟩ > 0``, as
-   they do near any ``q*``).  The goal is seeded too (it is the global minimum when it
+   they do near any ``q*``).  Capping the spacing by the extents matters for
+   large ``D``: ``D/4`` alone gave a ``D = 1000`` field on a 20 m scene one seed.  The goal is seeded too (it is the global minimum when it
    lies outside every repelling region and is reported separately).
 2. **Newton step** for every active seed at once: batched Hessians ``(N, dim, dim)``
    from :func:`sandbox.core.potentials.repulsive`, decomposed with the batched
    ``np.linalg.eigh``; the step ``Δ = −H⁻¹∇P`` uses the eigenvalues floored in
    magnitude (``|λ| ≥ 1e-9·scale``, sign kept), so singular Hessians never divide
    by zero and saddles stay attractive for the iteration (plain Newton, not
-   descent).  Steps are capped at ``D/2``.
+   descent).  Steps are capped at ``ℓ/2``.
 3. **Damping**: a backtracking line search on ``‖∇P‖`` (halve until the trial is
    collision-free and ``‖∇P‖`` decreased; 12 halvings at most).
 4. Seeds that leave every repelling region (they are heading for the goal), leave
@@ -33,7 +36,7 @@ valleys, never ridges).  A local minimum can sit in such a valley, where ``∇P`
 jumps instead of vanishing: Newton cannot converge there, and the engine's robots
 chatter around it instead of coming to rest.  With ``nonsmooth=True`` (default)
 the seeds Newton gave up on are descended by two-sided gradient sampling
-(:func:`_kink_minima`); the minima found are reported with ``smooth = False``
+(:func:`~sandbox.core.analysis.stationary_kinks.kink_minima`); the minima found are reported with ``smooth = False``
 (their ``eigenvalues`` are those of one side and only ``kind`` is meaningful).
 They count for ``Pc`` (Definition 10): a robot starting below the level of such
 a point can end there.  Rounding the corners (Definition 14, ``rf ≥ D + R``)
@@ -53,6 +56,8 @@ from typing import Literal
 import numpy as np
 
 from sandbox.core.analysis.field import PotentialField
+from sandbox.core.analysis.stationary_kinks import dedupe, kink_minima, search_length
+from sandbox.core.geometry import Shape
 from sandbox.core.types import Array
 
 __all__ = [
@@ -62,6 +67,7 @@ __all__ = [
     "classify",
     "find_stationary_points",
     "seed_points",
+    "seed_spacing",
 ]
 
 StationaryKind = Literal["local_minimum", "saddle", "local_maximum"]
@@ -144,20 +150,38 @@ def classify(eigenvalues: Array) -> StationaryKind:
     return "saddle"
 
 
+def seed_spacing(field: PotentialField, shape: Shape) -> float:
+    """Seed spacing around one obstacle: ``min(D, 2·size, ℓ)/4``.
+
+    ``size`` is the largest side of the obstacle's bounding box and ``ℓ`` the
+    search length (:func:`~sandbox.core.analysis.stationary_kinks.search_length`).
+    ``D/4`` alone fails for a large ``D``: the stationary points' Newton basins
+    scale with the obstacles and their gaps, not with the repelling range, and a
+    ``D = 1000`` field on a 20 m scene would get a single seed.
+    """
+    lo, hi = shape.bounds()
+    size = float(np.max(np.asarray(hi, float) - np.asarray(lo, float)))
+    ell = search_length(field)
+    return min(field.D, 2.0 * size, ell) / 4.0 if size > 0.0 else ell / 4.0
+
+
 def seed_points(
     field: PotentialField, *, spacing: float | None = None, seeds_per_axis: int | None = None
 ) -> Array:
     """Newton seeds ``(N, dim)`` around every obstacle (see the module doc)."""
     dim = field.dim
     cap = seeds_per_axis if seeds_per_axis is not None else (48 if dim == 2 else 20)
-    h = spacing if spacing is not None else field.D / 4.0
     lo_b, hi_b = field.bounds
+    spacings = [
+        seed_spacing(field, shape) if spacing is None else spacing for shape in field.shapes
+    ]
+    h = min(spacings, default=spacing or search_length(field) / 4.0)
     grow = field.D + field.radius
     goal = np.asarray(field.goal, dtype=float)
     k1, k2, D, R = field.k1, field.k2, field.D, field.radius
     parts = [goal[None, :]]
     multi: list[Array] = []
-    for shape in field.shapes:
+    for shape, hs in zip(field.shapes, spacings, strict=True):
         lo, hi = shape.bounds()
         lo = np.maximum(lo - grow, lo_b)
         hi = np.minimum(hi + grow, hi_b)
@@ -165,7 +189,7 @@ def seed_points(
             continue
         axes = []
         for k in range(dim):
-            n = int(np.clip(np.ceil((hi[k] - lo[k]) / h) + 1, 2, cap))
+            n = int(np.clip(np.ceil((hi[k] - lo[k]) / hs) + 1, 2, cap))
             # Half a cell inset: seeds never sit exactly on a symmetry line.
             step = (hi[k] - lo[k]) / n
             axes.append(lo[k] + step * (np.arange(n) + 0.5))
@@ -240,8 +264,9 @@ def find_stationary_points(
     scale = 1.0 + 2.0 * field.k1 * extent
     gtol = 1e-9 * scale if gtol is None else float(gtol)
     floor = 1e-9 * (2.0 * field.k1 + field.k2 / field.D**2)
-    cap = 0.5 * field.D
-    margin = field.D + field.radius
+    ell = search_length(field)
+    cap = 0.5 * ell
+    margin = ell + field.radius
     goal = np.asarray(field.goal, dtype=float)
     goal_is_minimum = bool(field.clearance(goal[None, :])[0] >= field.D)
 
@@ -254,7 +279,7 @@ def find_stationary_points(
     converged: list[Array] = []
     suspects: list[Array] = []
     it = 0
-    merge = 1e-4 * field.D
+    merge = 1e-4 * ell
     if n_seeds:
         s = field.sample(q, hessian=True)
         assert s.total.hessian is not None
@@ -321,7 +346,7 @@ def find_stationary_points(
         done = gn <= gtol
         if np.any(done):
             converged.append(q[done])
-    pts = _dedupe(
+    pts = dedupe(
         np.concatenate(converged) if converged else np.zeros((0, field.dim)), 1e-6 * extent
     )
     pts = pts[np.linalg.norm(pts - goal, axis=1) > 1e-6 * extent] if goal_is_minimum else pts
@@ -329,7 +354,7 @@ def find_stationary_points(
     points = _describe(field, pts)
     if nonsmooth and suspects:
         known = np.array([p.position for p in points]).reshape(-1, field.dim)
-        kinks = _kink_minima(field, np.concatenate(suspects), scale, known)
+        kinks = kink_minima(field, np.concatenate(suspects), scale, known)
         kinks = kinks[np.all((kinks >= lo_b) & (kinks <= hi_b), axis=1)]
         points = tuple(
             sorted(points + _describe(field, kinks, smooth=False), key=lambda p: p.potential)
@@ -342,141 +367,6 @@ def find_stationary_points(
         iterations=int(it),
         wall_time_s=time.perf_counter() - start,
     )
-
-
-def _directions(dim: int) -> Array:
-    if dim == 2:
-        a = np.linspace(0.0, 2.0 * np.pi, 24, endpoint=False)
-        return np.stack([np.cos(a), np.sin(a)], axis=1)
-    grid = np.stack(np.meshgrid(*[[-1.0, 0.0, 1.0]] * 3, indexing="ij"), -1).reshape(-1, 3)
-    grid = grid[np.any(grid != 0.0, axis=1)]
-    return grid / np.linalg.norm(grid, axis=1, keepdims=True)
-
-
-def _kink_minima(
-    field: PotentialField, q0: Array, scale: float, known: Array, iters: int = 200
-) -> Array:
-    """Kink minima reached by a descent from ``q0`` (two-sided gradient sampling).
-
-    Each step samples ``∇P`` at ``q ± ε·∇P/‖∇P‖``; astride a kink the two samples
-    come from its two sides and the minimum-norm point ``w`` of the segment between
-    them points along the kink's valley (the gradient-sampling direction).  Steps ``−α·w/‖w‖``
-    with an Armijo test on ``P``; when the steps fail far below ``ε`` the samples
-    are too far apart and ``ε`` is halved.  A point where ``w`` vanishes (or ``ε``
-    falls below ``1e-9·D``) while ``‖∇P‖`` does not is kept if ``P`` is larger on
-    two small spheres of directions around it (radii ``1e-4·D`` and ``1e-2·D``).
-    Points coming within ``D/20`` of a ``known`` smooth stationary point stop (a
-    smooth minimum attracts a descent slowly, and Newton has it already).
-    """
-    D = field.D
-    if q0.shape[0] == 0:
-        return q0
-    h = D / 8.0
-    _, first = np.unique(np.round(q0 / h).astype(np.int64), axis=0, return_index=True)
-    q = q0[np.sort(first)].copy()
-    n = q.shape[0]
-
-    def unit(x: Array) -> Array:
-        return x / np.maximum(np.linalg.norm(x, axis=1, keepdims=True), 1e-300)
-
-    def sides(points: Array, grads: Array, e: Array) -> tuple[Array, Array]:
-        """``∇P`` at ``points ± e·∇P/‖∇P‖``: one sample on each side of a kink."""
-        step = e[:, None] * unit(grads)
-        gs = field.sample(np.concatenate([points + step, points - step])).total.gradient
-        return gs[: points.shape[0]], gs[points.shape[0] :]
-
-    s = field.sample(q)
-    P, g = s.total.value.copy(), s.total.gradient.copy()
-    eps = np.full(n, 0.05 * D)
-    alpha = np.full(n, 0.05 * D)
-    gp, gm = sides(q, g, eps)
-    active = np.isfinite(P)
-    kink = np.zeros(n, dtype=bool)
-    merge = 1e-3 * D
-    for _ in range(iters):
-        idx = np.flatnonzero(active)
-        if idx.size == 0:
-            break
-        # Points that met follow the same valley to the same end.
-        _, first = np.unique(np.round(q[idx] / merge).astype(np.int64), axis=0, return_index=True)
-        dup = np.ones(idx.size, dtype=bool)
-        dup[first] = False
-        active[idx[dup]] = False
-        idx = idx[~dup]
-        gn = np.linalg.norm(g[idx], axis=1)
-        smooth_min = gn <= 1e-6 * scale  # a smooth stationary point: Newton's business
-        if known.shape[0]:
-            near = np.linalg.norm(q[idx, None, :] - known[None, :, :], axis=2).min(axis=1)
-            smooth_min |= near < D / 20.0
-        active[idx[smooth_min]] = False
-        idx, gn = idx[~smooth_min], gn[~smooth_min]
-        if idx.size == 0:
-            break
-        # Minimum-norm point of the segment between the two side gradients.
-        a_, b_ = gp[idx], gm[idx]
-        diff = b_ - a_
-        dd = np.einsum("ij,ij->i", diff, diff)
-        t = np.clip(-np.einsum("ij,ij->i", a_, diff) / np.maximum(dd, 1e-300), 0.0, 1.0)
-        w = a_ + t[:, None] * diff
-        wn = np.linalg.norm(w, axis=1)
-        # w ≈ 0 while ∇P is not: both sides of the kink push against each other.
-        fine = wn <= 1e-7 * gn
-        kink[idx[fine]] = True
-        active[idx[fine]] = False
-        mv = ~fine
-        if not np.any(mv):
-            continue
-        j = idx[mv]
-        m = j.size
-        trial = q[j] - alpha[j, None] * (w[mv] / wn[mv, None])
-        ts = field.sample(trial)
-        tv, tg, tc = ts.total.value, ts.total.gradient, ts.min_clearance
-        ok = (tv < P[j] - 1e-4 * alpha[j] * wn[mv]) & (tc > 0.0)
-        acc = j[ok]
-        q[acc], P[acc], g[acc] = trial[ok], tv[ok], tg[ok]
-        alpha[acc] *= 1.5
-        rej = j[~ok]
-        alpha[rej] *= 0.5
-        # Steps far below ε fail: the samples are too far apart to describe the
-        # kink here; sample closer.
-        stuck = rej[alpha[rej] < 1e-2 * eps[rej]]
-        eps[stuck] *= 0.5
-        alpha[stuck] = eps[stuck]
-        ended = stuck[eps[stuck] < 1e-9 * D]
-        kink[ended] = True
-        active[ended] = False
-        gone = tc[ok] >= D  # left the repelling regions: going to the goal
-        active[acc[gone]] = False
-        upd = np.concatenate([acc, stuck])
-        if upd.size and m:
-            gp[upd], gm[upd] = sides(q[upd], g[upd], eps[upd])
-    cand = q[kink]
-    if cand.shape[0] == 0:
-        return cand
-    cand = _dedupe(cand, 1e-4 * D)
-    dirs = _directions(field.dim)
-    base = field.potential(cand)
-    keep = np.ones(cand.shape[0], dtype=bool)
-    for r in (1e-4 * D, 1e-2 * D):
-        ring = (cand[:, None, :] + r * dirs[None, :, :]).reshape(-1, field.dim)
-        around = field.potential(ring).reshape(cand.shape[0], -1)
-        keep &= np.all(around >= base[:, None] - 1e-12 * np.abs(base[:, None]), axis=1)
-    cand = cand[keep]
-    d = field.clearance(cand)
-    return cand[(d > 0.0) & (d < D)]
-
-
-def _dedupe(pts: Array, tol: float) -> Array:
-    if pts.shape[0] == 0:
-        return pts
-    keys = np.round(pts / max(tol, 1e-300)).astype(np.int64)
-    _, first = np.unique(keys, axis=0, return_index=True)
-    cand = pts[np.sort(first)]
-    out: list[Array] = []
-    for p in cand:
-        if all(np.linalg.norm(p - o) > 10.0 * tol for o in out):
-            out.append(p)
-    return np.array(out).reshape(-1, pts.shape[1])
 
 
 def _describe(
