@@ -1,0 +1,238 @@
+"""The polar-coordinate unicycle controller with saturation (Ch. 5, §5.3).
+
+Kinematic unicycle ``ẋ = v cos θ``, ``ẏ = v sin θ``, ``θ̇ = ω`` with ``|v| ≤ v̄r``,
+``|ω| ≤ ω̄r`` (5.2.1, 5.2.8); ``v̄r``, ``ω̄r`` are the model's ``max_speed`` and
+``max_turn_rate`` (``world.limits``).  Output: a twist ``[vr, ωr]``.
+
+- **Tracking** (5.3.1): ``vr = v̄r`` while ``ρrg > D``, else ``0``;
+  ``ωr = sat(−k·Φ(θr − φrg) + φ̇rg, ω̄r)`` with ``ρrg = ‖qg − qr‖``,
+  ``φrg = atan2(yg − yr, xg − xr)`` and ``φ̇rg`` from (5.2.6)::
+
+      φ̇rg = (−vr sin(θr − φrg) + vg sin(θg − φrg)) / ρrg
+
+- **Avoidance** (5.3.16): ``vr = v̄r``,
+  ``ωr = sat(−ko·Φ(θr − φoir) + φ̇oir, ω̄r)`` with ``φoir`` the direction from the
+  nearest obstacle to the robot and ``φ̇oir`` from (5.2.7)::
+
+      φ̇oir = (−voi sin(θoi − φoir) + vr sin(θr − φoir)) / ρoir
+
+- **Switching** (§5.3.3): avoidance while ``ρoir ≤ Do + Rio + Rr``, else tracking.
+
+``Φ`` wraps to ``(−π, π]`` (5.3.2, :func:`~sandbox.core.models.wrap_angle`) and
+``sat(u, ū) = sgn(u)·min(|u|, ū)`` (5.3.3).  With ``ω`` unsaturated the heading
+error obeys ``d/dt Φ(θr − φ) = −k·Φ``, i.e. ``Φ(t) = Φ(t0)·e^{−k(t − t0)}`` (5.3.8).
+
+Interpretations (documented choices where the thesis is silent or garbled):
+
+- **The speed rule of (5.3.1)** reads ``vr = v̄r if ρrg ≤ D``; the proof of
+  Theorem 5.3.1 drives at ``v̄r`` while ``ρrg > D`` and stops inside, which is what
+  is implemented (the digest's interpretation).  With a moving target the robot
+  therefore alternates between driving and waiting at ``ρrg ≈ D``.
+- **General obstacle shapes.**  The thesis's obstacles are circles (Assumption 9).
+  Here ``φoir`` is the direction of the outward normal of the nearest obstacle at
+  the robot (from its nearest boundary point to the robot; for a circle, from its
+  centre), and the switch uses the clearance ``d − Rr ≤ Do`` (for a circle,
+  ``d − Rr = ρoir − Rio − Rr``: the same test).  ``φ̇oir`` is the rate of turn of
+  that normal, ``n⊥ᵀ·H·(vr − voi)`` with ``H`` the Hessian of the distance
+  (``(I − nnᵀ)/ρ``, ``ρ`` the distance to the centre of curvature): for a circle
+  this is exactly (5.2.7) with ``ρoir`` the centre distance; along a flat edge it
+  is 0 and at a vertex ``ρ`` is the distance to the vertex.  Obstacle motion is a
+  translation with velocity ``voi``.
+- **Sensing.**  An obstacle triggers avoidance only if the robot senses it:
+  ``d ≤ Rs`` (sensor range, measured from the robot's centre).  With the §5.4
+  values (``Rs = 2``, ``Rr = 1``, ``Do = 1``) both tests coincide.
+- **Nearest obstacle.**  Only the obstacle of least clearance is avoided, as the
+  thesis treats one obstacle at a time.
+- **φ̇ uses the commanded speed** ``vr`` of this step (the one the model applies)
+  and the target's / obstacle's velocity at ``t``.  ``ρ`` is floored at 1e-9 m.
+- **Lyapunov value** (telemetry): ``V = ½Φ(θr − φrg)²`` in tracking (its
+  ``V̇ = −kΦ² ≤ 0`` when unsaturated, proof of Theorem 5.3.1) and the heading part
+  ``½Φ(θr − φoir)²`` of (5.3.23) in avoidance (``Pr`` is not specified by the
+  thesis, so it is left out).
+- **No heading** (a model without one): the heading of the velocity is used.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from sandbox.core.controllers.registry import ControllerSpec
+from sandbox.core.models import wrap_angle
+from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
+from sandbox.core.world import WorldView
+
+__all__ = ["SPEC", "PolarMemory", "PolarParams", "init", "saturate", "step"]
+
+_TINY = 1e-9
+TRACKING, AVOIDANCE = 0, 1
+
+
+class PolarParams(BaseModel):
+    """Gains of (5.3.1) and (5.3.16); defaults are the thesis's §5.4 values."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+    k: float = Field(
+        3.0 * math.pi,
+        gt=0,
+        le=1e3,
+        description="Tracking gain k (1/s) in ωr = sat(−kΦ(θr − φrg) + φ̇rg, ω̄r) (5.3.1).",
+    )
+    ko: float = Field(
+        3.0 * math.pi,
+        gt=0,
+        le=1e3,
+        description="Avoidance gain ko (1/s) in ωr = sat(−koΦ(θr − φoir) + φ̇oir, ω̄r) (5.3.16).",
+    )
+    D: float = Field(
+        0.1,
+        gt=0,
+        le=1e4,
+        description="Position tracking bound D (m): the robot drives at v̄r while ρrg > D "
+        "and stops inside (5.3.1, Theorem 5.3.1).",
+    )
+    Do: float = Field(
+        1.0,
+        gt=0,
+        le=1e4,
+        description="Avoidance range Do (m): avoidance (5.3.16) is active while "
+        "ρoir ≤ Do + Rio + Rr, i.e. the robot's clearance is at most Do (§5.3.3).",
+    )
+
+
+@dataclass(frozen=True)
+class PolarMemory:
+    """The law is memoryless; this remembers the last stage, to report switches."""
+
+    stage: np.ndarray
+
+
+def saturate(u: Array, bound: float | None) -> Array:
+    """``sat(u, ū) = sgn(u)·min(|u|, ū)`` (5.3.3); no-op for ``None``."""
+    if bound is None:
+        return u
+    return np.clip(u, -bound, bound)
+
+
+def _heading(state: RobotState) -> Array:
+    if state.heading is not None:
+        return np.asarray(state.heading, dtype=float)
+    v = state.velocity
+    return np.arctan2(v[:, 1], v[:, 0])
+
+
+def init(state: RobotState, world: WorldView, params: PolarParams) -> PolarMemory:
+    return PolarMemory(np.full(state.n, -1, dtype=np.int64))
+
+
+def _nearest_obstacle(
+    q: Array, world: WorldView, params: PolarParams, vr: Array, heading: Array
+) -> tuple[BoolArray, Array, Array, Array, Array]:
+    """Avoidance mask, clearance, ``φoir``, ``φ̇oir`` and the nearest point, per robot."""
+    n = q.shape[0]
+    nan2 = np.full((n, 2), np.nan)
+    if not world.shapes:
+        inf = np.full(n, np.inf)
+        return np.zeros(n, dtype=bool), inf, np.zeros(n), np.zeros(n), nan2
+    reach = max(params.Do, world.sensor_range - world.radius)
+    dist = world.clearance(q, hessian=True, cutoff=reach)
+    j = np.argmin(dist.value, axis=1)
+    rows = np.arange(n)
+    clear = dist.value[rows, j]
+    normal = dist.normal[rows, j]
+    assert dist.hessian is not None
+    hess = dist.hessian[rows, j]
+    active = (clear <= params.Do) & (clear + world.radius <= world.sensor_range)
+    nx, ny = normal[:, 0], normal[:, 1]
+    phi = np.arctan2(ny, nx)
+    vx, vy = vr * np.cos(heading), vr * np.sin(heading)
+    if world.obstacle_velocity.size:
+        vo = world.obstacle_velocity[j]
+        vx, vy = vx - vo[:, 0], vy - vo[:, 1]
+    # ṅ = H·(q̇r − q̇oi); φ̇ = n⊥ᵀ ṅ with n⊥ = (−ny, nx) (for a circle: (5.2.7)).
+    hx = hess[:, 0, 0] * vx + hess[:, 0, 1] * vy
+    hy = hess[:, 1, 0] * vx + hess[:, 1, 1] * vy
+    phi_dot = nx * hy - ny * hx
+    nearest = np.where(active[:, None], dist.nearest[rows, j], nan2)
+    return active, clear, phi, phi_dot, nearest
+
+
+def step(
+    state: RobotState, world: WorldView, t: float, params: PolarParams, memory: PolarMemory
+) -> tuple[Command, PolarMemory, Telemetry]:
+    """(5.3.1) / (5.3.16) with the switch of §5.3.3, for a batch."""
+    q = state.position
+    n = state.n
+    theta = _heading(state)
+    v_max = world.limits.max_speed
+    w_max = world.limits.max_turn_rate
+    v_bar = float(v_max) if v_max is not None else 1.0
+
+    # Target in polar coordinates (5.2.2, 5.2.3).
+    rel = world.goal - q
+    rho = np.linalg.norm(rel, axis=1)
+    phi_rg = np.arctan2(rel[:, 1], rel[:, 0])
+    v_track = np.where(rho > params.D, v_bar, 0.0)  # (5.3.1), interpreted
+
+    # Obstacles: avoidance drives at v̄r (5.3.16); φ̇oir uses that speed.
+    v_avoid = np.full(n, v_bar)
+    avoid, clear, phi_oir, phi_oir_dot, nearest = _nearest_obstacle(
+        q, world, params, v_avoid, theta
+    )
+    vr = np.where(avoid, v_avoid, v_track)
+
+    # φ̇rg (5.2.6): the rate of the line of sight, e⊥ᵀ(vg − vr)/ρrg.
+    gx = world.goal_velocity[:, 0] - v_track * np.cos(theta)
+    gy = world.goal_velocity[:, 1] - v_track * np.sin(theta)
+    phi_rg_dot = (np.cos(phi_rg) * gy - np.sin(phi_rg) * gx) / np.maximum(rho, _TINY)
+
+    err_rg = wrap_angle(theta - phi_rg)
+    err_oir = wrap_angle(theta - phi_oir)
+    w_track = -params.k * err_rg + phi_rg_dot
+    w_avoid = -params.ko * err_oir + phi_oir_dot
+    wr = saturate(np.where(avoid, w_avoid, w_track), w_max)
+
+    stage = np.where(avoid, AVOIDANCE, TRACKING).astype(np.int64)
+    phi_error = np.where(avoid, err_oir, err_rg)
+    prev = memory.stage
+    telemetry = Telemetry(
+        stage=stage,
+        stage_names=SPEC.stage_names,
+        lyapunov=0.5 * phi_error**2,
+        points={"nearest_obstacle_point": nearest},
+        scalars={
+            "rho_rg": rho,
+            "phi_error": phi_error,
+            "clearance": clear,
+            "phi_dot": np.where(avoid, phi_oir_dot, phi_rg_dot),
+        },
+        events={
+            "avoidance_entered": avoid & (prev == TRACKING),
+            "tracking_resumed": ~avoid & (prev == AVOIDANCE),
+        },
+    )
+    twist = np.empty((n, 2))
+    twist[:, 0], twist[:, 1] = vr, wr
+    return Command("twist", twist), PolarMemory(stage), telemetry
+
+
+SPEC = ControllerSpec(
+    kind="polar",
+    title="Polar-coordinate unicycle law with saturation (5.3.1/5.3.16)",
+    chapter="Ch. 5, (5.3.1), (5.3.16), §5.3.3",
+    params=PolarParams,
+    output="twist",
+    dims=frozenset({2}),
+    stage_names=("tracking", "avoidance"),
+    init=init,
+    step=step,
+    description=(
+        "Unicycle at constant speed v̄r steering its heading to the line of sight: "
+        "ωr = sat(−kΦ(θr − φrg) + φ̇rg, ω̄r) towards the target (stopping within D), "
+        "and ωr = sat(−koΦ(θr − φoir) + φ̇oir, ω̄r) away from the nearest obstacle "
+        "while its clearance is at most Do."
+    ),
+)
