@@ -50,12 +50,13 @@ class Bad(BaseModel):
     [
         (Ch2(), {"k1": 2.0, "k2": 50.0, "D": 3.0}, (), {"k1": "k1", "k2": "k2", "D": "D"}),
         (Ch4(), {"k1": 2.0, "k2": 7.0, "D": 1.0}, (), {"k1": "ka/2", "k2": "kr", "D": "D"}),
-        (Ch5(), {"k1": 1.0, "k2": 3.0, "D": 1.5}, ("k1", "D"), {"k1": "default", "k2": "ko"}),
+        # Ch. 5's ko steers and its D is a stop distance: the field uses Do, default k2.
+        (Ch5(), {"k1": 1.0, "k2": 100.0, "D": 0.5}, ("k1", "k2"), {"k1": "default", "D": "Do"}),
         (Bad(), FIELD_DEFAULTS, ("k1", "k2", "D"), {"k1": "default", "k2": "default"}),
         (object(), FIELD_DEFAULTS, ("k1", "k2", "D"), {"D": "default"}),
         ({"ka": 6.0, "Di": 2.0}, {"k1": 3.0, "k2": 100.0, "D": 2.0}, ("k2",), {"D": "Di"}),
     ],
-    ids=["k1-k2-D", "ka-kr", "ko", "invalid", "none", "mapping"],
+    ids=["k1-k2-D", "ka-kr", "polar", "invalid", "none", "mapping"],
 )
 def test_the_rule(params, gains, defaulted, sources):
     got, missing = field_gains(params)

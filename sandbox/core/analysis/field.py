@@ -30,12 +30,15 @@ FIELD_DEFAULTS: dict[str, float] = {"k1": 1.0, "k2": 100.0, "D": 1.5}
 
 #: Where each field gain may come from, in order: ``(name, factor)`` with the
 #: field gain ``= factor · controller gain``.  ``Pa = (ka/2)‖q − qg‖²`` (4.3.5) is
-#: ``k1‖q − qg‖²`` with ``k1 = ka/2``; ``kr`` (Ch. 3/4) and ``ko`` (Ch. 5) are the
-#: repulsive gains of their chapters; ``Di`` is the thesis's per-obstacle range.
+#: ``k1‖q − qg‖²`` with ``k1 = ka/2``; ``kr`` (Ch. 3/4) is the repulsive gain of its
+#: chapters; ``Di`` is the thesis's per-obstacle range.
 _FIELD_SOURCES: dict[str, tuple[tuple[str, float], ...]] = {
     "k1": (("k1", 1.0), ("ka", 0.5)),
-    "k2": (("k2", 1.0), ("kr", 1.0), ("ko", 1.0)),
-    "D": (("D", 1.0), ("Di", 1.0)),
+    "k2": (("k2", 1.0), ("kr", 1.0)),
+    # Ch. 5 has no potential: its ``D`` is the stopping distance at the target and
+    # ``ko`` a steering gain, so a polar law's field is drawn with ``Do`` (where it
+    # starts avoiding) and the default k2.
+    "D": (("Do", 1.0), ("D", 1.0), ("Di", 1.0)),
 }
 
 
@@ -67,7 +70,7 @@ def field_gains(controller_params: object) -> tuple[dict[str, float], tuple[str,
 
     ``controller_params`` is a parameter object (attributes) or a mapping of gains
     by thesis name.  The rule: ``k1`` from ``k1``, else ``ka/2`` (``Pa = (ka/2)‖·‖²``,
-    4.3.5); ``k2`` from ``k2``, ``kr`` or ``ko``; ``D`` from ``D`` or ``Di``; only
+    4.3.5); ``k2`` from ``k2`` or ``kr``; ``D`` from ``Do`` (Ch. 5's avoidance distance), ``D`` or ``Di``; only
     finite positive numbers count.  A gain found nowhere takes pfm's default
     (:data:`FIELD_DEFAULTS`); the second value names those, in ``k1, k2, D`` order.
     """
