@@ -13,25 +13,15 @@ import os
 import socket
 import time
 from collections.abc import Callable, Iterator
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 
 from sandbox.ui.app import SandboxApp
+from sandbox.ui.bench import CHROMIUM, CHROMIUM_ARGS
 from sandbox.ui.session import Session
 
-CHROMIUM = Path("/usr/bin/chromium")
-CHROMIUM_ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-]
 VIEWPORT = {"width": 1400, "height": 860}
 #: viser throttles GUI input; interactions are spaced at least this far apart (ms).
 GAP_MS = 150

@@ -24,7 +24,7 @@ import numpy as np
 from sandbox.core.geometry import Polygon
 from sandbox.ui.overlays import POTENTIALS, FieldParams, compute_field, level_curves
 
-__all__ = ["bench_field", "bench_session", "random_polygons"]
+__all__ = ["CHROMIUM", "CHROMIUM_ARGS", "bench_field", "bench_session", "random_polygons"]
 
 CHROMIUM = Path("/usr/bin/chromium")
 CHROMIUM_ARGS = [

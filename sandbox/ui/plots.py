@@ -8,6 +8,8 @@ status line shows time, play state, achieved speed, stage and the latest events.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import viser
 import viser.uplot as up
@@ -19,6 +21,10 @@ __all__ = ["Plots", "status_text"]
 
 _COL = {name: i for i, name in enumerate(PLOT_COLUMNS)}
 _PERIOD = 0.2  # seconds between plot refreshes
+
+
+#: The dashed grey line of a bound (D, v̄) beside its measured quantity.
+_BOUND: up.Series = {"stroke": "#999999", "width": 1, "dash": (6.0, 4.0)}
 
 
 def _empty() -> tuple[np.ndarray, ...]:
@@ -67,41 +73,43 @@ class Plots:
         self._key: object = None
         axes_x: up.Axis = {"label": "t (s)", "size": 34}
         x_scale: dict[str, up.Scale] = {"x": {"time": False}}
+
+        def plot(content: tuple[Any, tuple[up.Series, ...]], title: str) -> Any:
+            data, series = content
+            return gui.add_uplot(
+                data,
+                ({"label": "t"}, *series),
+                title=title,
+                scales=x_scale,
+                axes=(axes_x, {"size": 48}),
+                aspect=1.8,
+                padding=(14, 18, 0, 4),
+            )
+
         with gui.add_folder("Plots", order=3.5):
-            self.lyapunov = gui.add_uplot(
-                _empty(),
-                ({"label": "t"}, {"label": "V", "stroke": "#1f5fbf", "width": 2}),
-                title="Lyapunov function V(t)",
-                scales=x_scale,
-                axes=(axes_x, {"size": 48}),
-                aspect=1.8,
-                padding=(14, 18, 0, 4),
+            self.lyapunov = plot(
+                (_empty(), ({"label": "V", "stroke": "#1f5fbf", "width": 2},)),
+                "Lyapunov function V(t)",
             )
-            self.clearance = gui.add_uplot(
-                (np.zeros(1), np.zeros(1), np.zeros(1)),
+            self.clearance = plot(
                 (
-                    {"label": "t"},
-                    {"label": "clearance", "stroke": "#e0682a", "width": 2},
-                    {"label": "D", "stroke": "#999999", "width": 1, "dash": (6.0, 4.0)},
+                    (np.zeros(1), np.zeros(1), np.zeros(1)),
+                    (
+                        {"label": "clearance", "stroke": "#e0682a", "width": 2},
+                        {**_BOUND, "label": "D"},
+                    ),
                 ),
-                title="Clearance to nearest obstacle (m)",
-                scales=x_scale,
-                axes=(axes_x, {"size": 48}),
-                aspect=1.8,
-                padding=(14, 18, 0, 4),
+                "Clearance to nearest obstacle (m)",
             )
-            self.speed = gui.add_uplot(
-                (np.zeros(1), np.zeros(1), np.zeros(1)),
+            self.speed = plot(
                 (
-                    {"label": "t"},
-                    {"label": "speed", "stroke": "#168f46", "width": 2},
-                    {"label": "bound", "stroke": "#999999", "width": 1, "dash": (6.0, 4.0)},
+                    (np.zeros(1), np.zeros(1), np.zeros(1)),
+                    (
+                        {"label": "speed", "stroke": "#168f46", "width": 2},
+                        {**_BOUND, "label": "bound"},
+                    ),
                 ),
-                title="Speed ‖v‖ and its bound (m/s)",
-                scales=x_scale,
-                axes=(axes_x, {"size": 48}),
-                aspect=1.8,
-                padding=(14, 18, 0, 4),
+                "Speed ‖v‖ and its bound (m/s)",
             )
         with gui.add_folder("Events", order=7, expand_by_default=False):
             self.events = gui.add_markdown("_none yet_")
