@@ -68,6 +68,7 @@ class WorldView:
         sensor_range: ``Rs`` (m).
         limits: the model's saturation bounds.
         static: True when no obstacle moves (lets controllers cache geometry).
+        dt: the simulation step (s) the command will be held for (0 outside a run).
     """
 
     t: float
@@ -83,6 +84,7 @@ class WorldView:
     sensor_range: float
     limits: Limits
     static: bool = True
+    dt: float = 0.0
 
     def clearance(
         self, points: Array, *, hessian: bool = False, cutoff: float | None = None
@@ -139,6 +141,7 @@ class World:
         radius: float,
         sensor_range: float,
         limits: Limits,
+        dt: float = 0.0,
     ) -> WorldView:
         """Freeze the world at ``t`` for robots whose targets are ``target_ids``."""
         shapes, vel, acc = self.shapes_at(t)
@@ -157,4 +160,5 @@ class World:
             sensor_range=sensor_range,
             limits=limits,
             static=self.static,
+            dt=dt,
         )

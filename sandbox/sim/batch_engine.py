@@ -79,6 +79,7 @@ class BatchSimulation(Simulation):
             radius=float(getattr(p, "radius", 0.0)),
             sensor_range=float(getattr(p, "sensor_range", np.inf)),
             limits=g.limits,
+            dt=self.setup.config.dt,
         )
         if len(ids) == 1:
             n = idx.size

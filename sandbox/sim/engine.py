@@ -195,6 +195,7 @@ class Simulation:
             radius=float(getattr(p, "radius", 0.0)),
             sensor_range=float(getattr(p, "sensor_range", np.inf)),
             limits=g.limits,
+            dt=self.setup.config.dt,
         )
 
     def step(self) -> None:
