@@ -27,12 +27,16 @@ from sandbox.core.controllers import CONTROLLERS
 from sandbox.core.models import MODELS
 from sandbox.scenario.build import build_obstacle
 from sandbox.scenario.faults import Fault, Loc
+from sandbox.scenario.limits import MAX_TOTAL_VERTICES
 from sandbox.scenario.parts import SHAPE_DIMS
 
 if TYPE_CHECKING:
     from sandbox.scenario.models import Scenario
 
-__all__ = ["JsonObject", "check_document", "check_scenario"]
+__all__ = ["TOO_MANY_VERTICES", "JsonObject", "as_tuples", "check_document", "check_scenario"]
+
+#: The start of the fault message for more polygon vertices than the format allows.
+TOO_MANY_VERTICES = "too many polygon vertices in all"
 
 _AXES = "xyz"
 _SAME_SHAPE = {"circle": "sphere", "sphere": "circle", "rectangle": "box", "box": "rectangle"}
@@ -53,38 +57,72 @@ class JsonObject(dict[str, Any]):
         return obj
 
 
+def as_tuples(data: Any) -> Any:
+    """``data`` with every JSON array turned into a tuple (for pydantic's strict mode).
+
+    Objects become plain dicts (their duplicate keys are reported by
+    :func:`check_document` on the original data); other values are kept.
+    """
+    if isinstance(data, list | tuple):
+        return tuple([as_tuples(v) if isinstance(v, _CONTAINERS) else v for v in data])
+    if isinstance(data, Mapping):
+        return {k: as_tuples(v) if isinstance(v, _CONTAINERS) else v for k, v in data.items()}
+    return data
+
+
+_CONTAINERS = (list, tuple, dict)
+
+
 def _literal(x: float) -> str:
     return "NaN" if math.isnan(x) else ("Infinity" if x > 0 else "-Infinity")
 
 
 def _walk(data: Any) -> list[Fault]:
-    """Non-finite numbers and duplicate keys anywhere (iterative: no depth limit)."""
+    """Non-finite numbers and duplicate keys anywhere (iterative: no depth limit).
+
+    Only containers are pushed (with their location); leaves are checked in place,
+    so the walk is one pass over the document.
+    """
     faults: list[Fault] = []
     stack: list[tuple[Loc, Any]] = [((), data)]
+
+    def leaf(loc: Loc, key: str | int, value: Any) -> None:
+        if type(value) is float and not math.isfinite(value):
+            faults.append(Fault((*loc, key), f"must be a finite number (got {_literal(value)})"))
+
+    if type(data) is float and not math.isfinite(data):
+        return [Fault((), f"must be a finite number (got {_literal(data)})")]
     while stack:
         loc, node = stack.pop()
-        if isinstance(node, float) and not math.isfinite(node):
-            faults.append(Fault(loc, f"must be a finite number (got {_literal(node)})"))
-        elif isinstance(node, Mapping):
+        if isinstance(node, dict):
             for key in getattr(node, "duplicate_keys", ()):
                 faults.append(Fault((*loc, key), "duplicate key"))
-            stack.extend(((*loc, str(k)), v) for k, v in reversed(list(node.items())))
+            for k, v in node.items():
+                if isinstance(v, dict | list | tuple):
+                    stack.append(((*loc, str(k)), v))
+                elif type(v) is float:
+                    leaf(loc, str(k), v)
         elif isinstance(node, list | tuple):
-            stack.extend(((*loc, i), v) for i, v in reversed(list(enumerate(node))))
+            for i, v in enumerate(node):
+                if isinstance(v, dict | list | tuple):
+                    stack.append(((*loc, i), v))
+                elif type(v) is float:
+                    leaf(loc, i, v)
     return faults
 
 
+_NUMBER_TYPES = (int, float)
+
+
 def _is_vector(x: Any) -> bool:
-    return isinstance(x, list | tuple) and all(
-        isinstance(c, int | float) and not isinstance(c, bool) for c in x
-    )
+    return isinstance(x, list | tuple) and all(type(c) in _NUMBER_TYPES for c in x)
 
 
 def _items(data: Mapping[str, Any], key: str) -> list[tuple[int, Mapping[str, Any]]]:
     value = data.get(key)
     if not isinstance(value, list | tuple):
         return []
-    return [(i, v) for i, v in enumerate(value) if isinstance(v, Mapping)]
+    return [(i, v) for i, v in enumerate(value) if isinstance(v, dict | Mapping)]
 
 
 class _Checker:
@@ -152,7 +190,11 @@ class _Checker:
                     )
 
     def obstacles(self) -> None:
+        total = 0
         for i, obs in _items(self.data, "obstacles"):
+            vertices = obs.get("vertices")
+            if isinstance(vertices, list | tuple):
+                total += len(vertices)
             shape = obs.get("shape")
             n = SHAPE_DIMS.get(shape) if isinstance(shape, str) else None
             if n is None:
@@ -168,6 +210,11 @@ class _Checker:
             self.coords((*loc, "size"), obs.get("size"), n, "sizes")
             self.points((*loc, "vertices"), obs.get("vertices"), 2)
             self.motion((*loc, "motion"), obs.get("motion"), n)
+        if total > MAX_TOTAL_VERTICES:
+            self.fault(
+                ("obstacles",),
+                f"{TOO_MANY_VERTICES}: {total}; at most {MAX_TOTAL_VERTICES} are allowed",
+            )
 
     def targets(self) -> None:
         for i, target in _items(self.data, "targets"):
@@ -225,8 +272,27 @@ def check_document(data: Any) -> list[Fault]:
     return faults + checker.faults
 
 
+def _clearances(shape: Any, points: np.ndarray, reach: np.ndarray) -> np.ndarray:
+    """Signed distances from ``shape`` to ``points``; ``inf`` beyond the bounding box.
+
+    Only points within ``reach`` of the shape's bounding box are measured (a
+    numpy comparison for the others), so the cost is one call per obstacle.
+    """
+    out = np.full(points.shape[0], np.inf)
+    if points.shape[0] == 0:
+        return out
+    lo, hi = (np.asarray(b, dtype=float) for b in shape.bounds())
+    near = np.all((points >= lo - reach[:, None]) & (points <= hi + reach[:, None]), axis=1)
+    if np.any(near):
+        out[near] = np.asarray(shape.distance(points[near]).value, dtype=float)
+    return out
+
+
 def check_scenario(scenario: Scenario) -> list[Fault]:
-    """Faults of a structurally valid scenario: degenerate shapes, robots in obstacles."""
+    """Faults of a structurally valid scenario: degenerate shapes, robots in obstacles.
+
+    One distance evaluation per obstacle, over all targets and robots at once.
+    """
     faults: list[Fault] = []
     placed = []
     for i, obs in enumerate(scenario.obstacles):
@@ -236,41 +302,38 @@ def check_scenario(scenario: Scenario) -> list[Fault]:
             faults.append(Fault(("obstacles", i), str(exc)))
             continue
         placed.append((obs.id, shape))
+    dim = scenario.dimension
     lo = np.asarray(scenario.bounds.min, dtype=float)
     hi = np.asarray(scenario.bounds.max, dtype=float)
-
-    def outside(p: tuple[float, ...]) -> bool:
-        q = np.asarray(p, dtype=float)
-        return bool(np.any(q < lo) or np.any(q > hi))
-
+    goals = np.asarray([t.position for t in scenario.targets], dtype=float).reshape(-1, dim)
+    starts = np.asarray([r.position for r in scenario.robots], dtype=float).reshape(-1, dim)
+    radii = np.asarray([r.radius for r in scenario.robots], dtype=float)
+    goal_out = np.any((goals < lo) | (goals > hi), axis=1)
+    start_out = np.any((starts < lo) | (starts > hi), axis=1)
+    goal_in: dict[int, list[str]] = {}
+    start_in: dict[int, list[tuple[str, float]]] = {}
+    for oid, shape in placed:
+        inside = _clearances(shape, goals, np.zeros(len(goals)))
+        for k in np.flatnonzero(inside < 0.0):
+            goal_in.setdefault(int(k), []).append(oid)
+        clearance = _clearances(shape, starts, radii) - radii
+        for k in np.flatnonzero(clearance <= 0.0):
+            start_in.setdefault(int(k), []).append((oid, float(clearance[k])))
     for i, target in enumerate(scenario.targets):
-        if outside(target.position):
-            faults.append(
-                Fault(("targets", i, "position"), f"target {target.id} lies outside bounds")
-            )
-        for oid, shape in placed:
-            inside = float(shape.distance(np.asarray([target.position], dtype=float)).value[0])
-            if inside < 0.0:
-                faults.append(
-                    Fault(
-                        ("targets", i, "position"),
-                        f"target {target.id} lies inside obstacle {oid}: no robot can reach it",
-                    )
-                )
+        loc: Loc = ("targets", i, "position")
+        if goal_out[i]:
+            faults.append(Fault(loc, f"target {target.id} lies outside bounds"))
+        for oid in goal_in.get(i, ()):
+            message = f"target {target.id} lies inside obstacle {oid}: no robot can reach it"
+            faults.append(Fault(loc, message))
     for i, robot in enumerate(scenario.robots):
-        q = np.asarray([robot.position], dtype=float)
-        if outside(robot.position):
-            faults.append(
-                Fault(("robots", i, "start", "position"), f"robot {robot.id} starts outside bounds")
+        loc = ("robots", i, "start", "position")
+        if start_out[i]:
+            faults.append(Fault(loc, f"robot {robot.id} starts outside bounds"))
+        for oid, clearance in start_in.get(i, ()):
+            message = (
+                f"robot {robot.id} starts inside or touching obstacle {oid} "
+                f"(clearance {clearance:.3g} m)"
             )
-        for oid, shape in placed:
-            clearance = float(shape.distance(q).value[0]) - robot.radius
-            if clearance <= 0.0:
-                faults.append(
-                    Fault(
-                        ("robots", i, "start", "position"),
-                        f"robot {robot.id} starts inside or touching obstacle {oid} "
-                        f"(clearance {clearance:.3g} m)",
-                    )
-                )
+            faults.append(Fault(loc, message))
     return faults

@@ -22,6 +22,8 @@ from typing import Any
 
 from pydantic_core import InitErrorDetails, PydanticCustomError, ValidationError
 
+from sandbox.scenario.limits import ID_PATTERN
+
 __all__ = [
     "FAULT_TYPE",
     "Fault",
@@ -97,10 +99,10 @@ def merge_faults(first: Sequence[Fault], second: Sequence[Fault]) -> list[Fault]
     Used to let a precise check (``expected 2 coordinates, got 3``) replace a
     generic pydantic message about the same value.
     """
-    taken = [f.loc for f in first]
+    taken = {f.loc for f in first}
 
-    def covered(loc: Loc) -> bool:
-        return any(loc[: len(t)] == t for t in taken)
+    def covered(loc: Loc) -> bool:  # O(depth): every prefix is one set look-up
+        return any(loc[:n] in taken for n in range(len(loc) + 1))
 
     out = list(first)
     seen = set(first)
@@ -133,7 +135,7 @@ def _strip_tags(loc: Sequence[str | int], data: Any) -> Loc:
         tagged = False
         if isinstance(node, Mapping):
             node = node.get(part)
-        elif isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node):
+        elif isinstance(node, list | tuple) and isinstance(part, int) and 0 <= part < len(node):
             node = node[part]
         else:
             node = None
@@ -185,6 +187,9 @@ def _message(err: Mapping[str, Any]) -> str:
     }
     if kind == FAULT_TYPE:
         return str(err["msg"])
+    typed = {"float_type": "a number", "int_type": "an integer", "bool_type": "true or false"}
+    if kind in typed and "input" in err:
+        return _not_a(typed[kind], err["input"])
     if kind in simple:
         return simple[kind]
     bounds = {
@@ -205,7 +210,12 @@ def _message(err: Mapping[str, Any]) -> str:
     if kind == "string_too_short":
         n = ctx.get("min_length")
         return "must not be empty" if n == 1 else f"must have at least {n} characters"
+    if kind == "string_too_long":
+        n = len(err["input"]) if isinstance(err.get("input"), str) else "more"
+        return f"must have at most {ctx.get('max_length')} characters (got {n})"
     if kind == "string_pattern_mismatch":
+        if ctx.get("pattern") == ID_PATTERN:
+            return "must be printable: no control characters, tabs or line breaks"
         return f"must match the pattern {ctx.get('pattern')} (got {_json_repr(err.get('input'))})"
     if kind == "value_error":
         return str(ctx.get("error", err["msg"]))
@@ -213,26 +223,63 @@ def _message(err: Mapping[str, Any]) -> str:
     return msg.replace("Input should be", "must be", 1)
 
 
+#: Longest excerpt of an input value quoted in a message.
+_QUOTE = 40
+
+
 def _json_repr(x: object) -> str:
+    """``x`` as JSON would spell it, cut to about :data:`_QUOTE` characters."""
     if isinstance(x, str):
-        return repr(x)
+        text = repr(x if len(x) <= _QUOTE else x[:_QUOTE])
+        return text if len(x) <= _QUOTE else f"{text[:-1]}…{text[-1]} ({len(x)} characters)"
     if x is None:
         return "null"
     if isinstance(x, bool):
         return "true" if x else "false"
-    return str(x)
+    if isinstance(x, int) and abs(x) > 10**_QUOTE:
+        return f"an integer of {len(str(abs(x)))} digits"
+    if isinstance(x, Mapping):
+        return "an object"
+    if isinstance(x, list | tuple):
+        return "an array"
+    text = str(x)
+    return text if len(text) <= _QUOTE else text[:_QUOTE] + "…"
+
+
+def _not_a(what: str, value: object) -> str:
+    """``must be a number, not the string '2.5'`` and the like."""
+    if isinstance(value, bool):
+        got = f"the boolean {_json_repr(value)}"
+    elif isinstance(value, str):
+        got = f"the string {_json_repr(value)}"
+    elif value is None:
+        got = "null"
+    elif isinstance(value, Mapping | list | tuple):
+        got = _json_repr(value)
+    elif isinstance(value, int) and abs(value) > 10**_QUOTE:
+        got = f"{_json_repr(value)} (too large for a number)"
+    else:
+        got = _json_repr(value)
+    return f"must be {what}, not {got}"
 
 
 def document_order(faults: Iterable[Fault], data: Any) -> list[Fault]:
     """``faults`` sorted in the order their locations appear in the document ``data``."""
+
+    positions: dict[int, dict[Any, int]] = {}  # id(object) → key → its position
+
+    def position(node: Mapping[Any, Any], part: str | int) -> int:
+        index = positions.get(id(node))
+        if index is None:
+            index = positions[id(node)] = {k: i for i, k in enumerate(node)}
+        return index.get(part, len(index))
 
     def key(fault: Fault) -> tuple[int, ...]:
         out: list[int] = []
         node: Any = data
         for part in fault.loc:
             if isinstance(node, Mapping):
-                keys = list(node)
-                out.append(keys.index(part) if part in keys else len(keys))
+                out.append(position(node, part))
                 node = node.get(part)
             elif isinstance(node, list | tuple) and isinstance(part, int):
                 out.append(part)
@@ -250,11 +297,18 @@ def faults_from_errors(errors: Iterable[Mapping[str, Any]], data: Any) -> list[F
     errors = list(errors)
     parents = {tuple(e.get("loc", ()))[:-1] for e in errors}
     out: list[Fault] = []
+    seen: set[Fault] = set()
     for err in errors:
         loc = tuple(err.get("loc", ()))
         if err["type"] in ("too_short", "too_long") and loc in parents:
             continue  # the length counts valid items only; the item's error says more
         ctx = err.get("ctx") or {}
+        if err["type"] == FAULT_TYPE and ctx.get("final") == len(loc):  # a JSON path already
+            fault = Fault(loc, str(err["msg"]))
+            if fault not in seen:
+                seen.add(fault)
+                out.append(fault)
+            continue
         # A converted fault's last ``final`` parts are a JSON path already; only the
         # prefix added by enclosing models may still hold union tags.
         final = int(ctx.get("final", 0)) if err["type"] == FAULT_TYPE else 0
@@ -265,6 +319,7 @@ def faults_from_errors(errors: Iterable[Mapping[str, Any]], data: Any) -> list[F
         else:
             message = _message(err)
         fault = Fault(loc, message)
-        if fault not in out:
+        if fault not in seen:
+            seen.add(fault)
             out.append(fault)
     return out

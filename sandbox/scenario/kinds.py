@@ -20,9 +20,11 @@ from types import MappingProxyType
 from typing import TYPE_CHECKING, Annotated, Any, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field
+from pydantic.fields import FieldInfo
 
 from sandbox.core.controllers import CONTROLLERS, ControllerSpec
 from sandbox.core.models import MODELS, ModelSpec
+from sandbox.scenario.limits import MAX_COORD, Coordinate
 
 __all__ = [
     "CONTROLLER_CLASSES",
@@ -33,8 +35,16 @@ __all__ = [
     "StartState",
 ]
 
-#: Added to every registry-derived class: the scenario format is strict.
-_STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
+#: Added to every registry-derived class: the scenario format is strict (no strings
+#: or booleans for numbers; scenario validation turns JSON arrays into tuples first).
+_STRICT = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
+
+#: Fields of the registry's models that are lengths (m), capped at ``MAX_COORD``.
+_LENGTHS = frozenset({"radius", "sensor_range", "wheel_radius", "axle_length"})
+#: Fields of the registry's start states that are vectors (m, m/s), bounded per component.
+_VECTORS = frozenset({"position", "velocity"})
+#: Scalar start fields bounded by ``MAX_COORD`` in magnitude.
+_SCALARS = frozenset({"heading", "speed"})
 
 
 def _camel(kind: str) -> str:
@@ -56,13 +66,44 @@ def _derive(
     return type(name, (base,), namespace)
 
 
+def _coordinate_tuple(annotation: Any) -> Any:
+    """``tuple[Coordinate, ...]``, or ``n`` of them where ``annotation`` fixes ``n``."""
+    for arg in (annotation, *getattr(annotation, "__args__", ())):
+        args = getattr(arg, "__args__", ())
+        if getattr(arg, "__origin__", None) is tuple and args and Ellipsis not in args:
+            return tuple[tuple(Coordinate for _ in args)]  # type: ignore[misc]
+    return tuple[Coordinate, ...]
+
+
+def _bounded(base: type[BaseModel]) -> dict[str, tuple[Any, Any]]:
+    """Overrides of ``base``'s fields that add the scenario format's magnitude limits.
+
+    Lengths get ``le=MAX_COORD``; start vectors get per-component ``|x| ≤ MAX_COORD``;
+    heading and speed get ``|x| ≤ MAX_COORD``.  Defaults and descriptions are kept.
+    """
+    out: dict[str, tuple[Any, Any]] = {}
+    for name, info in base.model_fields.items():
+        if name in _LENGTHS:
+            out[name] = (info.annotation, FieldInfo.merge_field_infos(info, Field(le=MAX_COORD)))
+        elif name in _SCALARS:
+            bound = Field(ge=-MAX_COORD, le=MAX_COORD)
+            out[name] = (info.annotation, FieldInfo.merge_field_infos(info, bound))
+        elif name in _VECTORS:
+            vector = _coordinate_tuple(info.annotation)
+            optional = type(None) in getattr(info.annotation, "__args__", ())
+            annotation = (vector | None) if optional else vector
+            keep = FieldInfo.merge_field_infos(info)
+            keep.annotation, keep.metadata = annotation, list(info.metadata)
+            out[name] = (annotation, keep)
+    return out
+
+
 def _model_class(spec: ModelSpec) -> type[BaseModel]:
     dims = "/".join(f"{d}-D" for d in sorted(spec.dims))
     doc = f"{spec.title} ({dims}); robot model kind {spec.kind!r}."
     kind = Field(description=f"Robot model kind: {spec.title}.")
-    return _derive(
-        spec.params, f"{_camel(spec.kind)}Model", doc, {"kind": (Literal[spec.kind], kind)}
-    )
+    fields = {"kind": (Literal[spec.kind], kind), **_bounded(spec.params)}
+    return _derive(spec.params, f"{_camel(spec.kind)}Model", doc, fields)
 
 
 def _controller_class(spec: ControllerSpec) -> type[BaseModel]:
@@ -79,7 +120,7 @@ def _start_classes() -> Mapping[type[BaseModel], type[BaseModel]]:
         if spec.start not in out:
             name = f"{spec.start.__name__}State"
             doc = spec.start.__doc__ or f"Start state ({spec.start.__name__})."
-            out[spec.start] = _derive(spec.start, name, doc, {})
+            out[spec.start] = _derive(spec.start, name, doc, _bounded(spec.start))
     return MappingProxyType(out)
 
 

@@ -19,9 +19,11 @@ from pydantic import ValidationError
 
 from sandbox.scenario.checks import JsonObject
 from sandbox.scenario.faults import faults_from_errors
-from sandbox.scenario.models import Scenario
+from sandbox.scenario.limits import LIMITS
+from sandbox.scenario.models import FAULTS, Scenario
 
 __all__ = [
+    "MAX_REPORTED_FAULTS",
     "SCHEMA_ID",
     "ScenarioError",
     "load_scenario",
@@ -29,6 +31,9 @@ __all__ = [
     "scenario_schema",
     "validate_scenario",
 ]
+
+#: Faults listed by a :class:`ScenarioError`; the rest are counted.
+MAX_REPORTED_FAULTS = 100
 
 #: The ``$id`` of the JSON Schema of scenario format v1.
 SCHEMA_ID = "urn:reactive-control-sandbox:scenario:v1"
@@ -38,12 +43,19 @@ class ScenarioError(Exception):
     """A scenario that cannot be used.
 
     Attributes:
-        faults: one ``"<json.path>: <message>"`` string per problem.
+        faults: one ``"<json.path>: <message>"`` string per problem, at most
+            :data:`MAX_REPORTED_FAULTS` of them; when there were more, a last line
+            ``"... and N more faults"`` says how many were left out.
+        total: how many faults there were in all.
         source: where the scenario came from (a file name or ``<string>``).
     """
 
     def __init__(self, faults: Sequence[str], source: str = "<string>") -> None:
-        self.faults: list[str] = list(faults) or ["invalid scenario"]
+        faults = list(faults) or ["invalid scenario"]
+        self.total = len(faults)
+        self.faults: list[str] = faults[:MAX_REPORTED_FAULTS]
+        if self.total > MAX_REPORTED_FAULTS:
+            self.faults.append(f"... and {self.total - MAX_REPORTED_FAULTS} more faults")
         self.source = source
         super().__init__(self.faults)
 
@@ -53,11 +65,14 @@ class ScenarioError(Exception):
 
 def validate_scenario(data: Any, source: str = "<data>") -> Scenario:
     """Validate already-decoded JSON ``data`` (e.g. posted by the UI)."""
+    context: dict[str, Any] = {}
     try:
-        return Scenario.model_validate(data)
+        return Scenario.model_validate(data, context=context)
     except ValidationError as exc:
-        faults = [str(f) for f in faults_from_errors(exc.errors(), data)]
-        raise ScenarioError(faults, source) from None
+        found = context.get(FAULTS)
+        if not isinstance(found, list):
+            found = faults_from_errors(exc.errors(), data)
+        raise ScenarioError([str(f) for f in found], source) from None
     except RecursionError:
         raise ScenarioError(["$: the document is nested too deeply"], source) from None
     except Exception as exc:
@@ -119,6 +134,7 @@ def scenario_schema() -> dict[str, Any]:
         "obstacles, targets, robots with their models and controllers, and the run "
         f"settings. Schema id {SCHEMA_ID}. Cross-field rules (coordinate lengths equal "
         "to `dimension`, unique ids, known target ids, robots starting clear of "
-        "obstacles, at most 1e7 steps) are enforced by `reactive-sandbox validate`."
+        "obstacles, at most 1e7 steps) are enforced by `reactive-sandbox validate`. "
+        "Limits: " + "; ".join(f"{what} {value:g}" for what, value in LIMITS.items()) + "."
     )
     return schema

@@ -23,8 +23,9 @@ from pydantic import (
     ValidationError,
     model_validator,
 )
+from pydantic_core.core_schema import ValidationInfo
 
-from sandbox.scenario.checks import check_document, check_scenario
+from sandbox.scenario.checks import TOO_MANY_VERTICES, as_tuples, check_document, check_scenario
 from sandbox.scenario.faults import (
     Fault,
     document_order,
@@ -33,9 +34,18 @@ from sandbox.scenario.faults import (
     raise_faults,
 )
 from sandbox.scenario.kinds import ControllerConfig, RobotModel, StartState
+from sandbox.scenario.limits import (
+    MAX_DESCRIPTION_LENGTH,
+    MAX_ID_LENGTH,
+    MAX_OBSTACLES,
+    MAX_ROBOTS,
+    MAX_TARGETS,
+    MAX_TITLE_LENGTH,
+)
 from sandbox.scenario.parts import (
     MAX_STEPS,
     SHAPE_DIMS,
+    SKIP_POLYGON_CHECKS,
     Bounds,
     BoxObstacle,
     CircleObstacle,
@@ -55,6 +65,7 @@ from sandbox.scenario.parts import (
 )
 
 __all__ = [
+    "FAULTS",
     "FORMAT_VERSION",
     "MAX_STEPS",
     "SHAPE_DIMS",
@@ -82,6 +93,8 @@ __all__ = [
 
 #: The scenario format version this module reads.
 FORMAT_VERSION = 1
+#: Validation context key under which :class:`Scenario` leaves its faults.
+FAULTS = "faults"
 
 
 def _guarded(check: Any, arg: Any) -> list[Fault]:
@@ -91,6 +104,22 @@ def _guarded(check: Any, arg: Any) -> list[Fault]:
     except Exception as exc:
         return [Fault((), f"internal error while validating: {type(exc).__name__}: {exc}")]
     return faults
+
+
+def _fail(faults: list[Fault], info: ValidationInfo) -> None:
+    """Raise ``faults`` (no-op when empty).
+
+    With a dict validation context (as :func:`~sandbox.scenario.validate_scenario`
+    passes) the faults are left there under :data:`FAULTS` and the error raised
+    holds only the first: converting thousands of faults to pydantic errors and
+    back costs more than finding them.
+    """
+    if not faults:
+        return
+    if isinstance(info.context, dict):
+        info.context[FAULTS] = faults
+        raise_faults(faults[:1], "Scenario")
+    raise_faults(faults, "Scenario")
 
 
 def _default_sim() -> Sim:
@@ -105,6 +134,7 @@ class Scenario(BaseModel):
         allow_inf_nan=False,
         frozen=True,
         populate_by_name=True,
+        strict=True,
         title="Scenario",
     )
 
@@ -114,32 +144,56 @@ class Scenario(BaseModel):
         description="Optional URI of this format's JSON Schema, for editors; ignored.",
     )
     version: Literal[1] = Field(description="Format version; must be 1.")
-    name: str = Field(pattern=r"^[a-z0-9_-]+$", description="Short id, [a-z0-9_-]+.")
-    title: str | None = Field(default=None, description="Human title, for the UI.")
-    description: str | None = Field(default=None, description="Markdown text, for the UI.")
+    name: str = Field(
+        min_length=1,
+        max_length=MAX_ID_LENGTH,
+        pattern=r"^[a-z0-9_-]+$",
+        description=f"Short id, [a-z0-9_-]+, at most {MAX_ID_LENGTH} characters.",
+    )
+    title: str | None = Field(
+        default=None, max_length=MAX_TITLE_LENGTH, description="Human title, for the UI."
+    )
+    description: str | None = Field(
+        default=None, max_length=MAX_DESCRIPTION_LENGTH, description="Markdown text, for the UI."
+    )
     dimension: Literal[2, 3] = Field(description="2 or 3; every coordinate has this length.")
     bounds: Bounds = Field(description="Axis-aligned extent of the scene (m).")
     obstacles: tuple[Obstacle, ...] = Field(
-        default=(), description="Obstacles; ids unique among them."
+        default=(),
+        max_length=MAX_OBSTACLES,
+        description=f"Obstacles (at most {MAX_OBSTACLES}); ids unique among them.",
     )
-    targets: tuple[Target, ...] = Field(default=(), description="Targets; ids unique among them.")
-    robots: tuple[Robot, ...] = Field(default=(), description="Robots; ids unique among them.")
+    targets: tuple[Target, ...] = Field(
+        default=(),
+        max_length=MAX_TARGETS,
+        description=f"Targets (at most {MAX_TARGETS}); ids unique among them.",
+    )
+    robots: tuple[Robot, ...] = Field(
+        default=(),
+        max_length=MAX_ROBOTS,
+        description=f"Robots (at most {MAX_ROBOTS}); ids unique among them.",
+    )
     sim: Sim = Field(default_factory=_default_sim, description="Simulation settings.")
 
     @model_validator(mode="wrap")
     @classmethod
-    def _check(cls, data: Any, handler: ModelWrapValidatorHandler[Scenario]) -> Scenario:
+    def _check(
+        cls, data: Any, handler: ModelWrapValidatorHandler[Scenario], info: ValidationInfo
+    ) -> Scenario:
         document = _guarded(check_document, data)
+        if isinstance(info.context, dict) and any(
+            f.message.startswith(TOO_MANY_VERTICES) for f in document
+        ):
+            info.context[SKIP_POLYGON_CHECKS] = True
+        data = as_tuples(data)
         try:
             scenario = handler(data)
         except ValidationError as exc:
             structural = faults_from_errors(exc.errors(), data)
-            merged = merge_faults(document, structural)
-            raise_faults(document_order(merged, data), cls.__name__)
+            _fail(document_order(merge_faults(document, structural), data), info)
             raise
-        document = document_order(document, data)
-        raise_faults(document, cls.__name__)
-        raise_faults(_guarded(check_scenario, scenario), cls.__name__)
+        _fail(document_order(document, data), info)
+        _fail(_guarded(check_scenario, scenario), info)
         return scenario
 
     def target(self, target_id: str) -> Target:

@@ -11,6 +11,7 @@ Coordinates are tuples; their lengths are checked against the scenario's
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Annotated, Any, Literal
 
@@ -21,6 +22,7 @@ from pydantic import (
     Field,
     ModelWrapValidatorHandler,
     ValidationError,
+    ValidationInfo,
     model_validator,
 )
 
@@ -28,10 +30,21 @@ from sandbox.core.controllers import CONTROLLERS, ControllerSpec
 from sandbox.core.models import MODELS, ModelSpec
 from sandbox.scenario.faults import Fault, faults_from_errors, raise_faults
 from sandbox.scenario.kinds import START_CLASSES, ControllerConfig, RobotModel, StartState
+from sandbox.scenario.limits import (
+    MAX_COORD,
+    MAX_MOTION_POINTS,
+    MAX_POLYGON_VERTICES,
+    Coord,
+    Coord2,
+    Coord3,
+    Id,
+    PositiveLength,
+)
 
 __all__ = [
     "MAX_STEPS",
     "SHAPE_DIMS",
+    "SKIP_POLYGON_CHECKS",
     "Bounds",
     "BoxObstacle",
     "CircleObstacle",
@@ -52,19 +65,12 @@ __all__ = [
 
 #: Longest simulation a scenario may ask for, in steps (``duration / dt``).
 MAX_STEPS = 10**7
+#: Validation context key: skip the (super-linear) polygon simplicity checks.
+SKIP_POLYGON_CHECKS = "skip_polygon_checks"
 
-_CONFIG = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
-
-Coord = Annotated[
-    tuple[float, ...],
-    Field(min_length=2, max_length=3, description="A point or vector, `dimension` numbers (m)."),
-]
-Coord2 = Annotated[tuple[float, ...], Field(min_length=2, max_length=2, description="(x, y) (m).")]
-Coord3 = Annotated[
-    tuple[float, ...], Field(min_length=3, max_length=3, description="(x, y, z) (m).")
-]
-PositiveLength = Annotated[float, Field(gt=0, description="A length (m), > 0.")]
-Id = Annotated[str, Field(min_length=1, description="Identifier, unique among its kind.")]
+#: Strict: a string or boolean is never a number.  Scenario validation turns JSON
+#: arrays into tuples first (strict tuples accept only tuples).
+_CONFIG = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True, strict=True)
 
 
 class _Model(BaseModel):
@@ -91,8 +97,10 @@ class WaypointsMotion(_Model):
     """Constant-speed travel ``p0 → points[0] → points[1] …``; ``loop`` closes back to p0."""
 
     kind: Literal["waypoints"] = Field(description="Motion kind.")
-    points: tuple[Coord, ...] = Field(min_length=1, description="Waypoints (m), in order.")
-    speed: float = Field(ge=0, description="Travel speed (m/s).")
+    points: tuple[Coord, ...] = Field(
+        min_length=1, max_length=MAX_MOTION_POINTS, description="Waypoints (m), in order."
+    )
+    speed: float = Field(ge=0, le=MAX_COORD, description="Travel speed (m/s).")
     loop: bool = Field(default=False, description="Return to p0 and repeat; else stop at the end.")
 
 
@@ -101,9 +109,15 @@ class SineMotion(_Model):
 
     kind: Literal["sine"] = Field(description="Motion kind.")
     direction: Coord = Field(description="Direction of travel û (any non-zero length).")
-    speed: float = Field(default=0.09, ge=0, description="Speed s' along û (m/s); thesis 0.09.")
-    amplitude: float = Field(default=1.0, description="Amplitude A (m); thesis 1.0.")
-    wavenumber: float = Field(default=0.15, ge=0, description="Wavenumber κ (rad/m); thesis 0.15.")
+    speed: float = Field(
+        default=0.09, ge=0, le=MAX_COORD, description="Speed s' along û (m/s); thesis 0.09."
+    )
+    amplitude: float = Field(
+        default=1.0, ge=-MAX_COORD, le=MAX_COORD, description="Amplitude A (m); thesis 1.0."
+    )
+    wavenumber: float = Field(
+        default=0.15, ge=0, le=MAX_COORD, description="Wavenumber κ (rad/m); thesis 0.15."
+    )
 
     @model_validator(mode="after")
     def _direction_nonzero(self) -> SineMotion:
@@ -116,8 +130,12 @@ class SamplesMotion(_Model):
     """Absolute positions at increasing times, linear in between, held outside the range."""
 
     kind: Literal["samples"] = Field(description="Motion kind.")
-    times: tuple[float, ...] = Field(min_length=1, description="Sample times (s), increasing.")
-    points: tuple[Coord, ...] = Field(min_length=1, description="Positions (m), one per time.")
+    times: tuple[float, ...] = Field(
+        min_length=1, max_length=MAX_MOTION_POINTS, description="Sample times (s), increasing."
+    )
+    points: tuple[Coord, ...] = Field(
+        min_length=1, max_length=MAX_MOTION_POINTS, description="Positions (m), one per time."
+    )
 
     @model_validator(mode="after")
     def _consistent(self) -> SamplesMotion:
@@ -182,7 +200,10 @@ class RectangleObstacle(_Obstacle):
         description="(width along x, height along y) (m) before rotation.",
     )
     angle: float = Field(
-        default=0.0, description="Counter-clockwise rotation about the centre (rad)."
+        default=0.0,
+        ge=-MAX_COORD,
+        le=MAX_COORD,
+        description="Counter-clockwise rotation about the centre (rad).",
     )
     motion: Motion = _MOTION
 
@@ -192,17 +213,23 @@ class PolygonObstacle(_Obstacle):
 
     shape: Literal["polygon"] = Field(description="Obstacle shape.")
     vertices: tuple[Coord2, ...] = Field(
-        min_length=3, description="Vertices (m) at t = 0, in order; not self-intersecting."
+        min_length=3,
+        max_length=MAX_POLYGON_VERTICES,
+        description="Vertices (m) at t = 0, in order; not self-intersecting.",
     )
     rf: float = Field(
         default=0.0,
         ge=0,
+        le=MAX_COORD,
         description="Rounding radius rf (m) of concave corners (Definition 14); 0: sharp.",
     )
     motion: Motion = _MOTION
 
     @model_validator(mode="after")
-    def _simple(self) -> PolygonObstacle:
+    def _simple(self, info: ValidationInfo) -> PolygonObstacle:
+        context = info.context if isinstance(info.context, Mapping) else {}
+        if context.get(SKIP_POLYGON_CHECKS):
+            return self  # too many vertices in all: the scenario is refused anyway
         poly = shapely.Polygon(self.vertices)
         if not poly.is_valid:
             reason = shapely.is_valid_reason(poly)
@@ -272,9 +299,12 @@ class Sim(_Model):
     goal_tolerance: float = Field(
         default=0.1,
         gt=0,
+        le=MAX_COORD,
         description="A robot within this distance of its target has reached it (m).",
     )
-    seed: int = Field(default=0, ge=0, description="Random seed (for anything random, e.g. noise).")
+    seed: int = Field(
+        default=0, ge=0, le=2**63 - 1, description="Random seed (for anything random, e.g. noise)."
+    )
 
     @model_validator(mode="after")
     def _steps(self) -> Sim:
@@ -294,7 +324,7 @@ class Robot(_Model):
     id: Id
     model: RobotModel
     start: StartState
-    target: str = Field(description="Id of the target this robot goes to (`targets[].id`).")
+    target: Id = Field(description="Id of the target this robot goes to (`targets[].id`).")
     controller: ControllerConfig
 
     @model_validator(mode="wrap")
@@ -330,6 +360,7 @@ class Robot(_Model):
             raise
         if not isinstance(robot.start, START_CLASSES[robot.model.kind]):
             faults.append(Fault(("start",), f"not a start state of a {robot.model.kind} model"))
+        faults.extend(_start_speed_faults(robot))
         raise_faults(faults, "Robot")
         return robot
 
@@ -368,3 +399,23 @@ class Robot(_Model):
 
 
 _DYN_SPEED = "must be non-zero for a dynamic_unicycle: its compensator (4.4.2) divides by the speed"
+
+
+def _start_speed_faults(robot: Robot) -> list[Fault]:
+    """A start speed above the model's ``max_speed`` (the engine would clip it at once)."""
+    bound = getattr(robot.model, "max_speed", None)
+    if bound is None:
+        return []
+    velocity = getattr(robot.start, "velocity", None)
+    if velocity is not None:
+        loc: tuple[str, ...] = ("start", "velocity")
+        speed = math.hypot(*velocity)
+    elif isinstance(getattr(robot.start, "speed", None), float | int):
+        loc = ("start", "speed")
+        speed = abs(float(robot.start.speed))  # type: ignore[attr-defined]
+    else:
+        return []
+    if speed <= bound:
+        return []
+    message = f"start speed {speed:.6g} m/s is above the model's max_speed {bound:g} m/s"
+    return [Fault(loc, message)]
