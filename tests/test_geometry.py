@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
+
 import math
 
 import numpy as np
@@ -338,21 +341,46 @@ def test_cutoff_is_exact_near_and_a_lower_bound_far(shape: Shape, seed: int, cut
 @SETTINGS
 @given(shapes=st.lists(shapes_2d, min_size=1, max_size=4), seed=seeds)
 def test_stack_distances_matches_each_shape(shapes: list[Shape], seed: int) -> None:
+    """The packed set (compiled and numpy paths) answers as each shape does.
+
+    Exact everywhere without a cutoff; with one, the answers agree wherever either
+    is within the cutoff, and beyond it both are lower bounds above the cutoff.
+    """
     q = np.random.default_rng(seed).uniform(-8, 8, (150, 2))
-    for cutoff in (None, 1.0):
-        s = stack_distances(shapes, q, hessian=True, cutoff=cutoff)
-        m = len(shapes)
-        assert s.value.shape == (150, m)
-        assert s.normal.shape == s.nearest.shape == (150, m, 2)
-        assert s.hessian is not None and s.hessian.shape == (150, m, 2, 2)
-        for j, shape in enumerate(shapes):
-            d = shape.distance(q, hessian=True, cutoff=cutoff)
-            assert d.hessian is not None
-            np.testing.assert_array_equal(s.value[:, j], d.value)
-            np.testing.assert_array_equal(s.normal[:, j], d.normal)
-            np.testing.assert_array_equal(s.nearest[:, j], d.nearest)
-            np.testing.assert_array_equal(s.hessian[:, j], d.hessian)
-    assert stack_distances(shapes, q).hessian is None
+    for compiled in (True, False):
+        with _compiled(compiled):
+            for cutoff in (None, 1.0):
+                s = stack_distances(shapes, q, hessian=True, cutoff=cutoff)
+                m = len(shapes)
+                assert s.value.shape == (150, m)
+                assert s.normal.shape == s.nearest.shape == (150, m, 2)
+                assert s.hessian is not None and s.hessian.shape == (150, m, 2, 2)
+                for j, shape in enumerate(shapes):
+                    d = shape.distance(q, hessian=True)
+                    assert d.hessian is not None
+                    rows = slice(None)
+                    if cutoff is not None:
+                        rows = (d.value <= cutoff) | (s.value[:, j] <= cutoff)
+                        assert np.all(s.value[~rows, j] > cutoff)
+                        assert np.all(s.value[~rows, j] <= d.value[~rows] + 1e-12)
+                    np.testing.assert_array_equal(s.value[rows, j], d.value[rows])
+                    np.testing.assert_array_equal(s.normal[rows, j], d.normal[rows])
+                    np.testing.assert_array_equal(s.nearest[rows, j], d.nearest[rows])
+                    np.testing.assert_array_equal(s.hessian[rows, j], d.hessian[rows])
+            assert stack_distances(shapes, q).hessian is None
+
+
+@contextlib.contextmanager
+def _compiled(on: bool) -> Iterator[None]:
+    """Run the packed kernels compiled (numba) or as numpy (the reference)."""
+    from sandbox.core import packed_jit
+
+    saved = packed_jit.AVAILABLE
+    packed_jit.AVAILABLE = on and saved
+    try:
+        yield
+    finally:
+        packed_jit.AVAILABLE = saved
 
 
 def test_stack_distances_edge_cases() -> None:

@@ -24,7 +24,7 @@ from tests.engine_util import point_mass_setup
 DT = 0.01
 
 
-def make_view(shapes, goal, *, radius=0.5, limits=None, n=1) -> WorldView:
+def make_view(shapes, goal, *, radius=0.5, limits=None, n=1, dt=DT) -> WorldView:
     dim = len(goal)
     world = World(
         dim=dim,
@@ -33,7 +33,9 @@ def make_view(shapes, goal, *, radius=0.5, limits=None, n=1) -> WorldView:
         targets={"goal": Target("goal", np.asarray(goal, float))},
     )
     limits = Limits(max_speed=2.0) if limits is None else limits
-    return world.view(0.0, ("goal",) * n, radius=radius, sensor_range=2.0, limits=limits)
+    return world.view(
+        0.0, ("goal",) * n, radius=radius, sensor_range=2.0, limits=limits, dt=dt
+    )
 
 
 def field(view: WorldView, q, params=None):
@@ -163,17 +165,15 @@ def test_not_trapped_when_moving_pushed_or_out_of_range() -> None:
         assert np.isnan(tel.contours["repulsive"]).all() and np.isnan(tel.scalars["VT"]).all()
 
 
-def test_dt_comes_from_successive_t_and_the_first_call_does_not_move_qp() -> None:
-    view = make_view([WALL], GOAL)
+def test_dt_comes_from_the_world_view() -> None:
+    view = make_view([WALL], GOAL, dt=0.0)
     p = sw.SwitchingParams()
     q = wall_minimum()
     state = rest(q)
     mem = stage_b_memory(view, q, p)
-    _, mem1, tel1 = sw.step(state, view, 7.0, p, mem)  # first call: dt = 0
+    _, mem1, tel1 = sw.step(state, view, 7.0, p, mem)  # dt = 0: qp stays
     np.testing.assert_array_equal(tel1.points["planned_goal"], q)
-    _, mem2, tel2 = sw.step(state, view, 7.0, p, mem1)  # same t again: dt = 0
-    np.testing.assert_array_equal(tel2.points["planned_goal"], q)
-    _, _, tel3 = sw.step(state, view, 7.25, p, mem2)  # dt = 0.25
+    _, _, tel3 = sw.step(state, make_view([WALL], GOAL, dt=0.25), 7.25, p, mem1)
     moved = tel3.points["planned_goal"] - q
     # (2.3.3) at rest with qr = qp: ‖u2‖ = δ²·min(ξ − γ, ka·γ)/(γ(1 + ξ) + ka).
     speed = 1.5**2 * min(3.16 - 1.0, 6.0) / (1.0 * 4.16 + 6.0)
@@ -190,11 +190,11 @@ def test_planned_goal_circles_a_disc_on_its_level_set_until_it_closes(direction,
     closed-curve guard stops it where it started.
     """
     disc = Circle((0.0, 0.0), 2.0)
-    view = make_view([disc], (0.0, -20.0))
+    dt = 0.05
+    view = make_view([disc], (0.0, -20.0), dt=dt)
     p = sw.SwitchingParams(delta=4.0, direction=direction)
     start = np.array([[0.0, 3.2]])  # clearance 0.7
     mem = stage_b_memory(view, start, p, pa_ab=0.0)
-    dt = 0.05
     angles, radii, closed_at = [], [], None
     robot = start.copy()
     for k in range(2000):

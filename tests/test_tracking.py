@@ -103,14 +103,14 @@ def test_lyapunov_nonincreasing_between_switches() -> None:
 
 def _view(center: tuple[float, float], vel: tuple[float, float], goal, t: float = 0.0):
     shapes = (Circle(center, 1.0),)
-    return WorldView(
+    return WorldView.of(
+        shapes,
         t=t,
         dim=2,
         bounds=(np.zeros(2), np.full(2, 30.0)),
         goal=np.array([goal], float),
         goal_velocity=np.array([[0.3, 0.3]]),
         goal_accel=np.zeros((1, 2)),
-        shapes=shapes,
         obstacle_velocity=np.array([vel], float),
         obstacle_accel=np.zeros((1, 2)),
         radius=1.0,
@@ -165,10 +165,10 @@ def test_ride_rule_target_outside_region_fig4_3a() -> None:
 
 def test_boundary_point_of_a_rectangle_is_at_clearance_D() -> None:
     rect = Rectangle((5.0, 5.0), (4.0, 2.0), 0.3)
-    view = WorldView(
-        t=0.0, dim=2, bounds=(np.zeros(2), np.full(2, 10.0)),
+    view = WorldView.of(
+        (rect,), t=0.0, dim=2, bounds=(np.zeros(2), np.full(2, 10.0)),
         goal=np.array([[5.5, 5.2], [4.0, 5.0]]), goal_velocity=np.zeros((2, 2)),
-        goal_accel=np.zeros((2, 2)), shapes=(rect,), obstacle_velocity=np.zeros((1, 2)),
+        goal_accel=np.zeros((2, 2)), obstacle_velocity=np.zeros((1, 2)),
         obstacle_accel=np.zeros((1, 2)), radius=0.5, sensor_range=2.0, limits=Limits(),
     )  # fmt: skip
     q = boundary_point(view, 0, view.goal, np.ones((2, 2)), 1.0)

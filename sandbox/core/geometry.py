@@ -21,13 +21,14 @@ import them from here.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Protocol
 
 import numpy as np
 import shapely
 
-from sandbox.core.shapes2d import Circle, Distance, Polygon, Rectangle, cutoff_distances
+from sandbox.core.packed import PackedObstacles
+from sandbox.core.shapes2d import Circle, Distance, Polygon, Rectangle
 from sandbox.core.shapes3d import Box, Sphere
 from sandbox.core.types import Array
 
@@ -85,42 +86,13 @@ def stack_distances(
     """Distances of ``N`` points to ``M`` shapes, shape axis second.
 
     Returns ``value (N, M)``, ``normal (N, M, dim)``, ``nearest (N, M, dim)`` and
-    ``hessian (N, M, dim, dim)`` (or ``None``).  ``M == 0`` gives empty axes.
+    ``hessian (N, M, dim, dim)`` (or ``None``).  ``M == 0`` gives empty axes.  The
+    shapes are packed for the call (:class:`~sandbox.core.packed.PackedObstacles`);
+    callers that ask repeatedly keep a packed set instead.
     """
     q = np.asarray(points, dtype=np.float64)
     if q.ndim != 2:
         raise ValueError(f"points must have shape (N, dim), got {q.shape}")
-    n, dim = q.shape
-    for shape in shapes:
-        if shape.dim != dim:
-            raise ValueError(f"shape {shape!r} has dim {shape.dim}, points have dim {dim}")
-    if not shapes:
-        return Distance(
-            np.zeros((n, 0)),
-            np.zeros((n, 0, dim)),
-            np.zeros((n, 0, dim)),
-            np.zeros((n, 0, dim, dim)) if hessian else None,
-        )
-    if cutoff is not None:
-        boxes = [shape.bounds() for shape in shapes]
-        lo = np.array([b[0] for b in boxes], dtype=np.float64)
-        hi = np.array([b[1] for b in boxes], dtype=np.float64)
-        exact = [_exact_of(shape) for shape in shapes]
-        return cutoff_distances(q, lo, hi, cutoff, hessian, exact)
-    value = np.empty((n, len(shapes)))
-    normal = np.empty((n, len(shapes), dim))
-    nearest = np.empty((n, len(shapes), dim))
-    hess = np.empty((n, len(shapes), dim, dim)) if hessian else None
-    for j, shape in enumerate(shapes):
-        d = shape.distance(q, hessian=hessian)
-        value[:, j], normal[:, j], nearest[:, j] = d.value, d.normal, d.nearest
-        if hess is not None:
-            hess[:, j] = d.hessian
-    return Distance(value, normal, nearest, hess)
-
-
-def _exact_of(shape: Shape) -> Callable[[Array, bool], Distance]:
-    def exact(points: Array, hessian: bool) -> Distance:
-        return shape.distance(points, hessian=hessian)
-
-    return exact
+    return PackedObstacles.from_shapes(shapes, q.shape[1]).distance(
+        q, hessian=hessian, cutoff=cutoff
+    )

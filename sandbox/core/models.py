@@ -31,10 +31,12 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from sandbox.core.types import Array, Command, CommandKind, RobotState
+from sandbox.core.world import Limits
 
 __all__ = [
     "MODELS",
     "DifferentialDriveParams",
+    "ModelParams",
     "DoubleIntegratorParams",
     "DynamicUnicycleParams",
     "ModelSpec",
@@ -50,20 +52,45 @@ _FROZEN = ConfigDict(frozen=True, extra="forbid")
 PositiveOrNone = Annotated[float | None, Field(gt=0)]
 
 
-class _BaseModelParams(BaseModel):
+class ModelParams(BaseModel):
+    """What every robot model has: a radius, a sensor range and its limits."""
+
     model_config = _FROZEN
     radius: float = Field(0.5, ge=0, description="Robot radius R (m); 0 is a point robot.")
-    sensor_range: float = Field(2.0, gt=0, description="Sensor range Rs (m).")
+    sensor_range: float = Field(
+        2.0, gt=0, description="Sensor range Rs (m), measured from the robot's centre."
+    )
+
+    @property
+    def limits(self) -> Limits:
+        """The bounds a controller may plan with (``None``: unbounded)."""
+        return Limits()
 
 
-class DoubleIntegratorParams(_BaseModelParams):
+class _Steered(ModelParams):
+    """A unicycle-type model: bounded speed, acceleration and turn rate."""
+
+    max_speed: float
+    max_turn_rate: float | None
+    max_accel: float | None
+
+    @property
+    def limits(self) -> Limits:
+        return Limits(self.max_speed, self.max_accel, self.max_turn_rate)
+
+
+class DoubleIntegratorParams(ModelParams):
     """``q̇ = v``, ``v̇ = u`` (2.3.1) in 2-D or 3-D."""
 
     max_speed: PositiveOrNone = Field(2.0, description="Speed bound v̄r (m/s); null: none.")
     max_accel: PositiveOrNone = Field(None, description="Acceleration bound ār (m/s²).")
 
+    @property
+    def limits(self) -> Limits:
+        return Limits(self.max_speed, self.max_accel)
 
-class UnicycleParams(_BaseModelParams):
+
+class UnicycleParams(_Steered):
     """Kinematic unicycle of Ch. 5 (5.2.1)."""
 
     max_speed: float = Field(2.0, gt=0, description="Forward speed bound v̄r (m/s).")
@@ -79,7 +106,7 @@ class UnicycleParams(_BaseModelParams):
     )
 
 
-class DynamicUnicycleParams(_BaseModelParams):
+class DynamicUnicycleParams(_Steered):
     """Dynamic unicycle (4.4.1) with the compensator (4.4.2)."""
 
     max_speed: float = Field(2.0, gt=0, description="Forward speed bound (m/s).")
@@ -129,7 +156,7 @@ def _clip_norm(x: Array, bound: float | None) -> Array:
     return x * scale
 
 
-def _di_step(p: BaseModel, x: Array, cmd: Command, dt: float) -> tuple[Array, Array]:
+def _di_step(p: ModelParams, x: Array, cmd: Command, dt: float) -> tuple[Array, Array]:
     assert isinstance(p, DoubleIntegratorParams)
     dim = x.shape[1] // 2
     q, v = x[:, :dim], x[:, dim:]
@@ -188,7 +215,7 @@ def _twist(p: UnicycleParams, x: Array, cmd: Command, dt: float) -> Array:
     return cmd.value
 
 
-def _unicycle_step(p: BaseModel, x: Array, cmd: Command, dt: float) -> tuple[Array, Array]:
+def _unicycle_step(p: ModelParams, x: Array, cmd: Command, dt: float) -> tuple[Array, Array]:
     assert isinstance(p, UnicycleParams)
     tw = _twist(p, x, cmd, dt)
     v = np.clip(tw[:, 0], -p.max_speed, p.max_speed)
@@ -207,7 +234,7 @@ def _unicycle_step(p: BaseModel, x: Array, cmd: Command, dt: float) -> tuple[Arr
     return out, heading * accel[:, None]
 
 
-def _dyn_step(p: BaseModel, x: Array, cmd: Command, dt: float) -> tuple[Array, Array]:
+def _dyn_step(p: ModelParams, x: Array, cmd: Command, dt: float) -> tuple[Array, Array]:
     assert isinstance(p, DynamicUnicycleParams)
     u = _clip_norm(cmd.value, p.max_accel)
     th, V = x[:, 2], np.maximum(x[:, 3], p.min_speed)
@@ -222,29 +249,29 @@ def _dyn_step(p: BaseModel, x: Array, cmd: Command, dt: float) -> tuple[Array, A
     return out, u
 
 
-def _di_observe(p: BaseModel, x: Array) -> RobotState:
+def _di_observe(p: ModelParams, x: Array) -> RobotState:
     dim = x.shape[1] // 2
     return RobotState(x[:, :dim], x[:, dim:])
 
 
-def _uni_observe(p: BaseModel, x: Array) -> RobotState:
+def _uni_observe(p: ModelParams, x: Array) -> RobotState:
     th = x[:, 2]
     vel = x[:, 3:4] * np.stack([np.cos(th), np.sin(th)], axis=1)
     return RobotState(x[:, :2], vel, th)
 
 
-def _di_init(p: BaseModel, start: BaseModel, dim: int) -> Array:
+def _di_init(p: ModelParams, start: BaseModel, dim: int) -> Array:
     assert isinstance(start, VelocityStart)
     v = start.velocity if start.velocity is not None else (0.0,) * dim
     return np.array([*start.position, *v], dtype=float)
 
 
-def _uni_init(p: BaseModel, start: BaseModel, dim: int) -> Array:
+def _uni_init(p: ModelParams, start: BaseModel, dim: int) -> Array:
     assert isinstance(start, PoseStart)
     return np.array([*start.position, start.heading, start.speed], dtype=float)
 
 
-def _dyn_init(p: BaseModel, start: BaseModel, dim: int) -> Array:
+def _dyn_init(p: ModelParams, start: BaseModel, dim: int) -> Array:
     assert isinstance(p, DynamicUnicycleParams) and isinstance(start, PoseStart)
     x = _uni_init(p, start, dim)
     x[3] = max(x[3], p.min_speed)
@@ -268,13 +295,13 @@ class ModelSpec:
 
     kind: str
     title: str
-    params: type[BaseModel]
+    params: type[ModelParams]
     start: type[BaseModel]
     dims: frozenset[int]
     accepts: frozenset[CommandKind]
-    initial_state: Callable[[BaseModel, BaseModel, int], Array]
-    observe: Callable[[BaseModel, Array], RobotState]
-    step: Callable[[BaseModel, Array, Command, float], tuple[Array, Array]]
+    initial_state: Callable[[ModelParams, BaseModel, int], Array]
+    observe: Callable[[ModelParams, Array], RobotState]
+    step: Callable[[ModelParams, Array, Command, float], tuple[Array, Array]]
 
 
 _BOTH: frozenset[CommandKind] = frozenset({"accel", "twist"})

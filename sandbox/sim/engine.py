@@ -1,9 +1,10 @@
 """The simulation engine: fixed step, deterministic, events instead of blow-ups.
 
 Each step, for every group of robots that share a model, a controller and their
-parameters (one batch): the world is frozen at ``t`` (:meth:`World.view`), the
-controller computes a command, the model integrates it over ``dt`` under a
-zero-order hold (see :mod:`sandbox.core.models`), and the engine checks events:
+parameters (one batch): the controller sees the world frozen at ``t``
+(:class:`~sandbox.core.world.WorldView`), computes a command, the model integrates
+it over ``dt`` under a zero-order hold (see :mod:`sandbox.core.models`), and the
+engine checks events:
 
 - **collision**: clearance ≤ 0 after the step; that robot stops where it was
   before the step and the collision is recorded;
@@ -12,23 +13,42 @@ zero-order hold (see :mod:`sandbox.core.models`), and the engine checks events:
 - **goal reached**: first time within ``goal_tolerance`` of its target;
 - **time limit**: the run ends at ``duration`` (or when every robot is done:
   collided, or at rest within tolerance of a static target).
+
+The step is lean: the world's obstacles are packed once
+(:class:`~sandbox.core.packed.PackedObstacles`) and only translated when they move,
+static goals are looked up once, and the clearances computed for the collision
+check after a step are handed to the controller at the next step
+(:class:`~sandbox.core.world.KnownClearance`), so each step measures distances once.
+
+:class:`Simulation` owns its state.  Code outside :mod:`sandbox.sim` reads it and
+changes it only through :meth:`Simulation.edit`, :meth:`Simulation.restore` and
+:meth:`Simulation.subset`.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from pydantic import BaseModel
 
 from sandbox.core.controllers import ControllerSpec
-from sandbox.core.geometry import stack_distances
-from sandbox.core.models import ModelSpec
-from sandbox.core.types import Array, Command, Telemetry
-from sandbox.core.world import Limits, World
+from sandbox.core.models import ModelParams, ModelSpec
+from sandbox.core.packed import PackedObstacles
+from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
+from sandbox.core.world import KnownClearance, Limits, Peers, World, WorldView
+from sandbox.sim.stats import RunStats
 
-__all__ = ["Group", "RobotSetup", "Setup", "SimConfig", "Simulation", "SimulationError"]
+__all__ = [
+    "Group",
+    "RobotSetup",
+    "Setup",
+    "SimConfig",
+    "SimSnapshot",
+    "Simulation",
+    "SimulationError",
+]
 
 
 class SimulationError(RuntimeError):
@@ -41,7 +61,7 @@ class RobotSetup:
 
     id: str
     model: ModelSpec
-    model_params: BaseModel
+    model_params: ModelParams
     controller: ControllerSpec
     controller_params: BaseModel
     x0: Array
@@ -68,229 +88,351 @@ class Setup:
 
 @dataclass(frozen=True)
 class Group:
-    """Robots simulated as one batch (indices into ``Setup.robots``)."""
+    """Robots simulated as one batch (indices into ``Setup.robots``).
+
+    ``controller_params`` is one parameter object, or one per member for a
+    controller with ``per_robot_params``.
+    """
 
     members: tuple[int, ...]
     model: ModelSpec
-    model_params: BaseModel
+    model_params: ModelParams
     controller: ControllerSpec
-    controller_params: BaseModel
+    controller_params: BaseModel | tuple[BaseModel, ...]
     targets: tuple[str, ...]
 
     @property
     def limits(self) -> Limits:
-        p = self.model_params
-        return Limits(
-            getattr(p, "max_speed", None),
-            getattr(p, "max_accel", None),
-            getattr(p, "max_turn_rate", None),
-        )
+        return self.model_params.limits
 
 
 def group_robots(robots: tuple[RobotSetup, ...]) -> tuple[Group, ...]:
-    """Batch robots whose model, controller and parameters are equal."""
+    """Batch robots whose model and controller (and, unless per-robot, gains) are equal."""
     keys: dict[tuple[object, ...], list[int]] = {}
     for i, r in enumerate(robots):
-        key = (r.model.kind, r.model_params, r.controller.kind, r.controller_params)
+        gains = None if r.controller.per_robot_params else r.controller_params
+        key = (r.model.kind, r.model_params, r.controller.kind, gains)
         keys.setdefault(key, []).append(i)
     groups = []
     for members in keys.values():
         r = robots[members[0]]
+        params: BaseModel | tuple[BaseModel, ...] = r.controller_params
+        if r.controller.per_robot_params:
+            params = tuple(robots[i].controller_params for i in members)
         groups.append(
             Group(
                 tuple(members),
                 r.model,
                 r.model_params,
                 r.controller,
-                r.controller_params,
+                params,
                 tuple(robots[i].target for i in members),
             )
         )
     return tuple(groups)
 
 
+@dataclass(frozen=True)
+class SimSnapshot:
+    """Everything :meth:`Simulation.restore` needs to continue from a moment."""
+
+    t: float
+    steps: int
+    x: tuple[Array, ...]
+    memory: tuple[object, ...]
+    stats: RunStats
+    telemetry: tuple[Telemetry | None, ...]
+    commands: tuple[Command | None, ...]
+
+
 class Simulation:
     """A running simulation: owns its state, advanced by :meth:`step`.
 
     Nothing is shared between instances.  ``record`` keeps every step's state,
-    command and telemetry for the trace (see :mod:`sandbox.sim.trace`).
+    command and telemetry for the trace (see :mod:`sandbox.sim.trace`).  Read
+    ``t``, ``steps``, ``groups``, ``x`` (per group), ``memory``, ``telemetry``,
+    ``commands`` and the statistics (``collided``, ``time_to_goal``, …); change
+    them only through the methods.
     """
 
     def __init__(self, setup: Setup, *, record: bool = True) -> None:
-        self.setup = setup
-        self.groups = group_robots(setup.robots)
         self.record = record
+        self.history: list[dict[str, object]] = []
         self.t = 0.0
         self.steps = 0
-        n = len(setup.robots)
-        self._target_ids = tuple(r.target for r in setup.robots)
-        self._static_target = np.array(
-            [setup.world.targets[r.target].motion.is_static for r in setup.robots], dtype=bool
-        )
-        self.x: list[Array] = [
+        self._install(setup)
+        n, dim = len(setup.robots), setup.world.dim
+        self.x = [
             np.stack([setup.robots[i].x0 for i in g.members]).astype(float) for g in self.groups
         ]
-        self.memory: list[object] = []
-        for g, x in zip(self.groups, self.x, strict=True):
-            state = g.model.observe(g.model_params, x)
-            view = self._view(g, 0.0)
-            self.memory.append(g.controller.init(state, view, g.controller_params))
-        self.collided = np.zeros(n, dtype=bool)
-        self.collision_time = np.full(n, np.nan)
-        self.collision_obstacle: list[str | None] = [None] * n
-        self.time_to_goal = np.full(n, np.nan)
-        self.min_clearance = np.full(n, np.inf)
-        self.path_length = np.zeros(n)
-        self.max_speed = np.zeros(n)
-        self.max_accel = np.zeros(n)
-        self.trapped_events = np.zeros(n, dtype=int)
+        self.stats = RunStats.empty(n)
+        self._pos = np.zeros((n, dim))
+        self._vel = np.zeros((n, dim))
+        self._observe_all()
+        self.memory = [self._init_memory(gi) for gi in range(len(self.groups))]
         self.telemetry: list[Telemetry | None] = [None] * len(self.groups)
         self.commands: list[Command | None] = [None] * len(self.groups)
-        self.history: list[dict[str, Any]] = []
         self._initial_clearance()
-        self._update_goal_times()
+        self._update_goals()
         if record:
             self._record()
 
+    # -- set-up ---------------------------------------------------------------
+
+    def _install(self, setup: Setup) -> None:
+        """Derive everything the step needs from ``setup`` (once, not per step)."""
+        self.setup = setup
+        self.groups = group_robots(setup.robots)
+        world, cfg = setup.world, setup.config
+        self._dt, self._tol = cfg.dt, cfg.goal_tolerance
+        self._target_ids = tuple(r.target for r in setup.robots)
+        self._static_target = np.array(
+            [world.targets[t].motion.is_static for t in self._target_ids], dtype=bool
+        )
+        self._targets_static = bool(np.all(self._static_target))
+        self._goal = world.targets_at(self.t, self._target_ids)[0]
+        self._radii = np.array([r.model_params.radius for r in setup.robots], dtype=float)
+        self._idx = [np.array(g.members, dtype=np.intp) for g in self.groups]
+        self._whole = [g.members == tuple(range(len(setup.robots))) for g in self.groups]
+        self._placed = world.placed_at(self.t)
+        self._known: list[KnownClearance | None] = [None] * len(self.groups)
+        self._cutoff = [self._collision_cutoff(g) for g in self.groups]
+        self._resting = np.zeros(len(setup.robots), dtype=bool)
+
+    @staticmethod
+    def _collision_cutoff(g: Group) -> float:
+        """Clearance up to which the step's distances are exact (shared with the controller)."""
+        params = g.controller_params
+        fld = g.controller.field(params if isinstance(params, BaseModel) else params[0])
+        return max(1.0, fld.D if fld is not None else 1.0)
+
+    def _init_memory(self, gi: int) -> object:
+        g = self.groups[gi]
+        return g.controller.init(self._states[gi], self._view(gi, self.t), g.controller_params)
+
+    def _observe_all(self) -> None:
+        self._states: list[RobotState] = []
+        for g, idx, x in zip(self.groups, self._idx, self.x, strict=True):
+            state = g.model.observe(g.model_params, x)
+            self._states.append(state)
+            self._pos[idx] = state.position
+            self._vel[idx] = state.velocity
+
     # -- queries -------------------------------------------------------------
+
+    @property
+    def collided(self) -> BoolArray:
+        return self.stats.collided
+
+    @property
+    def collision_time(self) -> Array:
+        return self.stats.collision_time
+
+    @property
+    def collision_obstacle(self) -> list[str | None]:
+        return self.stats.collision_obstacle
+
+    @property
+    def time_to_goal(self) -> Array:
+        return self.stats.time_to_goal
+
+    @property
+    def min_clearance(self) -> Array:
+        return self.stats.min_clearance
+
+    @property
+    def path_length(self) -> Array:
+        return self.stats.path_length
+
+    @property
+    def max_speed(self) -> Array:
+        return self.stats.max_speed
+
+    @property
+    def max_accel(self) -> Array:
+        return self.stats.max_accel
+
+    @property
+    def trapped_events(self) -> Array:
+        return self.stats.trapped_events
 
     def positions(self) -> Array:
         """``(n_robots, dim)`` current positions in setup order."""
-        out = np.zeros((len(self.setup.robots), self.setup.world.dim))
-        for g, x in zip(self.groups, self.x, strict=True):
-            out[list(g.members)] = g.model.observe(g.model_params, x).position
-        return out
+        return self._pos.copy()
 
     def velocities(self) -> Array:
         """``(n_robots, dim)`` current velocities; zero for a robot stopped by a collision."""
-        out = np.zeros((len(self.setup.robots), self.setup.world.dim))
-        for g, x in zip(self.groups, self.x, strict=True):
-            out[list(g.members)] = g.model.observe(g.model_params, x).velocity
-        out[self.collided] = 0.0
+        out = self._vel.copy()
+        out[self.stats.collided] = 0.0
         return out
 
     def goals(self) -> Array:
         """``(n_robots, dim)`` each robot's target position now."""
-        return self.setup.world.targets_at(self.t, self._target_ids)[0]
+        return self._goal.copy()
 
     def distances_to_goal(self) -> Array:
-        return np.linalg.norm(self.positions() - self.goals(), axis=1)
+        return np.linalg.norm(self._pos - self._goal, axis=1)
+
+    def finished(self) -> BoolArray:
+        """``(n,)`` robots that have collided or rest within tolerance of a static goal."""
+        return self.stats.collided | self._resting
 
     def done(self) -> bool:
         """Time is up, or every robot has collided or rests at a static goal."""
         if self.t >= self.setup.config.duration - 1e-9:
             return True
-        tol = self.setup.config.goal_tolerance
-        speed = np.linalg.norm(self.velocities(), axis=1)
-        resting = (self.distances_to_goal() <= tol) & (speed <= tol) & self._static_target
-        return bool(np.all(self.collided | resting))
+        return bool(np.all(self.finished()))
+
+    def view(self, gi: int) -> WorldView:
+        """What group ``gi``'s controller sees now."""
+        return self._view(gi, self.t)
 
     # -- stepping -------------------------------------------------------------
 
-    def _view(self, g: Group, t: float):
+    def _view(self, gi: int, t: float) -> WorldView:
+        g, idx = self.groups[gi], self._idx[gi]
+        world = self.setup.world
+        packed, ovel, oacc = self._placed
+        if self._targets_static:
+            goal = self._goal if self._whole[gi] else self._goal[idx]
+            gvel = gacc = np.zeros_like(goal)
+        else:
+            goal, gvel, gacc = world.targets_at(t, g.targets)
+        peers = None
+        if g.controller.needs_peers:
+            peers = Peers(
+                tuple(r.id for r in self.setup.robots),
+                self._pos.copy(),
+                self.velocities(),
+                self._radii,
+                idx,
+            )
         p = g.model_params
-        return self.setup.world.view(
-            t,
-            g.targets,
-            radius=float(getattr(p, "radius", 0.0)),
-            sensor_range=float(getattr(p, "sensor_range", np.inf)),
-            limits=g.limits,
-            dt=self.setup.config.dt,
+        return WorldView(
+            t=t,
+            dim=world.dim,
+            bounds=world.bounds,
+            goal=goal,
+            goal_velocity=gvel,
+            goal_accel=gacc,
+            obstacles=packed,
+            obstacle_velocity=ovel,
+            obstacle_accel=oacc,
+            radius=p.radius,
+            sensor_range=p.sensor_range,
+            limits=p.limits,
+            static=world.static,
+            dt=self._dt,
+            peers=peers,
+            known=self._known[gi],
+            source=world,
         )
+
+    def _fail(self, g: Group, bad_rows: Array, what: str, t: float) -> SimulationError:
+        bad = g.members[int(np.argmax(~np.all(np.isfinite(bad_rows), axis=1)))]
+        rid = self.setup.robots[bad].id
+        if what == "command":
+            return SimulationError(
+                f"controller {g.controller.kind!r} gave a non-finite command for robot "
+                f"{rid!r} at t = {t:.3f} s"
+            )
+        return SimulationError(f"the state of robot {rid!r} became non-finite at t = {t:.3f} s")
 
     def step(self) -> None:
         """Advance every robot by one ``dt``."""
-        dt = self.setup.config.dt
-        t = self.t
+        dt, t = self._dt, self.t
+        t_next = (self.steps + 1) * dt
+        world = self.setup.world
+        placed = self._placed if world.static else world.placed_at(t_next)
+        stats = self.stats
         for gi, g in enumerate(self.groups):
-            x = self.x[gi]
-            state = g.model.observe(g.model_params, x)
-            view = self._view(g, t)
+            x, idx, state = self.x[gi], self._idx[gi], self._states[gi]
             cmd, memory, tel = g.controller.step(
-                state, view, t, g.controller_params, self.memory[gi]
+                state, self._view(gi, t), t, g.controller_params, self.memory[gi]
             )
-            if not np.all(np.isfinite(cmd.value)):
-                bad = g.members[int(np.argmax(~np.all(np.isfinite(cmd.value), axis=1)))]
-                raise SimulationError(
-                    f"controller {g.controller.kind!r} gave a non-finite command for robot "
-                    f"{self.setup.robots[bad].id!r} at t = {t:.3f} s"
-                )
+            if not np.isfinite(cmd.value).all():
+                raise self._fail(g, cmd.value, "command", t)
             x_new, applied = g.model.step(g.model_params, x, cmd, dt)
-            if not np.all(np.isfinite(x_new)):
-                bad = g.members[int(np.argmax(~np.all(np.isfinite(x_new), axis=1)))]
-                raise SimulationError(
-                    f"the state of robot {self.setup.robots[bad].id!r} became non-finite "
-                    f"at t = {t:.3f} s"
-                )
-            idx = np.array(g.members)
-            frozen = self.collided[idx]
-            x_new[frozen] = x[frozen]
+            if not np.isfinite(x_new).all():
+                raise self._fail(g, x_new, "state", t)
+            frozen = stats.collided[idx]
+            if frozen.any():
+                x_new[frozen] = x[frozen]
             new_state = g.model.observe(g.model_params, x_new)
-            shapes, _, _ = self.setup.world.shapes_at(t + dt)
-            radius = float(getattr(g.model_params, "radius", 0.0))
-            if shapes:
-                cutoff = radius + 1.0
-                dist = stack_distances(shapes, new_state.position, cutoff=cutoff).value - radius
-                nearest = dist.min(axis=1)
-                # Beyond the cutoff a clearance is only a lower bound: make it exact
-                # where it would lower the running minimum.
-                rough = (nearest >= 1.0) & (nearest < self.min_clearance[idx])
-                if np.any(rough):
-                    exact = stack_distances(shapes, new_state.position[rough]).value - radius
-                    nearest[rough] = exact.min(axis=1)
-                self.min_clearance[idx] = np.minimum(self.min_clearance[idx], nearest)
-                hit = (nearest <= 0.0) & ~frozen
-                for k in np.flatnonzero(hit):
-                    r = idx[k]
-                    self.collided[r] = True
-                    self.collision_time[r] = t + dt
-                    self.collision_obstacle[r] = self.setup.world.obstacles[
-                        int(np.argmin(dist[k]))
-                    ].id
-                    x_new[k] = x[k]
-            moved = np.linalg.norm(new_state.position - state.position, axis=1)
-            self.path_length[idx] += np.where(self.collided[idx] & ~frozen, 0.0, moved)
-            speed = g.model.observe(g.model_params, x_new).speed
-            self.max_speed[idx] = np.maximum(self.max_speed[idx], speed)
-            accel = np.linalg.norm(applied, axis=1)
-            self.max_accel[idx] = np.maximum(self.max_accel[idx], np.where(frozen, 0, accel))
-            trapped = tel.events.get("trapped")
-            if trapped is not None:
-                self.trapped_events[idx] += trapped & ~frozen
+            known = None
+            if placed[0].m:
+                hit, known = self._clearance_after(gi, placed[0], new_state.position, frozen, t_next)
+                if hit.any():
+                    x_new[hit] = x[hit]
+                    new_state = g.model.observe(g.model_params, x_new)
+                    known = None
+            self._known[gi] = known
+            stats.after_step(idx, state, new_state, applied, frozen, tel.events.get("trapped"))
+            self._pos[idx] = new_state.position
+            self._vel[idx] = new_state.velocity
             self.x[gi] = x_new
+            self._states[gi] = new_state
             self.memory[gi] = memory
             self.telemetry[gi] = tel
             self.commands[gi] = cmd
+        self._placed = placed
         self.steps += 1
         self.t = self.steps * dt
-        self._update_goal_times()
+        self._update_goals()
         if self.record:
             self._record()
 
-    def run(self, *, progress: object | None = None) -> None:
+    def _clearance_after(
+        self, gi: int, packed: PackedObstacles, q: Array, frozen: BoolArray, t_next: float
+    ) -> tuple[BoolArray, KnownClearance]:
+        """Collisions at the new positions ``q``; the clearances for the next step."""
+        idx, radius = self._idx[gi], self.groups[gi].model_params.radius
+        reach = self._cutoff[gi]
+        dist = packed.distance(q, cutoff=reach + radius)
+        exact = packed.exact_for(q.shape[0])
+        value = dist.value - radius
+        nearest = value.min(axis=1)
+        stats = self.stats
+        if not exact:
+            # Beyond the cutoff a clearance is only a lower bound: make it exact where
+            # it would lower the running minimum.
+            rough = (nearest > reach) & (nearest < stats.min_clearance[idx])
+            if rough.any():
+                nearest[rough] = packed.distance(q[rough]).value.min(axis=1) - radius
+        stats.min_clearance[idx] = np.minimum(stats.min_clearance[idx], nearest)
+        hit = (nearest <= 0.0) & ~frozen
+        for k in np.flatnonzero(hit):
+            stats.collide(
+                int(idx[k]), t_next, self.setup.world.obstacles[int(np.argmin(value[k]))].id
+            )
+        known = KnownClearance(q, replace(dist, value=value), np.inf if exact else reach)
+        return hit, known
+
+    def run(self, *, progress: Callable[[float], object] | None = None) -> None:
         """Step until :meth:`done`; ``progress(fraction)`` is called now and then."""
-        total = max(1, round(self.setup.config.duration / self.setup.config.dt))
+        total = max(1, round(self.setup.config.duration / self._dt))
         every = max(1, total // 100)
         while not self.done():
             self.step()
-            if callable(progress) and self.steps % every == 0:
+            if progress is not None and self.steps % every == 0:
                 progress(min(1.0, self.steps / total))
 
-    def _update_goal_times(self) -> None:
-        d = self.distances_to_goal()
-        newly = np.isnan(self.time_to_goal) & (d <= self.setup.config.goal_tolerance)
-        self.time_to_goal[newly] = self.t
+    def _update_goals(self) -> None:
+        if not self._targets_static:
+            self._goal = self.setup.world.targets_at(self.t, self._target_ids)[0]
+        d = np.linalg.norm(self._pos - self._goal, axis=1)
+        self.stats.reach(d <= self._tol, self.t)
+        speed = np.linalg.norm(self._vel, axis=1)
+        self._resting = (d <= self._tol) & (speed <= self._tol) & self._static_target
+        self._resting &= ~self.stats.collided
 
     def _initial_clearance(self) -> None:
-        shapes, _, _ = self.setup.world.shapes_at(self.t)
-        if not shapes:
-            return
-        radii = np.array([float(getattr(r.model_params, "radius", 0.0)) for r in self.setup.robots])
-        clear = stack_distances(shapes, self.positions()).value.min(axis=1) - radii
-        self.min_clearance = np.minimum(self.min_clearance, clear)
+        packed = self._placed[0]
+        if packed.m:
+            clear = packed.distance(self._pos).value.min(axis=1) - self._radii
+            np.minimum(self.stats.min_clearance, clear, out=self.stats.min_clearance)
 
     def _record(self) -> None:
-        rows: dict[str, object] = {"t": self.t}
         n = len(self.setup.robots)
         cmds: list[Array | None] = [None] * n
         tels: list[dict[str, object] | None] = [None] * n
@@ -299,8 +441,83 @@ class Simulation:
             for k, r in enumerate(g.members):
                 cmds[r] = None if cmd is None else cmd.value[k].copy()
                 tels[r] = None if tel is None else tel.row(k)
-        rows["position"] = self.positions()
-        rows["velocity"] = self.velocities()
-        rows["command"] = cmds
-        rows["telemetry"] = tels
-        self.history.append(rows)
+        self.history.append(
+            {
+                "t": self.t,
+                "position": self.positions(),
+                "velocity": self.velocities(),
+                "command": cmds,
+                "telemetry": tels,
+            }
+        )
+
+    # -- the API for callers that change a running simulation ------------------
+
+    def snapshot(self) -> SimSnapshot:
+        """A copy of the state, clock, memories and statistics."""
+        return SimSnapshot(
+            self.t,
+            self.steps,
+            tuple(x.copy() for x in self.x),
+            tuple(self.memory),
+            self.stats.copy(),
+            tuple(self.telemetry),
+            tuple(self.commands),
+        )
+
+    def restore(self, snap: SimSnapshot) -> None:
+        """Continue from ``snap`` (taken from this simulation with the same setup)."""
+        self.t, self.steps = snap.t, snap.steps
+        self.x = [x.copy() for x in snap.x]
+        self.memory = list(snap.memory)
+        self.stats = snap.stats.copy()
+        self.telemetry = list(snap.telemetry)
+        self.commands = list(snap.commands)
+        self._install(self.setup)
+        self._observe_all()
+        self._update_goals()
+
+    def edit(self, setup: Setup, *, keep_memory: bool = True) -> None:
+        """Continue with ``setup`` (a drag, a gain change, another controller).
+
+        ``setup`` must have the same robots and models (its world, controllers and
+        gains may differ); states, clock and statistics carry over.  Controller
+        memories are kept when ``keep_memory`` and the batching is unchanged;
+        otherwise every controller starts afresh at the current state and time.
+        """
+        rows = {r: x[k] for g, x in zip(self.groups, self.x, strict=True) for k, r in
+                enumerate(g.members)}  # fmt: skip
+        old = [(g.members, g.controller.kind) for g in self.groups]
+        self._install(setup)
+        self.x = [np.stack([rows[r] for r in g.members]).astype(float) for g in self.groups]
+        self._observe_all()
+        same = old == [(g.members, g.controller.kind) for g in self.groups]
+        if not (keep_memory and same):
+            self.memory = [self._init_memory(gi) for gi in range(len(self.groups))]
+            self.telemetry = [None] * len(self.groups)
+            self.commands = [None] * len(self.groups)
+        self._update_goals()
+
+    def subset(self, keep: BoolArray) -> Simulation | None:
+        """A new simulation continuing only the robots ``keep`` (``None`` if it cannot).
+
+        For batches of one group whose memory is a dataclass of per-robot arrays.
+        """
+        from sandbox.sim.batch_engine import slice_memory
+
+        n = len(self.setup.robots)
+        if len(self.groups) != 1 or not self._whole[0]:
+            return None
+        memory = slice_memory(self.memory[0], keep, n)
+        if memory is None:
+            return None
+        x = self.x[0]
+        robots = tuple(replace(self.setup.robots[i], x0=x[i].copy()) for i in np.flatnonzero(keep))
+        new = Simulation(replace(self.setup, robots=robots), record=False)
+        new.t, new.steps = self.t, self.steps
+        new.memory[0] = memory
+        new.stats = self.stats.subset(keep)
+        new._install(new.setup)
+        new._observe_all()
+        new._update_goals()
+        return new

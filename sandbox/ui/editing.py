@@ -31,17 +31,6 @@ __all__ = [
     "switch_controller",
 ]
 
-_STATS = (
-    "collided",
-    "collision_time",
-    "time_to_goal",
-    "min_clearance",
-    "path_length",
-    "max_speed",
-    "max_accel",
-    "trapped_events",
-)
-
 
 def obstacle_position(world: World, index: int, t: float) -> np.ndarray:
     """Reference point (centre or centroid) of obstacle ``index`` at time ``t``."""
@@ -149,43 +138,7 @@ def reset_gains(setup: Setup, original: Setup | None, index: int) -> Setup:
     return replace(setup, robots=tuple(robots))
 
 
-def _rows(sim: Simulation) -> dict[int, np.ndarray]:
-    return {r: sim.x[gi][k] for gi, g in enumerate(sim.groups) for k, r in enumerate(g.members)}
-
-
 def rebuild(old: Simulation, setup: Setup, *, keep_memory: bool) -> Simulation:
-    """A simulation of ``setup`` that continues ``old``: same states, clock and stats.
-
-    ``setup`` must have the same robots and models as ``old.setup`` (controllers,
-    gains and the world may differ).  Controller memories are kept only when
-    ``keep_memory`` and the batching is unchanged; otherwise each controller is
-    initialised afresh at the current state and time.
-    """
-    new = Simulation(setup, record=False)
-    rows = _rows(old)
-    for gi, g in enumerate(new.groups):
-        new.x[gi] = np.stack([rows[r] for r in g.members]).astype(float)
-    new.t, new.steps = old.t, old.steps
-    for name in _STATS:
-        setattr(new, name, np.array(getattr(old, name), copy=True))
-    new.collision_obstacle = list(old.collision_obstacle)
-    same = [
-        (a.members, a.controller.kind) == (b.members, b.controller.kind)
-        for a, b in zip(old.groups, new.groups, strict=False)
-    ]
-    if keep_memory and len(old.groups) == len(new.groups) and all(same):
-        new.memory = list(old.memory)
-        new.telemetry = list(old.telemetry)
-        return new
-    for gi, g in enumerate(new.groups):
-        state = g.model.observe(g.model_params, new.x[gi])
-        p = g.model_params
-        view = setup.world.view(
-            new.t,
-            g.targets,
-            radius=float(getattr(p, "radius", 0.0)),
-            sensor_range=float(getattr(p, "sensor_range", np.inf)),
-            limits=g.limits,
-        )
-        new.memory[gi] = g.controller.init(state, view, g.controller_params)
-    return new
+    """``old`` continued with ``setup``: same states, clock and stats (:meth:`Simulation.edit`)."""
+    old.edit(setup, keep_memory=keep_memory)
+    return old

@@ -6,11 +6,19 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict
 from pydantic import Field as Gain
 
+from sandbox.core.controllers.registry import FieldSpec
 from sandbox.core.potentials import Field, attractive, composite, repulsive
 from sandbox.core.types import Array, RobotState
 from sandbox.core.world import WorldView
 
-__all__ = ["FieldGains", "clip_norm", "kinetic", "standard_field"]
+__all__ = [
+    "FieldGains",
+    "clip_norm",
+    "default_field",
+    "gains_field",
+    "kinetic",
+    "standard_field",
+]
 
 
 class FieldGains(BaseModel):
@@ -25,6 +33,23 @@ class FieldGains(BaseModel):
     )
     D: float = Gain(1.5, gt=0, le=1e4, description="Repelling range Di (m): Pr = 0 beyond it.")
     xi: float = Gain(3.16, gt=0, le=100, description="Damping ξ (1/s) in u1 = −∇P − ξv (2.1.6).")
+
+
+def gains_field(params: FieldGains) -> FieldSpec:
+    """The field of (2.1.3) + (2.1.5) that ``k1``, ``k2``, ``D`` define."""
+    return FieldSpec(params.k1, params.k2, params.D, {"k1": "k1", "k2": "k2", "D": "D"})
+
+
+def default_field(D: float, source: str) -> FieldSpec:
+    """An indicative field: §2.4's ``k1``, ``k2`` (the :class:`FieldGains` defaults), range ``D``."""
+    fields = FieldGains.model_fields
+    return FieldSpec(
+        float(fields["k1"].default),
+        float(fields["k2"].default),
+        D,
+        {"k1": "default", "k2": "default", "D": source},
+        indicative=True,
+    )
 
 
 def standard_field(

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydantic import Field
 
-from sandbox.core.controllers.common import FieldGains, kinetic, standard_field
+from sandbox.core.controllers.common import FieldGains, gains_field, kinetic, standard_field
 from sandbox.core.controllers.registry import ControllerSpec
 from sandbox.core.types import BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import WorldView
@@ -78,4 +78,5 @@ SPEC = ControllerSpec(
         "u1 = −∇Pa − ∇Pr − ξv: descend the composite potential with damping. "
         "Gets trapped at local minima in front of flat or concave obstacles."
     ),
+    field=gains_field,
 )

@@ -60,7 +60,8 @@ from dataclasses import dataclass
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from sandbox.core.controllers.registry import ControllerSpec
+from sandbox.core.controllers.registry import ControllerSpec, FieldSpec
+from sandbox.core.controllers.common import default_field
 from sandbox.core.models import wrap_angle
 from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import WorldView
@@ -134,7 +135,7 @@ def _nearest_obstacle(
     """Avoidance mask, clearance, ``φoir``, ``φ̇oir`` and the nearest point, per robot."""
     n = q.shape[0]
     nan2 = np.full((n, 2), np.nan)
-    if not world.shapes:
+    if world.obstacles.m == 0:
         inf = np.full(n, np.inf)
         return np.zeros(n, dtype=bool), inf, np.zeros(n), np.zeros(n), nan2
     reach = max(params.Do, world.sensor_range - world.radius)
@@ -219,6 +220,12 @@ def step(
     return Command("twist", twist), PolarMemory(stage), telemetry
 
 
+def field(params: PolarParams) -> FieldSpec:
+    """Ch. 5 descends no potential: an indicative field with range ``Do`` (where
+    avoidance starts) and §2.4's gains, drawn for orientation only."""
+    return default_field(params.Do, "Do")
+
+
 SPEC = ControllerSpec(
     kind="polar",
     title="Polar-coordinate unicycle law with saturation (5.3.1/5.3.16)",
@@ -235,4 +242,5 @@ SPEC = ControllerSpec(
         "and ωr = sat(−koΦ(θr − φoir) + φ̇oir, ω̄r) away from the nearest obstacle "
         "while its clearance is at most Do."
     ),
+    field=field,
 )

@@ -12,8 +12,8 @@ threaded through by the caller, so two simulations never share anything.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from typing import Any
 
 from pydantic import BaseModel
@@ -21,10 +21,36 @@ from pydantic import BaseModel
 from sandbox.core.types import Command, CommandKind, RobotState, Telemetry
 from sandbox.core.world import WorldView
 
-__all__ = ["ControllerSpec", "InitFn", "StepFn"]
+__all__ = ["ControllerSpec", "FieldFn", "FieldSpec", "InitFn", "StepFn"]
 
 InitFn = Callable[[RobotState, WorldView, Any], Any]
 StepFn = Callable[[RobotState, WorldView, float, Any, Any], tuple[Command, Any, Telemetry]]
+
+
+@dataclass(frozen=True)
+class FieldSpec:
+    """The potential a controller descends, in Ch. 2's form.
+
+    ``P(q) = k1‖q − qg‖² + Σi Pri(q)`` with ``Pa`` of (2.1.3) and the log barrier
+    (2.1.5) of gain ``k2`` and range ``D`` on the robot's clearance.  ``sources``
+    says which of the controller's gains each came from (``"ka/2"``, ``"kr"``,
+    ``"default"`` …), for reports.  ``indicative`` marks a field drawn for
+    orientation only: the law does not descend it (Ch. 5 has no potential).
+    """
+
+    k1: float
+    k2: float
+    D: float
+    sources: Mapping[str, str] = field(default_factory=dict)
+    indicative: bool = False
+
+
+FieldFn = Callable[[Any], FieldSpec | None]
+
+
+def no_field(params: Any) -> FieldSpec | None:
+    """For controllers that descend no potential."""
+    return None
 
 
 @dataclass(frozen=True)
@@ -42,6 +68,11 @@ class ControllerSpec:
         stage_names: names of its stages, in telemetry order.
         init, step: the pure functions above.
         description: a paragraph for the UI and ``list``.
+        field: ``params -> FieldSpec | None``, the potential the law descends; the
+            analyses, basin maps and UI overlays all take it from here.
+        needs_peers: the controller reads ``world.peers`` (the other robots).
+        per_robot_params: robots of this controller with different gains are still
+            batched; ``step`` then receives a tuple of parameter objects, one a member.
     """
 
     kind: str
@@ -54,6 +85,9 @@ class ControllerSpec:
     init: InitFn
     step: StepFn
     description: str = ""
+    field: FieldFn = no_field
+    needs_peers: bool = False
+    per_robot_params: bool = False
 
     def incompatibility(self, model_kind: str, accepts: frozenset[str], dim: int) -> str | None:
         """Why this controller cannot drive that model, or ``None`` if it can."""

@@ -70,7 +70,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from sandbox.core.controllers.common import clip_norm, kinetic
+from sandbox.core.controllers.common import clip_norm, gains_field, kinetic
 from sandbox.core.controllers.registry import ControllerSpec
 from sandbox.core.controllers.switching_params import SwitchingParams, delta_bound
 from sandbox.core.controllers.switching_plan import (
@@ -103,7 +103,6 @@ class SwitchingMemory:
         grad: last non-vanishing ``∇Pr(qp)``.
         stopped: (2.3.5) has set δ = 0.  closed: the level curve closed (see module doc).
         travelled: arc length of ``qp`` in this stage B.  level_error: metres.
-        t_prev: time of the previous call (NaN before the first).
     """
 
     stage: npt.NDArray[np.int64]
@@ -119,7 +118,6 @@ class SwitchingMemory:
     closed: BoolArray
     travelled: Array
     level_error: Array
-    t_prev: float
 
 
 def init(state: RobotState, world: WorldView, params: SwitchingParams) -> SwitchingMemory:
@@ -139,7 +137,6 @@ def init(state: RobotState, world: WorldView, params: SwitchingParams) -> Switch
         closed=np.zeros(n, dtype=bool),
         travelled=np.zeros(n),
         level_error=np.zeros(n),
-        t_prev=float("nan"),
     )
 
 
@@ -204,7 +201,7 @@ def step(
     """One call per engine step for a batch (see the module doc)."""
     q, v = state.position, state.velocity
     n, dim = q.shape
-    dt = max(0.0, t - memory.t_prev) if np.isfinite(memory.t_prev) else 0.0
+    dt = world.dt
     goal = world.goal
 
     dist = world.clearance(q, cutoff=params.D)
@@ -311,7 +308,7 @@ def step(
             "level_set_closed": m["closed"] & ~closed_before,
         },
     )
-    new_memory = replace(memory, t_prev=float(t), **m)  # type: ignore[arg-type]
+    new_memory = replace(memory, **m)  # type: ignore[arg-type]
     return Command("accel", u), new_memory, telemetry
 
 
@@ -333,4 +330,5 @@ SPEC = ControllerSpec(
         "(2.3.5) and the law returns to stage A when V = Pa + Pr + ½‖v‖² is below its "
         "value at the switch."
     ),
+    field=gains_field,
 )

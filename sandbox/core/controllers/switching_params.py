@@ -8,6 +8,8 @@ sandbox choices documented in :mod:`sandbox.core.controllers.switching`: δ = 1.
 
 from __future__ import annotations
 
+import functools
+
 from typing import Literal
 
 import numpy as np
@@ -71,6 +73,7 @@ class SwitchingParams(FieldGains):
         return self
 
 
+@functools.lru_cache(maxsize=64)
 def delta_bound(params: SwitchingParams, max_speed: float | None) -> float:
     """The right side of (2.3.4): ``sqrt(λmin(Q)/λmax(Q))·min(ε, v̄r)``.
 

@@ -53,7 +53,7 @@ import numpy.typing as npt
 from pydantic import BaseModel, ConfigDict, Field
 
 from sandbox.core.controllers.common import clip_norm
-from sandbox.core.controllers.registry import ControllerSpec
+from sandbox.core.controllers.registry import ControllerSpec, FieldSpec
 from sandbox.core.potentials import attractive, repulsive
 from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import WorldView
@@ -108,7 +108,7 @@ class TrackingMemory:
 
 def _clearance_to(world: WorldView, i: int, points: Array) -> Array:
     """Robot clearance ``(K,)`` of centres ``points`` ``(K, dim)`` to obstacle ``i``."""
-    return world.shapes[i].distance(points).value - world.radius
+    return world.obstacles.distance(points).value[:, i] - world.radius
 
 
 def boundary_point(world: WorldView, i: int, qg: Array, fallback: Array, D: float) -> Array:
@@ -117,7 +117,7 @@ def boundary_point(world: WorldView, i: int, qg: Array, fallback: Array, D: floa
 
     ``fallback`` ``(K, dim)`` gives the ray's direction where ``qg`` is the reference.
     """
-    ref = world.shapes[i].reference
+    ref = world.obstacles.reference[i]
     ray = qg - ref
     norm = np.linalg.norm(ray, axis=1)
     alt = fallback - ref
@@ -158,7 +158,7 @@ def _enter(
     for i in np.unique(np.argmin(d, axis=1)[entering]):
         rows = np.flatnonzero(entering & (np.argmin(d, axis=1) == i))
         qg = goal[rows]
-        ref = world.shapes[i].reference
+        ref = world.obstacles.reference[i]
         inside = _clearance_to(world, int(i), qg) < params.D
         desired = qg.copy()
         if np.any(inside):
@@ -180,7 +180,7 @@ def _desired(
     ad = np.full((n, dim), np.nan)
     for i in np.unique(memory_obstacle[memory_obstacle >= 0]):
         rows = memory_obstacle == i
-        qd[rows] = world.shapes[i].reference + offset[rows]
+        qd[rows] = world.obstacles.reference[i] + offset[rows]
         vd[rows] = world.obstacle_velocity[i]
         ad[rows] = world.obstacle_accel[i]
     return qd, vd, ad
@@ -264,6 +264,11 @@ def step(
     return Command("accel", u), TrackingMemory(obstacle, target_inside, offset, t_enter), telemetry
 
 
+def field(params: TrackingParams) -> FieldSpec:
+    """``Pa = (ka/2)‖q − qg‖²`` (4.3.5), i.e. ``k1 = ka/2``, and (4.3.7) with ``kr``, ``D``."""
+    return FieldSpec(0.5 * params.ka, params.kr, params.D, {"k1": "ka/2", "k2": "kr", "D": "D"})
+
+
 SPEC = ControllerSpec(
     kind="tracking",
     title="Target tracking among moving obstacles (Ch. 4)",
@@ -282,4 +287,5 @@ SPEC = ControllerSpec(
         "the target is inside it) and rides with the obstacle until the robot leaves; "
         "V1 = ½‖vr − v'g‖² + Pa + Pr is then nonincreasing (4.3.18)."
     ),
+    field=field,
 )
