@@ -25,6 +25,8 @@ from sandbox.ui.session import Session
 VIEWPORT = {"width": 1400, "height": 860}
 #: viser throttles GUI input; interactions are spaced at least this far apart (ms).
 GAP_MS = 150
+#: How long a page may take to show its panel (software WebGL on a busy machine).
+LOAD_MS = 120_000
 
 
 def require_browser() -> None:
@@ -86,16 +88,18 @@ class Tab:
     def __init__(self, browser: Any, app: SandboxApp) -> None:
         before = {id(s) for s in app.session_list()}
         self.context = browser.new_context(viewport=VIEWPORT)
+        self.context.set_default_timeout(60_000)  # a busy 2-core machine
         self.page = self.context.new_page()
         self.page.goto(app.url)
         self.session: Session = wait_for(
             lambda: next((s for s in app.session_list() if id(s) not in before), None),
             what="a new session",
         )
-        assert self.session.ready.wait(20)
+        assert self.session.ready.wait(60)
         wait_for(lambda: self.session.frames > 2 and self.session.view is not None, what="frames")
         wait_for(lambda: self.session.view.robots or self.session.state.setup is None, what="scene")
-        self.page.get_by_text("Play", exact=True).wait_for(timeout=15000)
+        # A loaded 2-core machine takes 20-40 s to bring viser's client up.
+        self.page.get_by_text("Play", exact=True).wait_for(timeout=LOAD_MS)
         self.page.wait_for_timeout(800)  # camera framing and first render
         self.dismiss_notifications()
 

@@ -20,8 +20,17 @@ from pathlib import Path
 
 import viser
 
+from sandbox.ui.guard import (
+    OriginPolicy,
+    guarded_serve,
+    install_frame_guard,
+    is_loopback,
+    quiet_loop_errors,
+    reachable_hosts,
+)
 from sandbox.ui.loader import LoadError, catalog, default_path, load
 from sandbox.ui.session import Session
+from sandbox.ui.wire import meter_client
 
 __all__ = ["SandboxApp", "serve"]
 
@@ -33,6 +42,8 @@ class SandboxApp:
         scenario: the scenario each new tab opens (``None``: the catalog default).
         host, port: where to bind; the bound port is :attr:`port` after :meth:`start`.
         fps: frame rate each session aims for.
+        allow_origins: origins besides the page's own allowed to open the
+            websocket (see :class:`~sandbox.ui.guard.OriginPolicy`).
     """
 
     def __init__(
@@ -42,11 +53,13 @@ class SandboxApp:
         host: str = "127.0.0.1",
         port: int = 8080,
         fps: float = 60.0,
+        allow_origins: tuple[str, ...] = (),
     ) -> None:
         self.scenario = Path(scenario) if scenario is not None else None
         self.host = host
         self.requested_port = port
         self.fps = fps
+        self.policy = OriginPolicy(host, tuple(allow_origins))
         self.server: viser.ViserServer | None = None
         self.sessions: dict[int, Session] = {}
         self._lock = threading.Lock()
@@ -58,18 +71,26 @@ class SandboxApp:
 
     @property
     def url(self) -> str:
-        host = "127.0.0.1" if self.host in ("0.0.0.0", "", "::", "localhost") else self.host
-        if ":" in host:
-            host = f"[{host}]"
-        return f"http://{host}:{self.port}"
+        return self.urls[0]
+
+    @property
+    def urls(self) -> list[str]:
+        """Every URL the server answers on (loopback first)."""
+        hosts = reachable_hosts(self.host)
+        hosts = ["127.0.0.1" if h == "localhost" else h for h in hosts]
+        return [f"http://{f'[{h}]' if ':' in h else h}:{self.port}" for h in hosts]
 
     def start(self) -> SandboxApp:
         """Start serving (returns at once; the server runs on viser's threads)."""
-        with contextlib.redirect_stdout(io.StringIO()):  # viser prints its own banner
+        install_frame_guard()
+        with contextlib.redirect_stdout(io.StringIO()), guarded_serve(self.policy):
             server = viser.ViserServer(
                 host=self.host, port=self.requested_port, label="Reactive Control Sandbox",
                 verbose=False,
             )  # fmt: skip
+        loop = getattr(server._websock_server, "_background_event_loop", None)
+        if loop is not None:
+            loop.call_soon_threadsafe(quiet_loop_errors, loop)
         # A tab that closed mid-frame: its last messages are dropped, not an error.
         warnings.filterwarnings("ignore", message=r"Queued a \w+ on a closed connection")
         server.gui.configure_theme(show_share_button=False)
@@ -81,6 +102,8 @@ class SandboxApp:
     def _connect(self, client: viser.ClientHandle) -> None:
         initial = self.scenario or default_path()
         session = Session(client, catalog(self.scenario), initial, fps=self.fps)
+        assert self.server is not None
+        session.meter = meter_client(self.server, client)
         with self._lock:
             old = self.sessions.pop(client.client_id, None)
             self.sessions[client.client_id] = session
@@ -110,7 +133,12 @@ class SandboxApp:
             self.server = None
 
 
-def serve(scenario: str | None, host: str = "127.0.0.1", port: int = 8080) -> int:
+def serve(
+    scenario: str | None,
+    host: str = "127.0.0.1",
+    port: int = 8080,
+    allow_origins: tuple[str, ...] = (),
+) -> int:
     """Serve the sandbox until Ctrl-C or SIGTERM; the CLI's ``serve`` command.
 
     Returns 0 after a clean stop, 2 when ``scenario`` cannot be loaded.
@@ -123,7 +151,7 @@ def serve(scenario: str | None, host: str = "127.0.0.1", port: int = 8080) -> in
             for fault in e.faults:
                 print(f"{path}: {fault}", file=sys.stderr)
             return 2
-    app = SandboxApp(scenario, host=host, port=port)
+    app = SandboxApp(scenario, host=host, port=port, allow_origins=allow_origins)
     try:
         app.start()
     except OSError as e:
@@ -134,6 +162,15 @@ def serve(scenario: str | None, host: str = "127.0.0.1", port: int = 8080) -> in
     if threading.current_thread() is threading.main_thread():
         for sig in (signal.SIGINT, signal.SIGTERM):
             previous[sig] = signal.signal(sig, lambda *_: done.set())
+    if not is_loopback(host):
+        print(
+            f"warning: --host {host} serves the sandbox to other machines on the network; "
+            "anyone who can reach it can drive it (use 127.0.0.1 for this machine only)",
+            file=sys.stderr,
+            flush=True,
+        )
+        for url in app.urls:
+            print(f"  reachable at {url}", flush=True)
     print(f"Reactive Control Sandbox: {app.url}  (Ctrl-C to stop)", flush=True)
     try:
         while not done.wait(0.5):

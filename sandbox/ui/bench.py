@@ -2,12 +2,14 @@
 
 - :func:`bench_field`: field + level curves of the three potentials for a 200×200
   grid with 10 polygon obstacles (median ms; target ≤ 30 ms).
-- :func:`bench_session`: a served session of the default scenario at 1× with every
-  overlay on, watched by headless Chromium (Playwright + ``/usr/bin/chromium``):
-  published frames per second (target ≥ 30) and drag latency, the time from a
-  move command (what a drag callback enqueues, sent at 20 Hz like viser's drag
-  throttle) to the published frame that shows it (median / max ms; target
-  ≤ 150 ms).
+- :func:`bench_session`: a served session (default ``ch2_escape_2d`` at 10×) with
+  every overlay on, watched by headless Chromium (Playwright +
+  ``/usr/bin/chromium``): frames/s, achieved speed (goal ≥ 9×), the UI's time
+  per frame outside ``Simulation.step`` beside the engine's time per step, the
+  bytes the websocket carries (first page, per frame, per field update; counted
+  by :mod:`sandbox.ui.wire`), and drag latency, the time from a move command
+  (what a drag callback enqueues) to the published frame that shows it, over 20
+  drags (median / max ms; goal ≤ 150 ms).
 """
 
 from __future__ import annotations
@@ -77,10 +79,35 @@ def bench_field(
     }
 
 
+def _watch(app: object, page: object, timeout: float = 90.0) -> object:
+    """The session behind the page once its panel is on screen."""
+    deadline = time.time() + timeout
+    while not app.session_list() and time.time() < deadline:  # type: ignore[attr-defined]
+        time.sleep(0.05)
+    session = app.session_list()[0]  # type: ignore[attr-defined]
+    session.ready.wait(timeout)
+    page.get_by_text("Play", exact=True).wait_for(timeout=timeout * 1000)  # type: ignore[attr-defined]
+    return session
+
+
 def bench_session(
-    scenario: str | None = None, *, seconds: float = 4.0, port: int = 8765
+    scenario: str | None = "scenarios/ch2_escape_2d.json",
+    *,
+    speed: float = 10.0,
+    seconds: float = 6.0,
+    drags: int = 20,
+    port: int = 8765,
 ) -> dict[str, float]:
-    """Frames/s and drag latency of a served session watched by headless Chromium."""
+    """A served session watched by headless Chromium, every overlay on.
+
+    Figures: published frames/s and achieved speed at ``speed``×; the UI's wall
+    time per frame outside ``Simulation.step`` and the engine's time per step
+    (so each part is judged on its own); bytes through the websocket for the
+    first page, per published frame while playing, and per field update (an
+    obstacle drag while paused, idle traffic subtracted); drag latency from
+    the move command to the published frame that shows it, over ``drags``
+    drags 150 ms apart (median / max).
+    """
     from playwright.sync_api import sync_playwright
 
     from sandbox.ui import commands as c
@@ -90,64 +117,111 @@ def bench_session(
     if not CHROMIUM.exists():
         raise RuntimeError(f"{CHROMIUM} not found")
     app = SandboxApp(scenario, port=port).start()
+    out: dict[str, float] = {}
     try:
         with sync_playwright() as pw:
             browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
             page = browser.new_page(viewport={"width": 1400, "height": 860})
+            t_open = time.perf_counter()
             page.goto(app.url)
-            deadline = time.time() + 20
-            while not app.session_list() and time.time() < deadline:
-                time.sleep(0.05)
-            session = app.session_list()[0]
-            session.ready.wait(20)
-            time.sleep(1.5)
+            session = _watch(app, page)
+            out["page_ready_s"] = time.perf_counter() - t_open
             for name in OVERLAYS:
-                session.put(c.SetOverlay(name, True))
-            session.put(c.Play())
-            time.sleep(1.0)
-            frames0, t0 = session.frames, time.perf_counter()
-            time.sleep(seconds)
-            fps = (session.frames - frames0) / (time.perf_counter() - t0)
-            # Drag: move the first obstacle (or the goal) in small steps at 20 Hz.
-            state = session.state
-            assert state.setup is not None
-            session.latencies.clear()
-            world = state.setup.world
-            if world.obstacles:
-                base = np.asarray(world.obstacles[0].shape.reference, dtype=float)
-            else:
-                base = np.asarray(next(iter(world.targets.values())).position, dtype=float)
-            for k in range(40):
-                p = base + 0.05 * k * np.ones_like(base)
-                if world.obstacles:
-                    session.put(c.MoveObstacle(0, tuple(p)))
-                else:
-                    session.put(c.MoveTarget(next(iter(world.targets)), tuple(p)))
-                time.sleep(0.05)
-            time.sleep(0.3)
-            lat = [x * 1e3 for x in session.latencies]
+                session.put(c.SetOverlay(name, True))  # type: ignore[attr-defined]
+            time.sleep(2.0)  # overlays drawn, stationary points found
+            out["first_page_kbytes"] = session.meter.snapshot().sent_bytes / 1e3  # type: ignore[attr-defined]
+            out.update(_playing(session, speed, seconds))
+            out.update(_dragging(session, drags))
             browser.close()
     finally:
         app.stop()
+    return out
+
+
+def _playing(session: object, speed: float, seconds: float) -> dict[str, float]:
+    from sandbox.ui import commands as c
+
+    s: object = session
+    state = s.state  # type: ignore[attr-defined]
+    s.put(c.SetSpeed(speed))  # type: ignore[attr-defined]
+    s.put(c.Play())  # type: ignore[attr-defined]
+    time.sleep(1.0)
+    wire0, loop0, frames0 = s.meter.snapshot(), s.pacer.stats(), s.frames  # type: ignore[attr-defined]
+    sim_t0, t0 = state.sim.t, time.perf_counter()
+    time.sleep(seconds)
+    wall = time.perf_counter() - t0
+    wire = s.meter.snapshot() - wire0  # type: ignore[attr-defined]
+    loop = s.pacer.stats() - loop0  # type: ignore[attr-defined]
+    frames = s.frames - frames0  # type: ignore[attr-defined]
+    achieved = (state.sim.t - sim_t0) / wall
+    s.put(c.Pause())  # type: ignore[attr-defined]
+    time.sleep(0.5)
     return {
-        "frames_per_s": fps,
+        "speed_set": speed,
+        "achieved_speed": achieved,
+        "frames_per_s": frames / wall,
+        "ui_ms_per_frame": loop.ui_ms_per_frame,
+        "ui_share_of_wall": (loop.busy_s - loop.engine_s) / wall,
+        "engine_ms_per_step": loop.engine_ms_per_step,
+        "engine_share_of_wall": loop.engine_s / wall,
+        "bytes_per_frame": wire.sent_bytes / max(1, frames),
+        "websocket_kbytes_per_s": wire.sent_bytes / wall / 1e3,
+    }
+
+
+def _dragging(session: object, drags: int) -> dict[str, float]:
+    from sandbox.ui import commands as c
+
+    s: object = session
+    state = s.state  # type: ignore[attr-defined]
+    world = state.setup.world
+    gap = 0.15
+    idle0 = s.meter.snapshot()  # type: ignore[attr-defined]
+    time.sleep(gap * drags)
+    idle = (s.meter.snapshot() - idle0).sent_bytes  # type: ignore[attr-defined]
+    s.latencies.clear()  # type: ignore[attr-defined]
+    gen0 = s.field.generation  # type: ignore[attr-defined]
+    wire0 = s.meter.snapshot()  # type: ignore[attr-defined]
+    if world.obstacles:
+        base = np.asarray(world.obstacles[0].shape.reference, dtype=float)
+    else:
+        base = np.asarray(next(iter(world.targets.values())).position, dtype=float)
+    for k in range(drags):
+        p = tuple(float(v) for v in base + 0.05 * (k + 1) * np.ones_like(base))
+        if world.obstacles:
+            s.put(c.MoveObstacle(0, p))  # type: ignore[attr-defined]
+        else:
+            s.put(c.MoveTarget(next(iter(world.targets)), p))  # type: ignore[attr-defined]
+        time.sleep(gap)
+    sent = (s.meter.snapshot() - wire0).sent_bytes  # type: ignore[attr-defined]
+    updates = max(1, s.field.generation - gen0)  # type: ignore[attr-defined]
+    lat = [x * 1e3 for x in s.latencies]  # type: ignore[attr-defined]
+    return {
+        "drags": float(drags),
+        "field_updates": float(updates),
+        "bytes_per_field_update": max(0.0, sent - idle) / updates,
         "drag_latency_median_ms": statistics.median(lat) if lat else float("nan"),
         "drag_latency_max_ms": max(lat) if lat else float("nan"),
-        "field_recompute_ms": float(getattr(session.field, "compute_ms", float("nan"))),
-        "effective_speed": state.effective_speed,
+        "field_recompute_ms": float(getattr(s.field, "compute_ms", float("nan"))),  # type: ignore[attr-defined]
     }
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m sandbox.ui.bench")
-    parser.add_argument("scenario", nargs="?", help="scenario for the session benchmark")
+    parser.add_argument(
+        "scenario",
+        nargs="?",
+        default="scenarios/ch2_escape_2d.json",
+        help="scenario for the session benchmark (default: ch2_escape_2d)",
+    )
+    parser.add_argument("--speed", type=float, default=10.0, help="speed multiplier (10)")
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--no-browser", action="store_true", help="field benchmark only")
     args = parser.parse_args(argv)
     out: dict[str, object] = {"field": bench_field()}
     if not args.no_browser:
         try:
-            out["session"] = bench_session(args.scenario)
+            out["session"] = bench_session(args.scenario, speed=args.speed)
         except Exception as e:  # report instead of a traceback
             out["session"] = {"error": f"{type(e).__name__}: {e}"}
     if args.json:

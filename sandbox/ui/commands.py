@@ -16,6 +16,7 @@ from typing import Literal
 
 __all__ = [
     "BeginDrag",
+    "CameraMoved",
     "Command",
     "CommandQueue",
     "Drag",
@@ -28,15 +29,18 @@ __all__ = [
     "MoveTarget",
     "Pause",
     "Play",
+    "Refused",
     "Reset",
     "ResetGains",
     "ResetView",
+    "SelectPoint",
     "SelectRobot",
     "SetController",
     "SetGain",
     "SetOverlay",
     "SetSpeed",
     "Step",
+    "TogglePlay",
 ]
 
 
@@ -54,6 +58,22 @@ class Command:
 @dataclass(frozen=True)
 class Play(Command):
     """Run the simulation in real time × the speed multiplier."""
+
+
+@dataclass(frozen=True)
+class CameraMoved(Command):
+    """The browser reported its camera (only its own reports, never the server's sets)."""
+
+    position: tuple[float, ...]
+    look_at: tuple[float, ...]
+
+    def coalesce_key(self) -> object:
+        return "camera"
+
+
+@dataclass(frozen=True)
+class TogglePlay(Command):
+    """Play when paused, pause when playing (the Space key)."""
 
 
 @dataclass(frozen=True)
@@ -93,6 +113,20 @@ class SelectRobot(Command):
     """Which robot the plots, field and gains refer to (index into the setup)."""
 
     index: int
+
+
+@dataclass(frozen=True)
+class SelectPoint(Command):
+    """Select stationary point ``index`` of the analysis (``None``: none)."""
+
+    index: int | None
+
+
+@dataclass(frozen=True)
+class Refused(Command):
+    """A value the browser sent was refused (``message`` says why); shown as a notice."""
+
+    message: str
 
 
 @dataclass(frozen=True)

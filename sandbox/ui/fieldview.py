@@ -4,30 +4,34 @@ stationary points.
 The field of the selected robot (its goal, radius and gains) is recomputed only
 when something it depends on changes: the world or gains (``world_rev``), the
 selected robot, a moving goal or obstacle (at most 5 times a second), or the
-slice height in 3-D.  Stationary points (``sandbox.core.analysis.stationary``) are
-searched on a background thread, latest request wins.
+slice height in 3-D.  The grid and the level sets are computed on the session's
+field thread (latest request wins) so a drag moves the obstacle at once and the
+curves follow when ready; each level set is one line-segment node whose points
+are replaced in place.  The analysis (stationary points, …) is
+:mod:`sandbox.ui.analysisview`'s.
 """
 
 from __future__ import annotations
 
+import collections
 import threading
 import time
+import typing
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 import viser
 
-from sandbox.core.analysis.field import PotentialField
-from sandbox.core.analysis.stationary import find_stationary_points
 from sandbox.ui.meshes import region_outline
 from sandbox.ui.overlays import (
     POTENTIALS,
     FieldGrid,
     FieldParams,
+    Potential,
     compute_field,
     field_params,
-    level_curves,
+    level_sets,
     nearest_curve,
 )
 from sandbox.ui.state import SessionState
@@ -37,9 +41,8 @@ __all__ = ["FieldView", "LatestWorker"]
 
 ROOT = "/sandbox"
 _DYNAMIC_PERIOD = 0.2
-#: Stationary points are searched once the field has not changed for this long
-#: (not on every step of a drag).
-_SETTLE = 0.25
+#: Level curves are simplified to this fraction of a grid cell (sub-pixel).
+_SIMPLIFY = 0.35
 
 
 class LatestWorker:
@@ -87,36 +90,62 @@ class LatestWorker:
         self._thread.join(timeout)
 
 
+#: A computed field: the grid, the level sets of the potentials shown, and its cost (ms).
+_FieldResult = tuple[FieldGrid, dict[str, list[np.ndarray]], float]
+
+
+def _field_job(
+    shapes: tuple[Any, ...],
+    bounds: tuple[np.ndarray, np.ndarray],
+    params: FieldParams,
+    z: float | None,
+    potentials: tuple[Potential, ...],
+) -> Callable[[], _FieldResult]:
+    """The work of one field update, for the field worker (pure: no scene access)."""
+
+    def job() -> _FieldResult:
+        start = time.perf_counter()
+        grid = compute_field(shapes, bounds, params, z=z)
+        cell = float(grid.x[1] - grid.x[0]) if len(grid.x) > 1 else 0.0
+        sets: dict[str, list[np.ndarray]] = {
+            p: level_sets(grid, p, tolerance=_SIMPLIFY * cell)[1] for p in potentials
+        }
+        return grid, sets, (time.perf_counter() - start) * 1e3
+
+    return job
+
+
 class FieldView:
     """Field overlay nodes; only the session loop thread calls its methods."""
 
-    def __init__(self, scene: viser.SceneApi, worker: LatestWorker | None = None) -> None:
+    def __init__(self, scene: viser.SceneApi, field_worker: LatestWorker | None = None) -> None:
         self.scene = scene
-        self.worker = worker
+        self.field_worker = field_worker
+        self._asked: object = None
+        self._seq = self._drawn_seq = self._scene_seq = 0
+        self._sets: dict[str, list[np.ndarray]] = {}
+        #: Seconds from an edit to the level curves that show it (recent ones).
+        self.curve_latencies: collections.deque[float] = collections.deque(maxlen=100)
         self.grid: FieldGrid | None = None
         self.scale = Scale(1.0)
         self.compute_ms = 0.0
-        self.stationary: list[tuple[np.ndarray, str]] = []
         self._key: object = None
         self._edit_key: object = None
         self._motion_key: object = None
-        self._requested: object = None
-        self._stationary_for: object = None
-        self._stationary_on: bool | None = None
-        self._markers = False
         self._last = 0.0
-        self._curves: dict[str, viser.LineSegmentsHandle] = {}
-        self._shown: dict[str, bool] = {}
+        self._curves: dict[str, dict[int, viser.LineSegmentsHandle]] = {}
+        self._shown: dict[str, tuple[bool, int | None]] = {}
+        #: Field recomputations so far (each one a new grid).
+        self.generation = 0
         self._highlight: dict[str, float] = {}
         self._regions_key: object = None
 
     def clear(self) -> None:
         """Forget drawn state (after the scene root was removed)."""
         self._key = self._edit_key = self._motion_key = self._regions_key = None
-        self._requested = self._stationary_for = self._stationary_on = None
-        self._markers = False
+        self._asked, self._sets = None, {}
+        self._scene_seq = self._seq + 1  # results asked before the rebuild are void
         self._curves, self._shown, self._highlight = {}, {}, {}
-        self.stationary = []
         self.grid = None
 
     def _params(self, state: SessionState) -> tuple[FieldParams, float | None]:
@@ -132,7 +161,8 @@ class FieldView:
         return params, z
 
     def update(self, state: SessionState, *, force: bool = False) -> bool:
-        """Recompute and redraw what changed; True when the field was recomputed."""
+        """Recompute (off the loop thread when there is a field worker) and redraw what
+        changed; True when a new field was drawn."""
         setup, sim = state.setup, state.sim
         if setup is None or sim is None or not setup.robots:
             return False
@@ -142,25 +172,55 @@ class FieldView:
         edit_key = (state.scene_rev, state.world_rev, state.robot)
         motion_key = (params.goal, z, None if setup.world.static else sim.t)
         now = time.perf_counter()
-        recompute = force or self.grid is None or edit_key != self._edit_key
+        recompute = force or self._asked is None or edit_key != self._edit_key
         if not recompute and motion_key != self._motion_key:
             recompute = now - self._last >= _DYNAMIC_PERIOD
         if recompute:
-            start = time.perf_counter()
-            shapes, _, _ = setup.world.shapes_at(sim.t)
-            self.grid = compute_field(tuple(shapes), setup.world.bounds, params, z=z)
             self._edit_key, self._motion_key, self._last = edit_key, motion_key, now
-            self._key = (edit_key, motion_key)
-            self._shown, self._highlight = {}, {}
-            self._draw_curves(state)
-            self.compute_ms = (time.perf_counter() - start) * 1e3
-            self._stationary_for = None
-        else:
-            self._draw_curves(state)
+            shapes, _, _ = setup.world.shapes_at(sim.t)
+            on = tuple(p for p in POTENTIALS if state.overlays.get(p, False))
+            job = _field_job(tuple(shapes), setup.world.bounds, params, z, on)
+            self._seq += 1
+            key = (edit_key, motion_key)
+            self._asked = key
+            asked_at = state.last_command_issued or now
+            if self.field_worker is None:
+                self._install(key, job(), asked_at)
+            else:
+                self.field_worker.submit((self._seq, key, asked_at), job)
+        fresh = self._take()
+        if self.grid is None:
+            return False
+        self._draw_curves(state)
         self._draw_highlight(state)
         self._draw_regions(state, params)
-        self._draw_stationary(state, params)
-        return recompute
+        return fresh
+
+    def _take(self) -> bool:
+        """Install the field worker's result if it is newer than the one drawn.
+
+        During a drag the worker is always a request or two behind; drawing each
+        newer result keeps the curves moving with the obstacle.
+        """
+        if self.field_worker is None:
+            return False
+        done = self.field_worker.take()
+        if done is None or isinstance(done[1], Exception):
+            return False
+        tag, result = done
+        seq, key, asked_at = typing.cast(tuple[int, object, float], tag)
+        if seq <= self._drawn_seq or seq < self._scene_seq:
+            return False
+        self._drawn_seq = seq
+        self._install(key, result, asked_at)
+        return True
+
+    def _install(self, key: object, result: _FieldResult, asked_at: float) -> None:
+        self.grid, self._sets, self.compute_ms = result
+        self._key = key
+        self.generation += 1
+        self._highlight = {}
+        self.curve_latencies.append(time.perf_counter() - asked_at)
 
     def _z(self) -> float:
         if self.grid is not None and self.grid.z is not None:
@@ -168,33 +228,48 @@ class FieldView:
         return 0.001 * self.scale.span
 
     def _draw_curves(self, state: SessionState) -> None:
+        """One line-segment node per level set; a new field only replaces their points."""
         assert self.grid is not None
+        cell = float(self.grid.x[1] - self.grid.x[0]) if len(self.grid.x) > 1 else 0.0
         for potential in POTENTIALS:
-            on = state.overlays.get(potential, False)
-            if self._shown.get(potential) == on:
+            on = bool(state.overlays.get(potential, False))
+            key = (on, self.generation if on else None)
+            if self._shown.get(potential) == key:
                 continue
-            self._shown[potential] = on
-            name = f"{ROOT}/field/{potential}"
+            self._shown[potential] = key
+            nodes = self._curves.setdefault(potential, {})
             if not on:
-                if potential in self._curves:
-                    self._curves[potential].visible = False
+                for hidden in nodes.values():
+                    hidden.visible = False
                 continue
-            curves = level_curves(self.grid, potential)
-            if curves.count == 0:
-                if potential in self._curves:
-                    self._curves[potential].visible = False
-                continue
-            pts = np.concatenate(
-                [curves.segments, np.full((curves.count, 2, 1), self._z())], axis=2
-            )
-            colors = level_colors(potential, len(curves.levels))[curves.level_index]
-            self._curves[potential] = self.scene.add_line_segments(
-                name,
-                pts,
-                np.repeat(colors[:, None, :], 2, axis=1),
-                thickness=self.scale.line,
-                thickness_units="screen",
-            )
+            per_level = self._sets.get(potential)
+            if per_level is None:  # turned on since this field was computed
+                per_level = level_sets(self.grid, potential, tolerance=_SIMPLIFY * cell)[1]
+                self._sets[potential] = per_level
+            colors = level_colors(potential, len(per_level))
+            z = self._z()
+            for k, segs in enumerate(per_level):
+                node = nodes.get(k)
+                if len(segs) == 0:
+                    if node is not None:
+                        node.visible = False
+                    continue
+                pts = np.concatenate([segs, np.full((len(segs), 2, 1), z)], axis=2)
+                if node is None:
+                    nodes[k] = self.scene.add_line_segments(
+                        f"{ROOT}/field/{potential}/{k}",
+                        pts,
+                        (int(colors[k][0]), int(colors[k][1]), int(colors[k][2])),
+                        thickness=self.scale.line,
+                        thickness_units="screen",
+                    )
+                    continue
+                node.points = pts.astype(np.float32)
+                node.colors = colors[k]
+                node.visible = True
+            for k, extra in nodes.items():
+                if k >= len(per_level):
+                    extra.visible = False
 
     def _draw_highlight(self, state: SessionState) -> None:
         """Telemetry ``contours``: the named potential's level, for the selected robot."""
@@ -250,63 +325,7 @@ class FieldView:
             if not on:
                 self.scene.remove_by_name(name)
                 continue
-            segs = region_outline(shape, params.D + params.radius, z)
+            segs = region_outline(shape, params.D + params.radius, z, self.scale.span / 2000.0)
             self.scene.add_line_segments(
                 name, segs, COLORS["region"], thickness=1.3, thickness_units="screen"
-            )
-
-    def _request_stationary(self, state: SessionState, params: FieldParams) -> None:
-        assert state.setup is not None and state.sim is not None
-        assert self.worker is not None
-        shapes, _, _ = state.setup.world.shapes_at(state.sim.t)
-        lo, hi = (np.asarray(b, dtype=float) for b in state.setup.world.bounds)
-        goal = np.asarray(params.goal, dtype=float)
-        p = params
-        field = PotentialField(tuple(shapes), goal, p.k_att, p.k_rep, p.D, p.radius, (lo, hi))
-
-        def job() -> list[tuple[np.ndarray, str]]:
-            found = find_stationary_points(field)
-            return [(np.asarray(pt.position, dtype=float), str(pt.kind)) for pt in found.points]
-
-        self._requested = self._key
-        self.worker.submit(self._key, job)
-
-    def _draw_stationary(self, state: SessionState, params: FieldParams) -> None:
-        """Markers of the stationary points of the current field (needs a worker)."""
-        on = bool(state.overlays.get("stationary", True))
-        if self.worker is None:
-            return
-        settled = time.perf_counter() - self._last >= _SETTLE
-        if on and settled and self._stationary_for != self._key and self._requested != self._key:
-            self._request_stationary(state, params)
-        done = self.worker.take()
-        changed = False
-        if done is not None and done[0] == self._key and not isinstance(done[1], Exception):
-            self.stationary = done[1]
-            self._stationary_for = self._key
-            changed = True
-        stale = self._markers and self._stationary_for != self._key
-        if not changed and not stale and on == self._stationary_on:
-            return
-        self._stationary_on = on
-        self.scene.remove_by_name(f"{ROOT}/stationary")
-        self._markers = False
-        if not on or self._stationary_for != self._key:
-            return
-        self._markers = bool(self.stationary)
-        s = self.scale
-        for j, (pos, kind) in enumerate(self.stationary):
-            color = {
-                "local_minimum": COLORS["stationary_min"],
-                "saddle": COLORS["stationary_saddle"],
-            }.get(kind, COLORS["stationary_max"])
-            p = np.array([pos[0], pos[1], pos[2] if len(pos) > 2 else 3.0 * s.height])
-            base = f"{ROOT}/stationary/{j}"
-            self.scene.add_icosphere(
-                base,
-                radius=s.marker * 0.45,
-                color=color,
-                subdivisions=1,
-                position=p,
-                cast_shadow=False,
             )

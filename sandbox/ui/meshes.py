@@ -72,10 +72,16 @@ def extrude(geom: shapely.Geometry, height: float) -> tuple[Array, np.ndarray]:
     return np.concatenate(verts), np.concatenate(faces).astype(np.uint32)
 
 
-def obstacle_mesh(shape: Shape, height: float) -> tuple[Array, np.ndarray]:
-    """The 2-D obstacle ``shape`` extruded to ``height``, centred on its reference."""
+def obstacle_mesh(shape: Shape, height: float, tolerance: float = 0.0) -> tuple[Array, np.ndarray]:
+    """The 2-D obstacle ``shape`` extruded to ``height``, centred on its reference.
+
+    ``tolerance`` (m) simplifies the outline first (a circle's many-sided polygon
+    needs far fewer sides on screen), which keeps the mesh small on the wire.
+    """
     ref = np.asarray(shape.reference, dtype=float)
     geom = shapely.transform(shape.to_shapely(), lambda xy: xy - ref)
+    if tolerance > 0:
+        geom = shapely.simplify(geom, tolerance, preserve_topology=True)
     return extrude(geom, height)
 
 
@@ -114,17 +120,20 @@ def box_edges(half: Array) -> Array:
     return np.array([[corners[i], corners[j]] for i, j in edges])
 
 
-def region_outline(shape: Shape, reach: float, z: float = 0.0) -> Array:
+def region_outline(shape: Shape, reach: float, z: float = 0.0, tolerance: float = 0.0) -> Array:
     """Outline of the repelling region ``{q : dist(q, shape) < reach}``, local frame.
 
-    2-D: the shapely buffer of the shape by ``reach``.  3-D: three great circles
-    of the grown sphere, or the edges of the box grown by ``reach``.
+    2-D: the shapely buffer of the shape by ``reach`` (simplified to ``tolerance``
+    m).  3-D: three great circles of the grown sphere, or the edges of the box
+    grown by ``reach``.
     """
     ref = np.asarray(shape.reference, dtype=float)
     if isinstance(shape, (Circle, Rectangle, Polygon)):
         geom = shapely.transform(shape.to_shapely(), lambda xy: xy - ref).buffer(
             reach, quad_segs=16
         )
+        if tolerance > 0:
+            geom = shapely.simplify(geom, tolerance, preserve_topology=True)
         return geometry_outline(geom, z)
     if isinstance(shape, Sphere):
         r = shape.radius + reach

@@ -23,6 +23,7 @@ from typing import Literal
 
 import contourpy
 import numpy as np
+import shapely
 
 from sandbox.core.analysis.field import field_gains
 from sandbox.core.geometry import Shape, stack_distances
@@ -38,7 +39,9 @@ __all__ = [
     "compute_field",
     "field_params",
     "level_curves",
+    "level_sets",
     "nearest_curve",
+    "simplify_lines",
 ]
 
 Potential = Literal["attractive", "repulsive", "composite"]
@@ -248,6 +251,43 @@ def level_curves(grid: FieldGrid, potential: Potential, levels: Array | None = N
     if not segs:
         return LevelCurves(potential, levels, np.zeros((0, 2, 2)), np.zeros(0, dtype=np.int32))
     return LevelCurves(potential, levels, np.concatenate(segs), np.concatenate(idx))
+
+
+def simplify_lines(lines: list[Array], tolerance: float) -> Array:
+    """Polylines ``lines`` simplified (Douglas–Peucker, ``tolerance`` m) as segments ``(S, 2, 2)``.
+
+    Contour lines from a grid carry a vertex per cell edge they cross; dropping the
+    vertices within ``tolerance`` of the simplified line cuts what a level set
+    costs to draw and to send without a visible change at sub-cell tolerances.
+    """
+    kept = [np.asarray(ln, dtype=float) for ln in lines if len(ln) >= 2]
+    if not kept:
+        return np.zeros((0, 2, 2))
+    if tolerance <= 0:
+        return _segments(kept)
+    counts = np.array([len(ln) for ln in kept])
+    geoms = shapely.linestrings(
+        np.concatenate(kept), indices=np.repeat(np.arange(len(kept)), counts)
+    )
+    simple = shapely.simplify(geoms, tolerance, preserve_topology=False)
+    coords, index = shapely.get_coordinates(simple, return_index=True)
+    same = index[1:] == index[:-1]
+    return np.stack([coords[:-1][same], coords[1:][same]], axis=1)
+
+
+def level_sets(
+    grid: FieldGrid, potential: Potential, levels: Array | None = None, tolerance: float = 0.0
+) -> tuple[Array, list[Array]]:
+    """``(levels, segments per level)``: each level set as one ``(S, 2, 2)`` array.
+
+    One array per level is what the browser draws as one line-segment node.
+    """
+    if levels is None:
+        levels = choose_levels(grid, potential)
+    levels = np.asarray(levels, dtype=float)
+    gen = grid.generator(potential)
+    out = [simplify_lines(gen.lines(float(v)), tolerance) for v in levels]  # type: ignore[arg-type]
+    return levels, out
 
 
 def nearest_curve(grid: FieldGrid, potential: Potential, level: float, point: Array) -> Array:

@@ -1,44 +1,34 @@
 """The control panel of one tab: scenario, run controls, controller, gains, overlays.
 
 Every widget callback only enqueues a command (and ignores updates the server
-made itself, whose event has no client).  :meth:`Panel.sync` runs on the session
-loop thread and brings the widgets in line with the state: the controller
-dropdown snaps back after a refusal, the gain controls are regenerated when the
-controller changes.
-
-Gain controls are generated from the controller's frozen pydantic params model:
-the label is the field name with its thesis symbol, the range comes from the
-``gt``/``ge``/``lt``/``le`` bounds, the description is the hover hint.  Floats and
-ints get sliders (over a practical sub-range when the bounds span more than
-three decades around the default; the number box beside the slider is exact),
-booleans checkboxes and literals dropdowns.
+made itself, whose event has no client); values the browser sends were already
+checked by :mod:`sandbox.ui.inputs`, and the callbacks check them again (a
+dropdown value among its options).  :meth:`Panel.sync` runs on the session loop
+thread and brings the widgets in line with the state: the scenario dropdown
+stays on the scenario shown (a file that failed to load is not left selected),
+the controller dropdown snaps back after a refusal, the gain controls are
+regenerated when the controller changes and show the values in force.
+Gain controls are :class:`~sandbox.ui.gains.GainControls`.
 """
 
 from __future__ import annotations
 
 import html
-import math
-import typing
 from collections.abc import Callable
 from typing import Any
 
-import annotated_types as at
-import numpy as np
 import viser
-from pydantic import BaseModel
 
 from sandbox.core.controllers import CONTROLLERS
 from sandbox.ui import commands as c
+from sandbox.ui.gains import GainControls
+from sandbox.ui.inputs import symbol
+from sandbox.ui.plots import set_text
 from sandbox.ui.state import SPEEDS, SessionState
-from sandbox.ui.style import COLORS
+from sandbox.ui.teach import help_text, legend
 
-__all__ = ["Panel", "gain_widgets", "symbol"]
+__all__ = ["Panel", "escape", "symbol"]
 
-_GREEK = {
-    "alpha": "α", "beta": "β", "gamma": "γ", "delta": "δ", "epsilon": "ε", "zeta": "ζ",
-    "eta": "η", "theta": "θ", "kappa": "κ", "lambda": "λ", "mu": "μ", "xi": "ξ",
-    "rho": "ρ", "sigma": "σ", "tau": "τ", "phi": "φ", "omega": "ω", "Delta": "Δ",
-}  # fmt: skip
 _OVERLAY_LABELS = {
     "composite": "Composite potential P",
     "repulsive": "Repulsive potential Pr",
@@ -48,135 +38,14 @@ _OVERLAY_LABELS = {
     "sensors": "Sensor ranges",
     "regions": "Repelling regions",
     "stationary": "Stationary points",
+    "attraction": "Region of attraction M",
+    "basin": "Basin map (background)",
 }
-
-
-def _dot(rgb: tuple[int, int, int], text: str) -> str:
-    return f'<span style="color:#{rgb[0]:02x}{rgb[1]:02x}{rgb[2]:02x}">&#9679;</span> {text}'
-
-
-LEGEND = (
-    "<small>Level curves of P: blue (low, near the goal) to red (high). "
-    + _dot(COLORS["region"], "repelling region (clearance < D, robot radius added)")
-    + " · "
-    + _dot(COLORS["highlight"], "level a controller follows (e.g. Pr(qp) in stage B)")
-    + "<br>Stationary points of P: "
-    + _dot(COLORS["stationary_min"], "local minimum")
-    + " · "
-    + _dot(COLORS["stationary_saddle"], "saddle")
-    + " · "
-    + _dot(COLORS["stationary_max"], "maximum")
-    + "</small>"
-)
 
 
 def escape(text: str) -> str:
     """Scenario text as inert Markdown (viser renders raw HTML)."""
     return html.escape(text, quote=False)
-
-
-def symbol(name: str) -> str:
-    """The thesis symbol an ASCII gain name spells: ``xi`` → ``ξ``, ``lambda1`` → ``λ1``."""
-    head = name.rstrip("0123456789_")
-    tail = name[len(head) :].lstrip("_")
-    if head in _GREEK:
-        return _GREEK[head] + tail
-    return name
-
-
-def _nice(x: float) -> float:
-    """The 1-2-5 number at or below ``x``."""
-    if x <= 0 or not math.isfinite(x):
-        return 0.01
-    mag = 10.0 ** math.floor(math.log10(x))
-    for m in (5.0, 2.0, 1.0):
-        if m * mag <= x:
-            return m * mag
-    return mag
-
-
-def _bounds(info: Any) -> tuple[float | None, float | None, bool]:
-    lo = hi = None
-    open_lo = False
-    for m in info.metadata:
-        if isinstance(m, at.Gt):
-            lo, open_lo = float(m.gt), True  # type: ignore[arg-type]
-        elif isinstance(m, at.Ge):
-            lo = float(m.ge)  # type: ignore[arg-type]
-        elif isinstance(m, at.Lt):
-            hi = float(m.lt)  # type: ignore[arg-type]
-        elif isinstance(m, at.Le):
-            hi = float(m.le)  # type: ignore[arg-type]
-    return lo, hi, open_lo
-
-
-def slider_range(
-    default: float, value: float, lo: float | None, hi: float | None, open_lo: bool, integer: bool
-) -> tuple[float, float, float]:
-    """``(min, max, step)`` of a gain slider.
-
-    The slider covers the bounds when they are within a decade or so of the default,
-    else a practical range ``[default/10, 10·default]`` (always including the
-    current value); scenario files accept the full range.
-    """
-    ref = max(abs(default), abs(value), 1e-3)
-    lo_use = max(lo if lo is not None else min(0.0, value), -10.0 * ref)
-    hi_use = min(hi if hi is not None else np.inf, 10.0 * ref)
-    step = 1.0 if integer else _nice((hi_use - lo_use) / 1000.0)
-    if open_lo and lo is not None and lo_use <= lo:
-        lo_use = lo + step
-    lo_use = min(lo_use, value)
-    hi_use = max(hi_use, value, lo_use + step)
-    return float(lo_use), float(hi_use), float(step)
-
-
-def gain_widgets(
-    gui: viser.GuiApi, params: BaseModel, on_change: Callable[[str, object], None]
-) -> list[Any]:
-    """Controls for every field of ``params``; ``on_change(name, value)`` on user edits."""
-    handles: list[Any] = []
-    model = type(params)
-    for name, info in model.model_fields.items():
-        value = getattr(params, name)
-        sym = symbol(name)
-        label = name if sym == name else f"{name} ({sym})"
-        lo, hi, open_lo = _bounds(info)
-        hint = info.description or name
-        if lo is not None or hi is not None:
-            left = "(" if open_lo else "["
-            hint += (
-                f"  Range {left}{lo if lo is not None else '−∞'}, {hi if hi is not None else '∞'}]."
-            )
-        ann = info.annotation
-        args = typing.get_args(ann)
-        h: Any
-        if isinstance(value, bool):
-            h = gui.add_checkbox(label, value, hint=hint)
-        elif typing.get_origin(ann) is typing.Literal:
-            h = gui.add_dropdown(label, [str(a) for a in args], initial_value=str(value), hint=hint)
-        elif isinstance(value, (int, float)) and math.isfinite(float(value)):
-            integer = isinstance(value, int) and not isinstance(value, bool) and ann is int
-            default = info.default if isinstance(info.default, (int, float)) else value
-            mn, mx, step = slider_range(float(default), float(value), lo, hi, open_lo, integer)
-            if integer:
-                h = gui.add_slider(label, int(mn), int(mx), 1, int(value), hint=hint)
-            else:
-                h = gui.add_slider(label, mn, mx, step, float(value), hint=hint)
-        else:
-            gui.add_markdown(f"`{name}` = `{value}` (not editable here)")
-            continue
-
-        def changed(event: Any, name: str = name, literal: tuple = args, h: Any = h) -> None:
-            if event.client is None:
-                return
-            v = h.value
-            if literal and isinstance(v, str):
-                v = next((a for a in literal if str(a) == v), v)
-            on_change(name, v)
-
-        h.on_update(changed)
-        handles.append(h)
-    return handles
 
 
 class Panel:
@@ -189,7 +58,7 @@ class Panel:
         self.enqueue = enqueue
         self._controller_rev = -1
         self._scene_rev = -1
-        self._gains: list[Any] = []
+        self._gains: GainControls | None = None
         self._gains_folder: viser.GuiFolderHandle | None = None
         self._robot_ids: list[str] = []
         self.status = gui.add_markdown("**Reactive Control Sandbox**", order=0)
@@ -205,6 +74,8 @@ class Panel:
             self.title = gui.add_markdown("")
             with gui.add_folder("About this scenario", expand_by_default=False):
                 self.about = gui.add_markdown("")
+            with gui.add_folder("How to use", expand_by_default=False):
+                self.help = gui.add_markdown(help_text())
         with gui.add_folder("Run", order=3):
             self.play = gui.add_button("Play", icon=viser.Icon.PLAYER_PLAY, color="green")
             self.pause = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE)
@@ -235,7 +106,8 @@ class Panel:
             self.overlays = {}
             for name, label in _OVERLAY_LABELS.items():
                 self.overlays[name] = gui.add_checkbox(label, state.overlays[name])
-            gui.add_markdown(LEGEND)
+            with gui.add_folder("Legend"):
+                self.legend = gui.add_markdown(legend())
         self._wire()
 
     def _wire(self) -> None:
@@ -248,13 +120,14 @@ class Panel:
 
         @self.scenario.on_update
         def _(e: Any) -> None:
-            if e.client is not None:
+            if e.client is not None and self.scenario.value in self.scenario.options:
                 put(c.LoadScenario(self.scenario.value))
 
         @self.speed.on_update
         def _(e: Any) -> None:
-            if e.client is not None:
-                put(c.SetSpeed(float(self.speed.value.rstrip("×"))))
+            v = self.speed.value
+            if e.client is not None and v in self.speed.options:
+                put(c.SetSpeed(SPEEDS[list(self.speed.options).index(v)]))
 
         @self.robot.on_update
         def _(e: Any) -> None:
@@ -263,7 +136,7 @@ class Panel:
 
         @self.controller.on_update
         def _(e: Any) -> None:
-            if e.client is not None:
+            if e.client is not None and self.controller.value in self.controller.options:
                 put(c.SetController(self.controller.value))
 
         for name, box in self.overlays.items():
@@ -276,17 +149,19 @@ class Panel:
 
     def sync(self, state: SessionState) -> None:
         """Bring the widgets in line with ``state`` (loop thread only)."""
-        self.error.content = state.error or ""
+        set_text(self.error, state.error or "")
         self.error.visible = bool(state.error)
+        label = state.scenario_label
+        if label is not None and self.scenario.value != label and label in self.scenario.options:
+            self.scenario.value = label  # type: ignore[misc]  # the scenario shown
         if state.scene_rev != self._scene_rev:
             self._scene_rev = state.scene_rev
-            if state.scenario_label is not None:
-                self.scenario.value = state.scenario_label  # type: ignore[misc]
             loaded = state.loaded
             if loaded is not None:
                 text = loaded.description.strip()
                 self.title.content = f"**{escape(loaded.title)}**"
                 self.about.content = escape(text) or "_No description._"
+                set_text(self.help, help_text(text))
             ids = [r.id for r in state.setup.robots] if state.setup else []
             self._robot_ids = ids
             self.robot.options = ids or ["—"]
@@ -298,6 +173,8 @@ class Panel:
         if state.controller_rev != self._controller_rev:
             self._controller_rev = state.controller_rev
             self._rebuild_gains(state)
+        if self._gains is not None and state.setup is not None and state.setup.robots:
+            self._gains.sync(state.setup.robots[state.robot].controller_params)
         speed = f"{state.speed:g}×"
         if speed in self.speed.options and self.speed.value != speed:
             self.speed.value = speed  # type: ignore[misc]
@@ -320,7 +197,7 @@ class Panel:
         with self.controller_folder:
             self._gains_folder = self.gui.add_folder(f"Gains ({kind})")
             with self._gains_folder:
-                self._gains = gain_widgets(
+                self._gains = GainControls(
                     self.gui, params, lambda n, v: self.enqueue(c.SetGain(n, v))
                 )
                 reset = self.gui.add_button(

@@ -17,14 +17,20 @@ import viser.uplot as up
 from sandbox.ui.overlays import field_params
 from sandbox.ui.state import PLOT_COLUMNS, SessionState
 
-__all__ = ["Plots", "status_text"]
+__all__ = ["LYAPUNOV", "Plots", "lyapunov_name", "set_text", "status_text", "thin"]
 
 _COL = {name: i for i, name in enumerate(PLOT_COLUMNS)}
-_PERIOD = 0.2  # seconds between plot refreshes
+_PERIOD = 0.25  # seconds between plot refreshes
+#: Points sent per series: about one per pixel column of a docked plot.
+_POINTS = 320
 
 
 #: The dashed grey line of a bound (D, v̄) beside its measured quantity.
 _BOUND: up.Series = {"stroke": "#999999", "width": 1, "dash": (6.0, 4.0)}
+#: The stage index as a step line on the V plot (each step is a switch).
+_STAGE: up.Series = {"stroke": "#d62728", "width": 1.5, "dash": (3.0, 3.0)}
+#: Controllers whose distance to the target is plotted (tracking laws).
+_TRACKING = ("tracking", "polar")
 
 
 def _empty() -> tuple[np.ndarray, ...]:
@@ -64,6 +70,40 @@ def status_text(state: SessionState) -> str:
     return text
 
 
+#: What each controller's telemetry ``lyapunov`` is (until ControllerSpec names it).
+LYAPUNOV: dict[str, str] = {
+    "pfm": "V = P(q) + ½‖v‖², the energy of the standard law (2.1.6)",
+    "switching": "V of Lemma 2.3.3: P + ½‖v‖² in stage A, the planned-goal energy in stage B",
+    "tracking": "V1 of (4.3.18), the tracking error energy",
+    "polar": "V = ½φ̃² of (5.3.9): the heading error, not the distance (it can be 0 far "
+    "from the goal); E of (5.3.23) bounds the avoidance stage",
+    "time_varying": "V of the time-varying law (Ch. 3)",
+}
+
+
+def lyapunov_name(kind: str | None, spec: Any = None) -> str:
+    """The Lyapunov function a controller reports, with its equation."""
+    named = getattr(spec, "lyapunov_name", None)
+    if isinstance(named, str) and named:
+        return named
+    return LYAPUNOV.get(kind or "", "V reported by the controller")
+
+
+def set_text(handle: Any, text: str) -> None:
+    """Assign a markdown handle's content only when it changes (no re-parse, no message)."""
+    if handle.content != text:
+        handle.content = text
+
+
+def thin(data: np.ndarray, n: int) -> np.ndarray:
+    """At most ``n`` evenly spaced columns of ``data``, always keeping the last."""
+    m = data.shape[1]
+    if m <= n:
+        return data
+    idx = np.unique(np.concatenate([np.linspace(0, m - 1, n).astype(int), [m - 1]]))
+    return data[:, idx]
+
+
 class Plots:
     """The plots folder; only the session loop thread calls :meth:`update`."""
 
@@ -71,6 +111,7 @@ class Plots:
         self.gui = gui
         self._last = 0.0
         self._key: object = None
+        self._sent: object = None
         axes_x: up.Axis = {"label": "t (s)", "size": 34}
         x_scale: dict[str, up.Scale] = {"x": {"time": False}}
 
@@ -88,8 +129,22 @@ class Plots:
 
         with gui.add_folder("Plots", order=3.5):
             self.lyapunov = plot(
-                (_empty(), ({"label": "V", "stroke": "#1f5fbf", "width": 2},)),
+                (
+                    (np.zeros(1), np.zeros(1), np.zeros(1)),
+                    (
+                        {"label": "V", "stroke": "#1f5fbf", "width": 2},
+                        {**_STAGE, "label": "stage (step = switch)"},
+                    ),
+                ),
                 "Lyapunov function V(t)",
+            )
+            self.lyapunov_note = gui.add_markdown("")
+            self.distance = plot(
+                (
+                    (np.zeros(1), np.zeros(1)),
+                    ({"label": "distance", "stroke": "#7b3fa0", "width": 2},),
+                ),
+                "Distance to the target (m)",
             )
             self.clearance = plot(
                 (
@@ -121,22 +176,43 @@ class Plots:
         key = (state.reset_rev, state.robot, state.scene_rev)
         if key == self._key and now - self._last < _PERIOD:
             return
-        self._key, self._last = key, now
         i = min(state.robot, len(state.plots) - 1)
         data = state.plots[i].columns()
         if data.shape[1] == 0:
             return
+        sent = (key, data.shape[1], float(data[0, -1]))
+        if sent == self._sent:
+            return  # nothing new (paused): send nothing
+        self._key, self._last, self._sent = key, now, sent
+        data = thin(data, _POINTS)
         t = data[_COL["t"]]
-        self._set(self.lyapunov, t, [data[_COL["V"]]])
         assert state.setup is not None
         robot = state.setup.robots[i]
+        v, stage = data[_COL["V"]], data[_COL["stage"]]
+        names = robot.controller.stage_names
+        top = float(np.nanmax(v)) if np.any(np.isfinite(v)) else 1.0
+        steps = stage / max(1, len(names) - 1) * top if len(names) > 1 else np.full_like(t, np.nan)
+        self._set(self.lyapunov, t, [v, np.where(np.isfinite(steps), steps, 0.0)])
+        kind = robot.controller.kind
+        stages = (
+            f" Stages: {' → '.join(names)} (dashed red, one step per switch)."
+            if len(names) > 1
+            else ""
+        )
+        set_text(
+            self.lyapunov_note,
+            f"<small>V: {lyapunov_name(kind, robot.controller)}.{stages}</small>",
+        )
+        self.distance.visible = kind in _TRACKING
+        if kind in _TRACKING:
+            self._set(self.distance, t, [data[_COL["distance"]]])
         D = field_params(robot.controller_params, 0.0, np.zeros(state.dim)).D
         clear = data[_COL["clearance"]]
         self.clearance.visible = bool(np.any(np.isfinite(clear)))
         self._set(self.clearance, t, [clear, np.full_like(t, D)])
         self._set(self.speed, t, [data[_COL["speed"]], data[_COL["max_speed"]]])
         log = state.events[-40:]
-        self.events.content = "  \n".join(reversed(log)) if log else "_none yet_"
+        set_text(self.events, "  \n".join(reversed(log)) if log else "_none yet_")
 
     @staticmethod
     def _set(handle: viser.GuiUplotHandle, t: np.ndarray, ys: list[np.ndarray]) -> None:

@@ -63,6 +63,12 @@ def gizmo_drag_command(event: viser.TransformControlsEvent, tid: str) -> c.DragC
     return _PHASES[event.phase]("gizmo", tid, pos)
 
 
+def _place(node: viser.SceneNodeHandle, xyz: np.ndarray) -> None:
+    """Set a node's position when it changed (exact compare: cheaper than viser's)."""
+    if tuple(node.position) != tuple(xyz):
+        node.position = xyz
+
+
 def _yaw(theta: float) -> tuple[float, float, float, float]:
     return (float(np.cos(theta / 2)), 0.0, 0.0, float(np.sin(theta / 2)))
 
@@ -86,6 +92,7 @@ class SceneView:
         #: leaves it alone).
         self.dragging: set[str] = set()
         self._label_text: list[str] = []
+        self._placed = -1  # world_rev the static nodes were placed for
         #: Per dragged object: its node's position and the pointer at the grab.
         self._grabs: dict[tuple[str, int | str], tuple[np.ndarray, np.ndarray]] = {}
 
@@ -100,6 +107,7 @@ class SceneView:
         self.dragging = set()
         self._grabs = {}
         self._label_text = []
+        self._placed = -1
 
     def build(self, state: SessionState) -> None:
         """Create every node for the state's scenario (after :meth:`clear`)."""
@@ -167,7 +175,7 @@ class SceneView:
                 name, color=COLORS["obstacle_3d"], dimensions=shape.size, position=ref
             )
         else:
-            verts, faces = obstacle_mesh(shape, self.scale.height)
+            verts, faces = obstacle_mesh(shape, self.scale.height, self.scale.span / 2000.0)
             node = self.scene.add_mesh_simple(
                 name,
                 verts,
@@ -284,7 +292,7 @@ class SceneView:
         frame = self.scene.add_frame(f"{ROOT}/robots/{i}", show_axes=False, position=_xyz(pos, z))
         body: viser.MeshHandle | viser.IcosphereHandle
         if self.dim == 2:
-            verts, faces = obstacle_mesh(Circle((0.0, 0.0), body_r), s.height * 0.5)
+            verts, faces = obstacle_mesh(Circle((0.0, 0.0), body_r), s.height * 0.5, body_r / 100)
             body = self.scene.add_mesh_simple(
                 f"{ROOT}/robots/{i}/body", verts, faces, color=color, cast_shadow=False
             )
@@ -343,30 +351,37 @@ class SceneView:
     # -- per frame -------------------------------------------------------------
 
     def update(self, state: SessionState) -> None:
-        """Move every node to the state's current time."""
+        """Move every node to the state's current time (only nodes that moved are sent)."""
         sim, setup = state.sim, state.setup
         if sim is None or setup is None:
             return
         t = sim.t
-        z_obs = 0.0
-        for i, obstacle in enumerate(setup.world.obstacles):
-            if i < len(self.obstacles):
-                ref = obstacle.motion.at(t, obstacle.shape.reference).position
-                self.obstacles[i].position = _xyz(ref, z_obs)
-        for tid, ctrl in self.targets.items():
-            if tid in self.dragging:
-                continue
-            p = setup.world.targets[tid].at(t).position
-            ctrl.position = _xyz(p, 3.0 * self.scale.height if self.dim == 2 else 0.0)
+        world = setup.world
+        moving = not world.static or any(not g.motion.is_static for g in world.targets.values())
+        if moving or self._placed != state.world_rev:
+            self._placed = state.world_rev
+            for i, obstacle in enumerate(world.obstacles):
+                if i < len(self.obstacles):
+                    ref = obstacle.motion.at(t, obstacle.shape.reference).position
+                    _place(self.obstacles[i], _xyz(ref, 0.0))
+            for tid, ctrl in self.targets.items():
+                if tid not in self.dragging:
+                    p = world.targets[tid].at(t).position
+                    _place(ctrl, _xyz(p, 3.0 * self.scale.height if self.dim == 2 else 0.0))
+            z = 1.5 * self.scale.height if self.dim == 2 else 0.0
+            for i, start in enumerate(self.starts):
+                _place(start, _xyz(setup.robots[i].x0[: self.dim], z * 0.9))
         pos = sim.positions()
         headings = _headings(sim)
         z = 1.5 * self.scale.height if self.dim == 2 else 0.0
+        sensors = state.overlays["sensors"]
         for i, frame in enumerate(self.robots):
-            frame.position = _xyz(pos[i], z)
+            _place(frame, _xyz(pos[i], z))
             if headings[i] is not None:
-                frame.wxyz = _yaw(float(headings[i]))  # type: ignore[arg-type]
-            self.sensors[i].visible = state.overlays["sensors"]
-            self.starts[i].position = _xyz(setup.robots[i].x0[: self.dim], z * 0.9)
+                q = _yaw(float(headings[i]))  # type: ignore[arg-type]
+                if tuple(frame.wxyz) != q:
+                    frame.wxyz = q
+            self.sensors[i].visible = sensors
             self._update_label(state, i)
         self.tracks.update(state)
 

@@ -29,15 +29,59 @@ from pathlib import Path
 import numpy as np
 import viser
 
+from sandbox.sim.engine import Setup
 from sandbox.ui import commands as c
+from sandbox.ui.analysisview import AnalysisView
 from sandbox.ui.fieldview import FieldView, LatestWorker
+from sandbox.ui.guard import log_once
+from sandbox.ui.inputs import install_gui_guard
 from sandbox.ui.loader import Loaded, ScenarioChoice
+from sandbox.ui.pacing import Pacer
 from sandbox.ui.panel import Panel
-from sandbox.ui.plots import Plots, status_text
+from sandbox.ui.plots import Plots, set_text, status_text
 from sandbox.ui.scene import SceneView
 from sandbox.ui.state import SessionState
+from sandbox.ui.teach import AnalysisPanel, add_shortcuts
+from sandbox.ui.wire import WireMeter
 
-__all__ = ["Session", "frame_camera"]
+__all__ = ["Session", "frame_camera", "keep_top_down", "world_extent"]
+
+
+def world_extent(setup: Setup, samples: int = 200) -> tuple[np.ndarray, np.ndarray]:
+    """The scene bounds grown to cover every obstacle and target over the motion."""
+    world = setup.world
+    lo, hi = (np.asarray(b, dtype=float).copy() for b in world.bounds)
+    ts = np.linspace(0.0, float(setup.config.duration), samples)
+    for o in world.obstacles:
+        s_lo, s_hi = (np.asarray(b, dtype=float) for b in o.shape.bounds())
+        ref = np.asarray(o.shape.reference, dtype=float)
+        for t in ts if not o.motion.is_static else ts[:1]:
+            p = np.asarray(o.motion.at(float(t), ref).position, dtype=float)
+            lo, hi = np.minimum(lo, s_lo - ref + p), np.maximum(hi, s_hi - ref + p)
+    for g in world.targets.values():
+        for t in ts if not g.motion.is_static else ts[:1]:
+            p = np.asarray(g.at(float(t)).position, dtype=float)
+            lo, hi = np.minimum(lo, p), np.maximum(hi, p)
+    for r in setup.robots:
+        p = np.asarray(r.x0[: world.dim], dtype=float)
+        lo, hi = np.minimum(lo, p), np.maximum(hi, p)
+    return lo, hi
+
+
+def keep_top_down(client: viser.ClientHandle, position: object, look_at: object) -> bool:
+    """Turn a 2-D view the browser reports rotated back to straight down (pan and zoom
+    kept); True if it was rotated."""
+    cam = client.camera
+    target = np.asarray(look_at, dtype=float)
+    d = np.asarray(position, dtype=float) - target
+    n = float(np.linalg.norm(d))
+    if n <= 0 or d[2] / n > 0.99999:
+        return False
+    with client.atomic():
+        cam.up_direction = (0.0, 0.0, 1.0)
+        cam.position = tuple(target + np.array([0.0, -1e-3 * n, n]))  # moves look_at too
+        cam.look_at = tuple(target)
+    return True
 
 
 def canvas_size(client: viser.ClientHandle) -> tuple[int, int] | None:
@@ -101,6 +145,9 @@ class Session:
         self.queue = c.CommandQueue()
         self.state = SessionState(choices, initial)
         self.fps = fps
+        self.pacer = Pacer(fps)
+        #: Bytes sent to this tab (set by the app; idle for headless sessions).
+        self.meter = WireMeter()
         cid = client.client_id if client is not None else id(self)
         self.name = f"session-{cid}"
         self.frames = 0
@@ -109,15 +156,20 @@ class Session:
         self.ready = threading.Event()
         self._stop = threading.Event()
         self._worker: LatestWorker | None = None
+        self._field_worker: LatestWorker | None = None
         self._thread = threading.Thread(target=self._run, name=self.name, daemon=True)
         self.panel: Panel | None = None
         self.plots: Plots | None = None
         self.view: SceneView | None = None
         self.field: FieldView | None = None
+        self.analysis: AnalysisView | None = None
+        self.analysis_panel: AnalysisPanel | None = None
+        self._loading: viser.GuiMarkdownHandle | None = None
         self._scene_rev = -1
         self._view_rev = 0
         self._framed_size: tuple[int, int] | None = None
         self._framed_pose: np.ndarray | None = None
+        self._applied = False  # the browser has applied the last framing
 
     # -- control (any thread) ------------------------------------------------
 
@@ -135,8 +187,11 @@ class Session:
         self.queue.put(c.Pause())  # wake the loop
         if self._thread.is_alive() and threading.current_thread() is not self._thread:
             self._thread.join(timeout)
-        if self._worker is not None:
-            self._worker.stop(timeout)
+        for worker in (self._worker, self._field_worker):
+            if worker is not None:
+                worker.stop(timeout)
+        if self.analysis is not None:
+            self.analysis.stop(timeout)
 
     @property
     def alive(self) -> bool:
@@ -148,6 +203,8 @@ class Session:
         client = self.client
         assert client is not None
         self._worker = LatestWorker(f"{self.name}-analysis")
+        self._field_worker = LatestWorker(f"{self.name}-field")
+        self._loading = client.gui.add_markdown("⏳ **Loading the scenario…**", order=-1)
         with client.atomic():
             client.gui.configure_theme(
                 show_share_button=False,
@@ -161,7 +218,18 @@ class Session:
             self.panel = Panel(client.gui, self.state, self.put)
             self.plots = Plots(client.gui)
             self.view = SceneView(client.scene, self.put)
-            self.field = FieldView(client.scene, self._worker)
+            self.field = FieldView(client.scene, self._field_worker)
+            self.analysis = AnalysisView(client.scene, self._worker, self.put)
+            self.analysis_panel = AnalysisPanel(client.gui, self.put)
+            add_shortcuts(client.gui, self.put)
+        client.camera.on_update(
+            lambda cam: self.put(c.CameraMoved(tuple(cam.position), tuple(cam.look_at)))
+        )
+        install_gui_guard(
+            client,
+            lambda message: self.put(c.Refused(message)),
+            lambda tb: log_once(self.name, "gui input check", tb),
+        )
 
     def _run(self) -> None:
         try:
@@ -169,9 +237,8 @@ class Session:
                 self._build()
         except Exception:
             self.errors.append(traceback.format_exc())
-            traceback.print_exc()
+            log_once(self.name, "build", self.errors[-1])
         self.ready.set()
-        period = 1.0 / self.fps
         last = time.perf_counter()
         while not self._stop.is_set():
             start = time.perf_counter()
@@ -183,31 +250,56 @@ class Session:
                     break
                 elapsed = min(start - last, 0.25)
                 last = start
-                self.state.advance(elapsed, budget=0.55 * period)
+                engine0 = self.state.engine_seconds
+                steps = self.state.advance(elapsed, budget=self.pacer.budget())
                 if self.client is not None:
                     self._publish()
                 now = time.perf_counter()
                 for command in applied:
-                    self.latencies.append(now - command.issued)
+                    if not isinstance(command, c.CameraMoved):
+                        self.latencies.append(now - command.issued)
                 self.frames += 1
+                self.pacer.record(now - start, self.state.engine_seconds - engine0, steps)
+                self.pacer.adapt(self.state.playing and self.state.behind)
             except Exception:  # never let one bad frame kill the tab
                 msg = traceback.format_exc()
                 self.errors.append(msg)
-                traceback.print_exc()
+                log_once(self.name, "frame", msg)
                 self.state.playing = False
                 self._notify("Internal error", msg.strip().splitlines()[-1])
             idle = not self.state.playing
-            wait = (0.25 if idle else period) - (time.perf_counter() - start)
+            wait = (0.25 if idle else self.pacer.interval) - (time.perf_counter() - start)
             self.queue.wait(max(0.0, wait))
 
     def _apply(self, command: c.Command) -> None:
         """Apply one command; drags go through the scene view, which owns the grabs."""
+        if isinstance(command, c.SelectPoint):
+            if self.analysis is not None:
+                self.analysis.select(command.index)
+            return
+        if isinstance(command, c.CameraMoved):
+            self._camera_reported(command)
+            return
         if isinstance(command, c.DragCommand):
             move = self.view.drag(command) if self.view is not None else None
             if move is None:
                 return
             command = move
         self.state.apply(command)
+
+    def _camera_reported(self, report: c.CameraMoved) -> None:
+        """Keep a 2-D view top-down: a rotation the browser reports is turned back.
+
+        Reports sent before the browser applied the last framing describe the old
+        camera and are ignored until one matches the framing.
+        """
+        if self.client is None:
+            return
+        if self._framed_pose is not None and not self._applied:
+            self._applied = bool(np.allclose(report.look_at, self._framed_pose[3:], atol=1e-3))
+            return
+        if self.state.dim == 2 and keep_top_down(self.client, report.position, report.look_at):
+            self._framed_pose = None
 
     def _notify(self, title: str, body: str, color: str = "red") -> None:
         if self.client is not None:
@@ -230,10 +322,18 @@ class Session:
                 self._scene_rev = state.scene_rev
                 self.view.build(state)
                 self.field.clear()
+                if self.analysis is not None:
+                    self.analysis.clear()
             self.view.update(state)
             self.field.update(state)
+            if self.analysis is not None and self.analysis_panel is not None:
+                self.analysis.update(state, self.field.grid)
+                self.analysis_panel.sync(self.analysis)
+            if self._loading is not None:
+                self._loading.remove()
+                self._loading = None
             self.panel.sync(state)
-            self.panel.status.content = status_text(state)
+            set_text(self.panel.status, status_text(state))
             self.plots.update(state, time.perf_counter())
         # The canvas shrinks once the docked panel appears, and windows get resized:
         # frame again when the size changes, unless the user has moved the camera.
@@ -244,7 +344,8 @@ class Session:
             reframe = bool(np.allclose(pose, self._framed_pose, rtol=1e-4, atol=1e-6))
             self._framed_size = size
         if reframe and state.setup is not None:
-            frame_camera(client, state.setup.world.bounds)
+            frame_camera(client, world_extent(state.setup))
             self._framed_size = canvas_size(client)
             cam = client.camera
             self._framed_pose = np.concatenate([cam.position, cam.look_at])
+            self._applied = False

@@ -29,6 +29,7 @@ from sandbox.sim.engine import Setup, Simulation, SimulationError
 from sandbox.ui import commands as c
 from sandbox.ui import editing
 from sandbox.ui.history import Decimating, Trail
+from sandbox.ui.inputs import gain_refusal
 from sandbox.ui.loader import Loaded, LoadError, ScenarioChoice, load
 
 __all__ = ["OVERLAYS", "SPEEDS", "Notice", "SessionState"]
@@ -43,11 +44,13 @@ OVERLAYS: dict[str, bool] = {
     "sensors": True,
     "regions": True,
     "stationary": True,
+    "attraction": True,
+    "basin": False,
 }
 #: Speed multipliers offered (simulated seconds per real second).
 SPEEDS: tuple[float, ...] = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0)
 #: Plot columns per robot.
-PLOT_COLUMNS = ("t", "V", "clearance", "speed", "max_speed")
+PLOT_COLUMNS = ("t", "V", "clearance", "speed", "max_speed", "stage", "distance")
 
 
 @dataclass(frozen=True)
@@ -94,6 +97,11 @@ class SessionState:
         self.plots: list[Decimating] = []
         self.trails: list[Trail] = []
         self.last_command_issued: float | None = None
+        #: Wall seconds spent inside ``Simulation.step`` and steps taken (cumulative).
+        self.engine_seconds = 0.0
+        self.steps_taken = 0
+        #: True when the last :meth:`advance` dropped simulated time (CPU-bound).
+        self.behind = False
         self._debt = 0.0
         self._limit = _RateLimit()
         if isinstance(initial, Loaded):
@@ -205,7 +213,11 @@ class SessionState:
             self.view_rev += 1
             return
         if isinstance(command, c.SetOverlay):
-            self.overlays[command.name] = bool(command.on)
+            if command.name in self.overlays:
+                self.overlays[command.name] = bool(command.on)
+            return
+        if isinstance(command, c.Refused):
+            self.notify(Notice("Input refused", command.message, "yellow"))
             return
         if self.setup is None or self.sim is None:
             return
@@ -216,6 +228,8 @@ class SessionState:
 
     def _apply_sim(self, command: c.Command) -> None:
         assert self.setup is not None and self.sim is not None
+        if isinstance(command, c.TogglePlay):
+            command = c.Pause() if self.playing else c.Play()
         if isinstance(command, c.Play):
             if self.finished:
                 self._restart()
@@ -302,6 +316,10 @@ class SessionState:
 
     def _set_gain(self, name: str, value: object) -> None:
         assert self.setup is not None
+        why = gain_refusal(self.setup.robots[self.robot].controller_params, name, value)
+        if why is not None:  # refused: the gain controls show the value in force again
+            self.notify(Notice("Gain refused", why, "yellow"))
+            return
         new = editing.set_gain(self.setup, self.robot, name, value)
         if new is not self.setup:
             self._swap(setup=new, keep=True)
@@ -319,13 +337,17 @@ class SessionState:
         assert sim is not None and self.setup is not None
         collided = sim.collided.copy()
         reached = np.isfinite(sim.time_to_goal)
+        start = time.perf_counter()
         try:
             sim.step()
         except SimulationError as e:
+            self.engine_seconds += time.perf_counter() - start
             self.playing = False
             self.notify(Notice("Simulation stopped", str(e)))
             self.events.append(f"t = {sim.t:.2f} s: stopped ({e})")
             return
+        self.engine_seconds += time.perf_counter() - start
+        self.steps_taken += 1
         ids = [r.id for r in self.setup.robots]
         for i in np.flatnonzero(sim.collided & ~collided):
             hit = sim.collision_obstacle[i]
@@ -364,7 +386,8 @@ class SessionState:
             steps += 1
             if time.perf_counter() > deadline:
                 break
-        self._debt = 0.0 if steps < wanted else self._debt - steps * dt
+        self.behind = steps < wanted
+        self._debt = 0.0 if self.behind else self._debt - steps * dt
         rate = steps * dt / real_dt if real_dt > 0 else 0.0
         self.effective_speed = 0.8 * self.effective_speed + 0.2 * rate
         if self.sim.done():
@@ -384,6 +407,7 @@ class SessionState:
         speed = np.linalg.norm(sim.velocities(), axis=1)
         shapes, _, _ = setup.world.shapes_at(sim.t)
         radii = np.array([self.robot_radius(i) for i in range(len(setup.robots))])
+        dist = np.linalg.norm(pos - sim.goals(), axis=1)
         if shapes:
             clear = stack_distances(shapes, pos).value.min(axis=1) - radii
         else:
@@ -391,7 +415,8 @@ class SessionState:
         for i, r in enumerate(setup.robots):
             tel = self.telemetry_of(i)
             v = float(tel[0].lyapunov[tel[1]]) if tel is not None else np.nan  # type: ignore[attr-defined]
+            stage = float(tel[0].stage[tel[1]]) if tel is not None else np.nan  # type: ignore[attr-defined]
             bound = getattr(r.model_params, "max_speed", None)
-            row = [sim.t, v, clear[i], speed[i], np.nan if bound is None else bound]
+            row = [sim.t, v, clear[i], speed[i], np.nan if bound is None else bound, stage, dist[i]]
             self.plots[i].append(np.array(row, dtype=float))
             self.trails[i].append(pos[i])

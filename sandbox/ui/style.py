@@ -13,6 +13,7 @@ import numpy as np
 from sandbox.core.types import Array
 
 __all__ = [
+    "BASIN_COLORS",
     "COLORS",
     "ROBOT_COLORS",
     "TELEMETRY_COLORS",
@@ -31,15 +32,28 @@ COLORS: dict[str, RGB] = {
     "bounds": (120, 128, 140),
     "obstacle": (58, 66, 82),
     "obstacle_3d": (110, 122, 140),
-    "region": (235, 140, 40),
+    "region": (150, 110, 20),
     "goal": (22, 150, 70),
     "start": (120, 128, 140),
     "attractive": (60, 160, 90),
     "repulsive": (225, 105, 40),
     "highlight": (214, 0, 170),
+    "selected": (0, 170, 220),
     "stationary_min": (200, 30, 30),
     "stationary_saddle": (250, 170, 0),
     "stationary_max": (120, 60, 200),
+    "attraction": (40, 170, 90),
+    "scale_bar": (30, 30, 30),
+}
+
+#: Basin-map label colours (those of ``reactive-sandbox basin``).
+BASIN_COLORS: dict[str, RGB] = {
+    "reached": (46, 160, 67),
+    "trapped": (214, 39, 40),
+    "stalled": (255, 127, 14),
+    "collided": (148, 103, 189),
+    "timeout": (31, 119, 180),
+    "blocked": (60, 60, 60),
 }
 
 ROBOT_COLORS: tuple[RGB, ...] = (
@@ -53,8 +67,11 @@ ROBOT_COLORS: tuple[RGB, ...] = (
 
 TELEMETRY_COLORS: dict[str, RGB] = {
     "planned_goal": (245, 124, 0),
+    "switch_point": (20, 20, 20),
     "virtual_goal": (142, 36, 170),
     "desired": (0, 137, 123),
+    "desired_goal": (0, 137, 123),
+    "nearest_obstacle_point": (90, 90, 90),
 }
 _EXTRA: tuple[RGB, ...] = ((3, 155, 229), (124, 179, 66), (216, 27, 96), (109, 76, 65))
 

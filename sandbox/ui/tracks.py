@@ -2,8 +2,8 @@
 
 Telemetry is drawn generically: every ``points`` entry of a controller's
 telemetry (``planned_goal``, ``virtual_goal``, ...) becomes a labelled marker.
-Trails are drawn in chunks of 256 points; a finished chunk is sent once, only the
-growing one is updated each frame.
+Trails are drawn in chunks of 256 points, each sent once when finished; the open
+chunk is drawn as 32-point pieces, so a frame re-sends at most 32 segments.
 """
 
 from __future__ import annotations
@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import viser
 
+from sandbox.ui.history import Trail
 from sandbox.ui.meshes import polyline_segments
 from sandbox.ui.state import SessionState
 from sandbox.ui.style import ROBOT_COLORS, Scale, telemetry_color, tint
@@ -19,6 +20,7 @@ __all__ = ["TrackView"]
 
 ROOT = "/sandbox"
 _CHUNK = 256
+_PIECE = 32
 
 
 def _xyz(p: np.ndarray, z: float = 0.0) -> np.ndarray:
@@ -34,8 +36,10 @@ class TrackView:
         self.scale = Scale(1.0)
         self.dim = 2
         self.markers: dict[tuple[int, str], viser.IcosphereHandle] = {}
-        self.trail_nodes: dict[tuple[int, int], viser.LineSegmentsHandle] = {}
-        self.trail_drawn: dict[tuple[int, int], int] = {}
+        #: Trail nodes by (robot, chunk size, chunk index) and the point count drawn.
+        self.trail_nodes: dict[tuple[int, int, int], viser.LineSegmentsHandle] = {}
+        self.trail_drawn: dict[tuple[int, int, int], int] = {}
+        self._z = 0.0
         self._reset_rev = -1
 
     def clear(self, scale: Scale, dim: int) -> None:
@@ -65,7 +69,9 @@ class TrackView:
                 ok = bool(np.all(np.isfinite(p))) and show
                 node.visible = ok
                 if ok:
-                    node.position = _xyz(p, 2.5 * self.scale.height if self.dim == 2 else 0.0)
+                    xyz = _xyz(p, 2.5 * self.scale.height if self.dim == 2 else 0.0)
+                    if tuple(node.position) != tuple(xyz):
+                        node.position = xyz
         for key, node in self.markers.items():
             if key not in seen:
                 node.visible = False
@@ -95,41 +101,53 @@ class TrackView:
         return node
 
     def _update_trails(self, state: SessionState) -> None:
+        """Finished chunks of 256 points are sent once; the open one is made of 32-point
+        pieces, of which only the last (growing) one is re-sent each frame."""
         if self._reset_rev != state.reset_rev:
             self._reset_rev = state.reset_rev
             for node in self.trail_nodes.values():
                 node.remove()
             self.trail_nodes, self.trail_drawn = {}, {}
         show = state.overlays["trails"]
-        z = 0.5 * self.scale.height if self.dim == 2 else 0.0
+        self._z = 0.5 * self.scale.height if self.dim == 2 else 0.0
+        wanted: set[tuple[int, int, int]] = set()
         for i, trail in enumerate(state.trails):
+            if trail.total < 2:
+                continue
             color = tint(ROBOT_COLORS[i % len(ROBOT_COLORS)], 0.25)
-            last = (trail.total - 1) // _CHUNK if trail.total > 1 else -1
-            for k in range(max(0, trail.first // _CHUNK), last + 1):
-                key = (i, k)
-                stop = min(trail.total, (k + 1) * _CHUNK + 1)
-                if self.trail_drawn.get(key) == stop:
-                    continue
-                segs = polyline_segments(trail.points(k * _CHUNK, stop), z)
-                if len(segs) == 0:
-                    continue
-                existing = self.trail_nodes.get(key)
-                if existing is None:
-                    self.trail_nodes[key] = self.scene.add_line_segments(
-                        f"{ROOT}/trails/{i}/{k}",
-                        segs,
-                        color,
-                        thickness=2.0,
-                        thickness_units="screen",
-                        visible=show,
-                    )
-                else:
-                    existing.points = segs.astype(np.float32)
-                self.trail_drawn[key] = stop
-            for key in [
-                k for k in self.trail_nodes if k[0] == i and (k[1] + 1) * _CHUNK < trail.first
-            ]:
-                self.trail_nodes.pop(key).remove()
-                self.trail_drawn.pop(key, None)
+            open_chunk = (trail.total - 2) // _CHUNK  # the chunk holding the last segment
+            for k in range(max(0, trail.first // _CHUNK), open_chunk):
+                wanted.add((i, _CHUNK, k))
+                self._sync(trail, (i, _CHUNK, k), color, show)
+            first_piece = max(open_chunk * _CHUNK, trail.first) // _PIECE
+            for j in range(first_piece, (trail.total - 2) // _PIECE + 1):
+                wanted.add((i, _PIECE, j))
+                self._sync(trail, (i, _PIECE, j), color, show)
+        for key in [k for k in self.trail_nodes if k not in wanted]:
+            self.trail_nodes.pop(key).remove()
+            self.trail_drawn.pop(key, None)
         for node in self.trail_nodes.values():
             node.visible = show
+
+    def _sync(self, trail: Trail, key: tuple[int, int, int], color: tuple, show: bool) -> None:
+        """Draw points ``[k·size, (k+1)·size]`` of ``trail`` unless already drawn so."""
+        i, size, k = key
+        stop = min(trail.total, (k + 1) * size + 1)
+        if self.trail_drawn.get(key) == stop:
+            return
+        segs = polyline_segments(trail.points(k * size, stop), self._z)
+        if len(segs) == 0:
+            return
+        node = self.trail_nodes.get(key)
+        if node is None:
+            self.trail_nodes[key] = self.scene.add_line_segments(
+                f"{ROOT}/trails/{i}/{size}_{k}",
+                segs,
+                color,
+                thickness=2.0,
+                thickness_units="screen",
+                visible=show,
+            )
+        else:
+            node.points = segs.astype(np.float32)
+        self.trail_drawn[key] = stop

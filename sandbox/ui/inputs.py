@@ -1,0 +1,200 @@
+"""Every value a browser sends is checked on the server before anything uses it.
+
+Two layers:
+
+- :func:`install_gui_guard` sits in front of viser's own handler of GUI updates
+  for one client.  A value of the wrong type (a string where a number belongs),
+  a non-finite number, a dropdown value not among its options or a slider value
+  outside its range never reaches the widget or its callbacks: the session is
+  told (a notification) and the widget is sent back the value in force.
+- :func:`gain_refusal` checks a typed gain against its controller's pydantic
+  model and says, in one line, why it is refused: the gain, its bounds and its
+  thesis meaning (never pydantic's raw message with a URL).
+"""
+
+from __future__ import annotations
+
+import math
+import traceback
+from collections.abc import Callable
+from typing import Any
+
+import annotated_types as at
+from pydantic import BaseModel, ValidationError
+
+__all__ = [
+    "Bounds",
+    "bounds_text",
+    "gain_bounds",
+    "gain_label",
+    "gain_refusal",
+    "install_gui_guard",
+    "value_refusal",
+]
+
+#: ``(lo, hi, open_lo, open_hi)``; ``None`` for an absent bound.
+Bounds = tuple[float | None, float | None, bool, bool]
+
+_GREEK = {
+    "alpha": "α", "beta": "β", "gamma": "γ", "delta": "δ", "epsilon": "ε", "zeta": "ζ",
+    "eta": "η", "theta": "θ", "kappa": "κ", "lambda": "λ", "mu": "μ", "xi": "ξ",
+    "rho": "ρ", "sigma": "σ", "tau": "τ", "phi": "φ", "omega": "ω", "Delta": "Δ",
+}  # fmt: skip
+
+
+def symbol(name: str) -> str:
+    """The thesis symbol an ASCII gain name spells: ``xi`` → ``ξ``, ``lambda1`` → ``λ1``."""
+    head = name.rstrip("0123456789_")
+    tail = name[len(head) :].lstrip("_")
+    return _GREEK[head] + tail if head in _GREEK else name
+
+
+def gain_label(name: str) -> str:
+    sym = symbol(name)
+    return name if sym == name else f"{name} ({sym})"
+
+
+def gain_bounds(model: type[BaseModel], name: str) -> Bounds:
+    """The ``gt``/``ge``/``lt``/``le`` bounds of field ``name`` of ``model``."""
+    lo = hi = None
+    open_lo = open_hi = False
+    for m in model.model_fields[name].metadata:
+        if isinstance(m, at.Gt):
+            lo, open_lo = float(m.gt), True  # type: ignore[arg-type]
+        elif isinstance(m, at.Ge):
+            lo = float(m.ge)  # type: ignore[arg-type]
+        elif isinstance(m, at.Lt):
+            hi, open_hi = float(m.lt), True  # type: ignore[arg-type]
+        elif isinstance(m, at.Le):
+            hi = float(m.le)  # type: ignore[arg-type]
+    return lo, hi, open_lo, open_hi
+
+
+def bounds_text(b: Bounds) -> str:
+    lo, hi, open_lo, open_hi = b
+    left = "(" if open_lo or lo is None else "["
+    right = ")" if open_hi or hi is None else "]"
+    return f"{left}{'−∞' if lo is None else f'{lo:g}'}, {'∞' if hi is None else f'{hi:g}'}{right}"
+
+
+def _inside(x: float, b: Bounds) -> bool:
+    lo, hi, open_lo, open_hi = b
+    if lo is not None and (x <= lo if open_lo else x < lo):
+        return False
+    return not (hi is not None and (x >= hi if open_hi else x > hi))
+
+
+def _shown(value: object) -> str:
+    if isinstance(value, float):
+        return f"{value:g}"
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "…"
+
+
+def gain_refusal(params: BaseModel, name: str, value: object) -> str | None:
+    """Why ``value`` cannot be gain ``name`` of ``params`` (one line), or ``None``."""
+    model = type(params)
+    if name not in model.model_fields:
+        return f"this controller has no gain {name!r}"
+    info = model.model_fields[name]
+    label = gain_label(name)
+    meaning = (info.description or "").strip()
+    current = getattr(params, name)
+    if isinstance(current, bool):
+        if not isinstance(value, bool):
+            return f"{label} must be on or off, not {_shown(value)}"
+    elif isinstance(current, (int, float)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            return f"{label} must be a number, not {_shown(value)}"
+        if not math.isfinite(float(value)):
+            return f"{label} must be a finite number, not {_shown(value)}"
+        b = gain_bounds(model, name)
+        if not _inside(float(value), b):
+            return f"{label} = {_shown(float(value))} refused: {label} must be in {bounds_text(b)} — {meaning}"
+    try:
+        model(**{**params.model_dump(), name: value})
+    except ValidationError as e:
+        first = e.errors(include_url=False)[0]
+        msg = str(first.get("msg", "invalid")).removeprefix("Value error, ")
+        return f"{label} = {_shown(value)} refused: {msg}"
+    return None
+
+
+def value_refusal(handle: Any, prop: str, value: object) -> str | None:
+    """Why a browser's update ``{prop: value}`` of GUI ``handle`` is refused, or ``None``."""
+    label = getattr(handle, "label", None) or "a control"
+    if prop != "value":
+        return None if prop in ("expand_by_default",) else f"{label}: {prop!r} is not editable"
+    current = handle.value
+    if isinstance(current, bool):
+        return None if isinstance(value, bool) else f"{label}: expected on/off, got {_shown(value)}"
+    if isinstance(current, str):
+        if not isinstance(value, str):
+            return f"{label}: expected text, got {_shown(value)}"
+        options = getattr(handle, "options", None)
+        if options is not None and value not in options:
+            return f"{label}: {_shown(value)} is not one of its options"
+        return None
+    if isinstance(current, (int, float)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            return f"{label}: expected a number, got {_shown(value)}"
+        if not math.isfinite(float(value)):
+            return f"{label}: {_shown(value)} is not a finite number"
+        lo, hi = getattr(handle, "min", None), getattr(handle, "max", None)
+        slider = type(handle).__name__.startswith("GuiSlider")
+        if slider and lo is not None and hi is not None and not lo <= float(value) <= hi:
+            return f"{label}: {_shown(value)} is outside {lo:g} … {hi:g}"
+        return None
+    if isinstance(current, tuple):
+        if not isinstance(value, (list, tuple)) or len(value) != len(current):
+            return f"{label}: expected {len(current)} values, got {_shown(value)}"
+        for v in value:
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                return f"{label}: {_shown(value)} is not {len(current)} finite numbers"
+    return None
+
+
+def install_gui_guard(
+    client: Any, on_refuse: Callable[[str], object], on_error: Callable[[str], object]
+) -> bool:
+    """Check every GUI update ``client`` sends before viser applies it.
+
+    ``on_refuse(message)`` is called for a refused value (the widget is sent the
+    value in force again), ``on_error(traceback)`` if checking itself fails.
+    Returns False when viser's internals are not where expected.
+    """
+    from viser import _messages
+
+    conn = client._websock_connection
+    handlers = getattr(conn, "_incoming_handlers", {}).get(_messages.GuiUpdateMessage)
+    gui = client.gui
+    lookup = getattr(gui, "_gui_input_handle_from_uuid", None)
+    if not handlers or lookup is None:
+        return False
+    inner = [h for h in handlers if getattr(h, "__self__", None) is gui]
+    if not inner:
+        return False
+    original = inner[0]
+
+    async def guarded(client_id: Any, message: Any) -> None:
+        try:
+            handle = lookup.get(message.uuid)
+            updates = message.updates if isinstance(message.updates, dict) else None
+            if handle is None:
+                return
+            why = "malformed update" if updates is None else None
+            for prop, value in (updates or {}).items():
+                why = why or value_refusal(handle, str(prop), value)
+            if why is not None:
+                on_refuse(why)
+                conn.queue_message(
+                    _messages.GuiUpdateMessage(message.uuid, {"value": handle.value})
+                )
+                return
+        except Exception:
+            on_error(traceback.format_exc())
+            return
+        await original(client_id, message)
+
+    handlers[handlers.index(original)] = guarded
+    return True
