@@ -1,49 +1,37 @@
 """The ``reactive-sandbox`` command line (CONTRACTS.md).
 
-Exit codes: 0 success; 1 the run finished but failed its goal (``run --check``);
-2 bad input, with a message on stderr and never a traceback.
+Exit codes: 0 success; 1 the run finished but failed its goal (``run --check``)
+or went non-finite (the message names the robot and the time); 2 bad input, with
+a message on stderr naming the JSON path, gain or flag, and never a traceback.
+
+Imports are lazy per command: ``validate``, ``run``, ``list`` and ``schema``
+never import viser (``serve`` does) nor the analysis (``analyze``, ``basin``).
+A closed stdout (``schema | head``) ends the command quietly.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import os
-import socket
 import sys
 import time
-from collections.abc import Callable, Sequence
+import warnings
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
-__all__ = ["main"]
+from sandbox.cli_io import Progress, UsageError, check_out, describe, silence_stdout, strict_dumps
+
+__all__ = ["UsageError", "main"]
+
+#: File formats of ``run --out``.
+TRACE_SUFFIXES = (".json", ".csv", ".npz")
 
 
-class UsageError(Exception):
-    """Bad input on the command line; exit code 2."""
-
-
-def _load(path: str):
+def _load(path: str) -> Any:
     from sandbox.scenario import load_scenario
 
     return load_scenario(Path(path))
-
-
-def _progress_bar(label: str) -> Callable[[float], None]:
-    """A one-line progress bar on stderr when it is a terminal."""
-    tty = sys.stderr.isatty()
-
-    def update(fraction: float) -> None:
-        if not tty:
-            return
-        width = 30
-        filled = int(width * fraction)
-        sys.stderr.write(f"\r{label} [{'#' * filled}{'.' * (width - filled)}] {fraction:4.0%}")
-        if fraction >= 1.0:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
-
-    return update
 
 
 def _check_duration(duration: float | None, dt: float) -> None:
@@ -60,17 +48,6 @@ def _check_duration(duration: float | None, dt: float) -> None:
         )
 
 
-def _check_writable(path: Path) -> None:
-    """Refuse an output path that cannot be written, before any work is done."""
-    if path.is_dir():
-        raise UsageError(f"cannot write {path}: it is a directory")
-    parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
-        raise UsageError(f"cannot write {path}: no directory {parent}")
-    if not os.access(parent, os.W_OK):
-        raise UsageError(f"cannot write {path}: {parent} is not writable")
-
-
 def _port(text: str) -> int:
     try:
         port = int(text)
@@ -83,6 +60,8 @@ def _port(text: str) -> int:
 
 def _check_host(host: str) -> None:
     """The address must be one this machine can bind."""
+    import socket
+
     try:
         infos = socket.getaddrinfo(host, None, type=socket.SOCK_STREAM)
     except (socket.gaierror, UnicodeError) as e:
@@ -114,7 +93,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
 def cmd_schema(args: argparse.Namespace) -> int:
     from sandbox.scenario import scenario_schema
 
-    print(json.dumps(scenario_schema(), indent=2))
+    print(strict_dumps(scenario_schema(), indent=2))
     return 0
 
 
@@ -137,7 +116,7 @@ def cmd_list(args: argparse.Namespace) -> int:
     ]
     models = [{"kind": m.kind, "title": m.title} for m in MODELS.values()]
     if args.json:
-        print(json.dumps({"scenarios": scenarios, "controllers": controllers, "models": models}))
+        print(strict_dumps({"scenarios": scenarios, "controllers": controllers, "models": models}))
         return 0
     print("Scenarios:")
     for s in scenarios:
@@ -151,40 +130,77 @@ def cmd_list(args: argparse.Namespace) -> int:
     return 0
 
 
+def _robot_names(setup: Any) -> str:
+    ids = [r.id for r in setup.robots]
+    return ", ".join(ids[:5]) + (f" and {len(ids) - 5} more" if len(ids) > 5 else "")
+
+
+def _nonfinite(result: dict[str, Any]) -> str | None:
+    """The first robot whose figures went non-finite, described; ``None`` if none."""
+    for r in result["robots"]:
+        for key in ("final_distance", "path_length", "max_speed", "max_accel"):
+            value = r.get(key)
+            if isinstance(value, float) and not math.isfinite(value):
+                return f"robot {r['id']!r}: {key} became {value}"
+    return None
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from sandbox.sim.engine import Simulation, SimulationError
     from sandbox.sim.setup import setup_from_scenario, with_controller
-    from sandbox.sim.trace import TRACE_FORMATS, summary, write_trace
+    from sandbox.sim.trace import summary, write_trace
 
-    out = Path(args.out) if args.out else None
-    if out is not None:
-        if out.suffix.lower() not in TRACE_FORMATS:
-            raise UsageError(f"--out must end in one of {', '.join(TRACE_FORMATS)}")
-        _check_writable(out)
+    out = check_out(args.out, TRACE_SUFFIXES)
     scenario = _load(args.scenario)
     _check_duration(args.duration, scenario.sim.dt)
-    setup = setup_from_scenario(scenario, duration=args.duration)
+    try:
+        setup = setup_from_scenario(scenario, duration=args.duration)
+    except (ValueError, ArithmeticError) as e:
+        raise UsageError(f"cannot set up the run: {describe(e)}") from None
     if args.controller:
         try:
             setup = with_controller(setup, args.controller)
         except (KeyError, ValueError) as e:
             raise UsageError(str(e).strip("'\"")) from None
     start = time.perf_counter()
-    sim = Simulation(setup, record=out is not None)
+    bar = Progress(f"run {setup.name}", enabled=not args.json)
+    sim = None
     try:
-        sim.run(progress=None if args.json else _progress_bar(f"run {setup.name}"))
+        sim = Simulation(setup, record=out is not None)
+        sim.run(progress=bar)
     except SimulationError as e:
+        bar.close()
         print(f"error: {e}", file=sys.stderr)
         return 1
+    except MemoryError:
+        bar.close()
+        raise UsageError(
+            f"the run of {len(setup.robots)} robots among {len(setup.world.obstacles)} "
+            "obstacles needs more memory than is available"
+            + (" (a trace is kept in memory for --out)" if out is not None else "")
+        ) from None
+    except Exception as e:  # a numeric failure inside a controller or model
+        bar.close()
+        t = 0.0 if sim is None else sim.t
+        print(
+            f"error: the run failed at t = {t:.3f} s (robots {_robot_names(setup)}): {describe(e)}",
+            file=sys.stderr,
+        )
+        return 1
+    bar.close()
     wall = time.perf_counter() - start
     result = summary(sim, wall, args.controller)
+    broken = _nonfinite(result)
+    if broken is not None:
+        print(f"error: the run went non-finite by t = {sim.t:.3f} s: {broken}", file=sys.stderr)
+        return 1
     if out is not None:
         try:
             write_trace(sim, out)
         except OSError as e:
             raise UsageError(f"cannot write {out}: {e.strerror or e}") from None
     if args.json:
-        print(json.dumps(result))
+        print(strict_dumps(result))
     else:
         print(f"{result['scenario']}: {result['sim_time']:.2f} s simulated in {wall:.2f} s")
         for r in result["robots"]:
@@ -288,13 +304,16 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+def _run(args: argparse.Namespace) -> int:
+    """Run the command; every failure becomes a message and an exit code."""
     from sandbox.scenario import ScenarioError
 
     try:
-        return int(args.func(args))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # overflow noise from numpy
+            code = int(args.func(args))
+        sys.stdout.flush()
+        return code
     except ScenarioError as e:
         for fault in e.faults:
             print(f"{getattr(args, 'scenario', '')}: {fault}", file=sys.stderr)
@@ -302,8 +321,32 @@ def main(argv: Sequence[str] | None = None) -> int:
     except UsageError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except MemoryError:
+        print(f"error: {args.command}: not enough memory for this scenario", file=sys.stderr)
+        return 2
+    except RecursionError as e:
+        print(f"error: {args.command}: the input is nested too deeply ({e})", file=sys.stderr)
+        return 2
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``reactive-sandbox ARGS``; returns the exit code (never raises for bad input)."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return _run(args)
+    except BrokenPipeError:  # the reader went away (``schema | head``): stop quietly
+        silence_stdout()
+        return 0
     except KeyboardInterrupt:
         return 130
+    except Exception as e:  # a bug: say where, in one line, and ask for a report
+        print(
+            f"error: internal error in {args.command}: {describe(e)}; please report it "
+            "with the scenario",
+            file=sys.stderr,
+        )
+        return 1
 
 
 if __name__ == "__main__":

@@ -10,25 +10,28 @@ robot's controller and model.  When the goal lies inside a repelling region the
 lemma does not apply: ``region_of_attraction`` is ``null`` and
 ``region_of_attraction_reason`` says why (it is ``null`` otherwise).
 
-``basin SCENARIO --out FILE.{png,json} [--controller KIND] [--robot ID]
-[--grid N] [--duration S]``: the basin map of :func:`sandbox.sim.batch.basin_map`,
-as a colour image (one block per start, legend) or as JSON (grid, labels, counts).
-A progress bar goes to stderr when it is a terminal.
+``basin``: see :mod:`sandbox.cli_basin`.
+
+Numbers the analysis cannot use (``D = 1e-200``: ``D²`` underflows; more
+obstacles than memory allows; a numeric failure in the stationary-point search)
+exit 2 with a message naming the gains' JSON paths (``robots[0].controller.D``)
+and the cause.  When only the theorem conditions fail numerically, the rest is
+still reported: ``conditions`` is empty, ``conditions_error`` says why (it is
+``null`` otherwise) and a warning naming the gains goes to stderr.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import struct
 import sys
-import zlib
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
+from sandbox.cli_io import UsageError, describe, memory_ceiling, strict_dumps
 from sandbox.core.analysis.attraction import (
     attraction_obstruction,
     centripetal_threshold,
@@ -40,24 +43,90 @@ from sandbox.core.analysis.field import field_gain_sources
 from sandbox.core.analysis.stationary import find_stationary_points
 from sandbox.core.types import Array
 
-__all__ = ["analyze", "analyze_setup", "basin", "condition_inputs", "write_basin_png"]
+__all__ = [
+    "analyze",
+    "analyze_setup",
+    "basin",
+    "check_field_numbers",
+    "condition_inputs",
+    "field_text",
+    "gain_paths",
+    "guarded",
+]
 
-#: RGB per basin label (same order as :data:`sandbox.sim.batch.LABELS`).
-COLOURS = {
-    "reached": (46, 160, 67),
-    "trapped": (214, 39, 40),
-    "stalled": (255, 127, 14),
-    "collided": (148, 103, 189),
-    "timeout": (31, 119, 180),
-    "blocked": (60, 60, 60),
-}
-MAX_GRID = 1024
+#: Smallest and largest magnitude of the field's derived numbers (D², k2/D², k1·L², …).
+USABLE = (1e-300, 1e300)
+
+T = TypeVar("T")
 
 
 def _usage(message: str) -> Exception:
-    from sandbox.cli import UsageError
-
     return UsageError(message)
+
+
+def gain_paths(index: int, controller_params: Any, override: str | None = None) -> dict[str, str]:
+    """For ``k1``, ``k2``, ``D``: where the field took it, as a JSON path or a flag."""
+    out = {}
+    for gain, source in field_gain_sources(controller_params).items():
+        if override is not None:
+            out[gain] = f"{override} (the default {gain})"
+        elif source == "default":
+            out[gain] = f"robots[{index}].controller (pfm's default {gain})"
+        else:
+            out[gain] = f"robots[{index}].controller.{source.split('/')[0]}"
+    return out
+
+
+def check_field_numbers(field: Any, paths: dict[str, str]) -> None:
+    """Refuse (exit 2) a field whose derived numbers leave :data:`USABLE`.
+
+    The stationary-point search squares ``D`` and divides by it (Hessians scale as
+    ``k2/D²``); ``D = 1e-200`` underflows ``D²`` to 0 and the search divides by zero.
+    """
+    lo, hi = (float(x) for x in USABLE)
+    k1, k2, D = float(field.k1), float(field.k2), float(field.D)
+    bounds = np.asarray(field.bounds[1], float) - np.asarray(field.bounds[0], float)
+    extent = float(np.linalg.norm(bounds))
+    checks = [
+        ("D", "D²", D * D),
+        ("k2", "k2/D", k2 / D if D > 0 else math.inf),
+        ("k2", "k2/D²", k2 / (D * D) if D * D > 0 else math.inf),
+        ("k1", "k1·L² (L the diagonal of the bounds)", k1 * extent * extent),
+    ]
+    for gain, what, value in checks:
+        if not (math.isfinite(value) and lo <= abs(value) <= hi):
+            raise _usage(
+                f"{paths[gain]}: {field_text(field)} cannot be analysed: "
+                f"{what} = {value:g} is outside {lo:g}..{hi:g}"
+            )
+
+
+def field_text(field: Any) -> str:
+    """``"k1 = 1, k2 = 100, D = 1.5"``."""
+    return f"k1 = {field.k1:g}, k2 = {field.k2:g}, D = {field.D:g}"
+
+
+def guarded(
+    what: str, field: Any, paths: dict[str, str], n_obstacles: int, work: Callable[[], T]
+) -> T:
+    """Run analysis ``work``; its numeric failures exit 2 naming the gains' paths.
+
+    Memory is capped (:func:`~sandbox.cli_io.memory_ceiling`): an allocation this
+    machine cannot hold fails at once and exits 2 naming the obstacle count.
+    """
+    try:
+        with memory_ceiling():
+            return work()
+    except MemoryError as e:
+        raise _usage(
+            f"obstacles: {what} over {n_obstacles} obstacles needs more memory than is "
+            f"available ({describe(e)})"
+        ) from None
+    except (UsageError, KeyboardInterrupt):
+        raise
+    except Exception as e:
+        where = ", ".join(dict.fromkeys(paths.values()))
+        raise _usage(f"{where}: {what} failed for {field_text(field)}: {describe(e)}") from None
 
 
 def _num(x: float | None) -> float | None:
@@ -119,6 +188,17 @@ def analyze_setup(setup: Any, robot: str | None = None) -> dict[str, Any]:
         raise _usage(str(e).strip("'\"")) from None
     r = setup.robots[idx]
     field, defaulted = field_for_robot(setup, r)
+    paths = gain_paths(idx, r.controller_params)
+    check_field_numbers(field, paths)
+    n_obs = len(setup.world.obstacles)
+    return guarded(
+        "the analysis", field, paths, n_obs, lambda: _analysis(setup, idx, field, defaulted)
+    )
+
+
+def _analysis(setup: Any, idx: int, field: Any, defaulted: tuple[str, ...]) -> dict[str, Any]:
+    """The body of :func:`analyze_setup`, once the field's numbers are usable."""
+    r = setup.robots[idx]
     search = find_stationary_points(field)
     points = []
     for p in search.points:
@@ -144,7 +224,12 @@ def analyze_setup(setup: Any, robot: str | None = None) -> dict[str, Any]:
     if reason is None:
         region = region_of_attraction(field, pc)
         roa = {"fraction_of_free_space": region.fraction, "grid": [len(a) for a in region.axes]}
-    conditions = [c.to_json() for c in check_conditions(condition_inputs(setup, idx))]
+    conditions: list[dict[str, Any]] = []
+    conditions_error = None
+    try:
+        conditions = [c.to_json() for c in check_conditions(condition_inputs(setup, idx))]
+    except Exception as e:  # one condition's numerics must not hide the stationary points
+        conditions_error = f"the theorem conditions could not be evaluated: {describe(e)}"
     return {
         "scenario": setup.name,
         "robot": r.id,
@@ -165,6 +250,7 @@ def analyze_setup(setup: Any, robot: str | None = None) -> dict[str, Any]:
         "region_of_attraction": roa,
         "region_of_attraction_reason": reason,
         "conditions": conditions,
+        "conditions_error": conditions_error,
         "search": {
             "seeds": search.seeds,
             "iterations": search.iterations,
@@ -223,6 +309,8 @@ def _print_text(doc: dict[str, Any]) -> None:
             f"{roa['fraction_of_free_space']:.1%} of the free space"
         )
     print("Conditions:")
+    if doc.get("conditions_error"):
+        print(f"  none: {doc['conditions_error']}")
     for c in doc["conditions"]:
         mark = "holds" if c["holds"] else "FAILS"
         print(f"  [{mark}] {c['id']}: {c['statement']}")
@@ -237,145 +325,29 @@ def analyze(args: argparse.Namespace) -> int:
     scenario = load_scenario(Path(args.scenario))
     setup = setup_from_scenario(scenario)
     doc = analyze_setup(setup, getattr(args, "robot", None))
+    if doc.get("conditions_error"):
+        index = [r.id for r in setup.robots].index(doc["robot"])
+        paths = gain_paths(index, setup.robots[index].controller_params)
+        where = ", ".join(dict.fromkeys(paths.values()))
+        print(f"warning: {where}: {doc['conditions_error']}", file=sys.stderr)
     if getattr(args, "json", False):
-        print(json.dumps(doc))
+        print(strict_dumps(doc))
     else:
         _print_text(doc)
     return 0
 
 
-# -- basin maps --------------------------------------------------------------------
-
-
-def _png_bytes(rgb: np.ndarray) -> bytes:
-    """A PNG (8-bit RGB) of ``rgb`` ``(h, w, 3)`` uint8, with zlib only."""
-    h, w, _ = rgb.shape
-    raw = b"".join(b"\x00" + rgb[y].tobytes() for y in range(h))
-
-    def chunk(kind: bytes, data: bytes) -> bytes:
-        return (
-            struct.pack(">I", len(data))
-            + kind
-            + data
-            + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
-        )
-
-    header = struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)
-    return (
-        b"\x89PNG\r\n\x1a\n"
-        + chunk(b"IHDR", header)
-        + chunk(b"IDAT", zlib.compress(raw, 9))
-        + chunk(b"IEND", b"")
-    )
-
-
-def _basin_pixels(bm: Any, block: int) -> np.ndarray:
-    from sandbox.sim.batch import LABELS
-
-    palette = np.array([COLOURS[name] for name in LABELS], dtype=np.uint8)
-    img = palette[bm.labels[::-1]]  # top row = largest y
-    img = np.repeat(np.repeat(img, block, axis=0), block, axis=1)
-    # Local minima as white crosses.
-    lo_x, hi_x = bm.xs[0], bm.xs[-1]
-    lo_y, hi_y = bm.ys[0], bm.ys[-1]
-    ny, nx = bm.labels.shape
-    for m in bm.minima:
-        fx = 0.5 if nx == 1 else (m[0] - lo_x) / (hi_x - lo_x)
-        fy = 0.5 if ny == 1 else (m[1] - lo_y) / (hi_y - lo_y)
-        if not (0.0 <= fx <= 1.0 and 0.0 <= fy <= 1.0):
-            continue
-        cx = round((fx * (nx - 1) + 0.5) * block)
-        cy = round(((1.0 - fy) * (ny - 1) + 0.5) * block)
-        arm = max(2, block)
-        img[max(0, cy - 1) : cy + 1, max(0, cx - arm) : cx + arm] = 255
-        img[max(0, cy - arm) : cy + arm, max(0, cx - 1) : cx + 1] = 255
-    return img
-
-
-def write_basin_png(bm: Any, path: Path) -> None:
-    """The basin map as a PNG: one block per start, a legend below (Pillow if present)."""
-    from sandbox.sim.batch import LABELS
-
-    ny, nx = bm.labels.shape
-    block = max(1, 512 // max(nx, ny))
-    img = _basin_pixels(bm, block)
-    h, w, _ = img.shape
-    counts = bm.counts
-    try:
-        from PIL import Image, ImageDraw
-    except ImportError:  # pragma: no cover - Pillow is present where viser is
-        # Legend as colour swatches only, one per label, in LABELS order.
-        sw = max(8, w // len(LABELS))
-        legend = np.full((sw, w, 3), 255, dtype=np.uint8)
-        for k, name in enumerate(LABELS):
-            legend[2 : sw - 2, k * sw + 2 : (k + 1) * sw - 2] = COLOURS[name]
-        path.write_bytes(_png_bytes(np.concatenate([img, legend], axis=0)))
-        return
-    width = max(w, 360)
-    line = 14
-    title = (
-        f"{bm.scenario} - {bm.controller} - robot {bm.robot} - {nx}x{ny} starts, {bm.duration:g} s"
-    )
-    canvas = Image.new("RGB", (width, h + line * (len(LABELS) + 2) + 8), "white")
-    canvas.paste(Image.fromarray(img), ((width - w) // 2, 0))
-    draw = ImageDraw.Draw(canvas)
-    y = h + 4
-    draw.text((4, y), title, fill=(0, 0, 0))
-    y += line + 2
-    for name in LABELS:
-        draw.rectangle([4, y + 2, 14, y + 12], fill=COLOURS[name])
-        draw.text((20, y), f"{name}: {counts[name]}", fill=(0, 0, 0))
-        y += line
-    draw.text((4, y), "+ local minimum of P", fill=(0, 0, 0))
-    canvas.save(path, format="PNG")
-
-
 def basin(args: argparse.Namespace) -> int:
-    """``reactive-sandbox basin``: write the basin map; 0 on success."""
-    from sandbox.cli import _progress_bar
-    from sandbox.scenario import load_scenario
-    from sandbox.sim.batch import basin_map
-    from sandbox.sim.engine import SimulationError
-    from sandbox.sim.setup import setup_from_scenario
+    """``reactive-sandbox basin`` (:func:`sandbox.cli_basin.basin`)."""
+    from sandbox.cli_basin import basin as run
 
-    grid = getattr(args, "grid", None)
-    grid = 64 if grid is None else int(grid)
-    if not 1 <= grid <= MAX_GRID:
-        raise _usage(f"--grid must be between 1 and {MAX_GRID}")
-    duration = getattr(args, "duration", None)
-    if duration is not None and not (math.isfinite(duration) and duration > 0):
-        raise _usage("--duration must be > 0")
-    out = Path(args.out)
-    suffix = out.suffix.lower()
-    if suffix not in (".png", ".json"):
-        raise _usage("--out must end in .png or .json")
-    scenario = load_scenario(Path(args.scenario))
-    setup = setup_from_scenario(scenario, duration=duration)
-    if not setup.config.duration / setup.config.dt <= 1e7:
-        raise _usage("--duration gives more than 10^7 steps")
-    try:
-        bm = basin_map(
-            setup,
-            robot=getattr(args, "robot", None),
-            controller=getattr(args, "controller", None),
-            grid=grid,
-            progress=_progress_bar(f"basin {setup.name}"),
-        )
-    except (KeyError, ValueError) as e:
-        raise _usage(str(e).strip("'\"")) from None
-    except SimulationError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 1
-    try:
-        if suffix == ".json":
-            out.write_text(json.dumps(bm.to_json()))
-        else:
-            write_basin_png(bm, out)
-    except OSError as e:
-        raise _usage(f"cannot write {out}: {e.strerror or e}") from None
-    counts = ", ".join(f"{k} {v}" for k, v in bm.counts.items() if v)
-    print(
-        f"{out}: {bm.controller}, {grid}×{grid} starts: {counts} "
-        f"({bm.robot_steps} robot-steps in {bm.wall_time_s:.2f} s)"
-    )
-    return 0
+    return run(args)
+
+
+def __getattr__(name: str) -> Any:
+    """The basin map's writers live in :mod:`sandbox.cli_basin` (imported on use)."""
+    if name in ("COLOURS", "MAX_GRID", "write_basin_png", "_png_bytes", "_basin_pixels"):
+        import sandbox.cli_basin
+
+        return getattr(sandbox.cli_basin, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

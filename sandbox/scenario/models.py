@@ -175,7 +175,7 @@ class Scenario(BaseModel):
     )
     sim: Sim = Field(default_factory=_default_sim, description="Simulation settings.")
 
-    @model_validator(mode="wrap")
+    @model_validator(mode="wrap")  # type: ignore[arg-type]  # pydantic's stub: ValidationInfo
     @classmethod
     def _check(
         cls, data: Any, handler: ModelWrapValidatorHandler[Scenario], info: ValidationInfo

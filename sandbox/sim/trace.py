@@ -3,20 +3,37 @@
 Formats: ``.json`` (one object, telemetry included), ``.csv`` (one row per robot
 per step: t, robot, position, velocity, command, stage, lyapunov) and ``.npz``
 (arrays ``t (T,)``, ``position (T, n, dim)``, ``velocity``, ``lyapunov (T, n)``).
+
+Every file is written atomically (:func:`atomic_output`): into a temporary file
+in the destination's directory, then renamed over the destination, so a run
+killed mid-write leaves the old file as it was (and at worst a stale
+``.NAME.*.tmp`` beside it).  JSON is strict: non-finite numbers become ``null``.
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import io
 import json
+import os
+import tempfile
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
+from typing import IO, Any, cast
 
 import numpy as np
 
 from sandbox.sim.engine import Simulation
 
-__all__ = ["TRACE_FORMATS", "summary", "trace_arrays", "write_trace"]
+__all__ = [
+    "TRACE_FORMATS",
+    "atomic_output",
+    "strict_json",
+    "summary",
+    "trace_arrays",
+    "write_trace",
+]
 
 TRACE_FORMATS = (".json", ".csv", ".npz")
 
@@ -59,32 +76,75 @@ def summary(sim: Simulation, wall_time_s: float, controller: str | None = None) 
     }
 
 
+def _history(sim: Simulation) -> list[dict[str, Any]]:
+    """The recorded rows (``t``, ``position``, ``velocity``, ``command``, ``telemetry``)."""
+    return cast("list[dict[str, Any]]", sim.history)
+
+
 def trace_arrays(sim: Simulation) -> dict[str, np.ndarray]:
     """The recorded history as arrays."""
-    h = sim.history
+    h = _history(sim)
     lyap = np.array(
         [
             [
                 np.nan if tel is None or tel.get("lyapunov") is None else tel["lyapunov"]
                 for tel in row["telemetry"]
-            ]  # type: ignore[union-attr]
+            ]
             for row in h
         ],
-        dtype=float,
+        dtype=np.float64,
     )
     return {
-        "t": np.array([row["t"] for row in h], dtype=float),
-        "position": np.array([row["position"] for row in h], dtype=float),
-        "velocity": np.array([row["velocity"] for row in h], dtype=float),
+        "t": np.array([row["t"] for row in h], dtype=np.float64),
+        "position": np.array([row["position"] for row in h], dtype=np.float64),
+        "velocity": np.array([row["velocity"] for row in h], dtype=np.float64),
         "lyapunov": lyap,
     }
+
+
+@contextlib.contextmanager
+def atomic_output(path: Path) -> Iterator[IO[bytes]]:
+    """A binary file that replaces ``path`` only once it is completely written.
+
+    The data goes to a temporary file in ``path``'s directory (same file system),
+    which is flushed, ``fsync``-ed and renamed over ``path`` with ``os.replace``;
+    on any exception it is removed and ``path`` is untouched.  The new file gets
+    the old file's permissions, or the usual ``0o666 & ~umask``.
+    """
+    path = Path(path)
+    directory = path.parent if str(path.parent) else Path(".")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            yield fh
+            fh.flush()
+            os.fsync(fh.fileno())
+        try:
+            mode = os.stat(path).st_mode & 0o7777
+        except OSError:
+            umask = os.umask(0)
+            os.umask(umask)
+            mode = 0o666 & ~umask
+        os.chmod(tmp, mode)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def strict_json(doc: object, **kwargs: Any) -> str:
+    """``json.dumps`` that never writes ``NaN``/``Infinity``: they become ``null``."""
+    return json.dumps(_jsonable(doc), allow_nan=False, **kwargs)
 
 
 def _jsonable(x: object) -> object:
     if isinstance(x, np.ndarray):
         return [_jsonable(v) for v in x.tolist()]
-    if isinstance(x, float):
-        return x if np.isfinite(x) else None
+    if isinstance(x, float | np.floating):
+        return float(x) if np.isfinite(x) else None
+    if isinstance(x, np.integer | np.bool_):
+        return x.item()
     if isinstance(x, list | tuple):
         return [_jsonable(v) for v in x]
     if isinstance(x, dict):
@@ -93,47 +153,57 @@ def _jsonable(x: object) -> object:
 
 
 def write_trace(sim: Simulation, path: Path) -> None:
-    """Write the trace in the format named by ``path``'s suffix."""
+    """Write the trace in the format named by ``path``'s suffix, atomically."""
     suffix = path.suffix.lower()
-    ids = [r.id for r in sim.setup.robots]
-    if suffix == ".npz":
-        arrays = trace_arrays(sim)
-        np.savez_compressed(path, robots=np.array(ids), **arrays)  # type: ignore[arg-type]
-    elif suffix == ".json":
-        doc = {
-            "scenario": sim.setup.name,
-            "robots": ids,
-            "dt": sim.setup.config.dt,
-            "steps": [_jsonable(row) for row in sim.history],
-        }
-        path.write_text(json.dumps(doc))
-    elif suffix == ".csv":
-        dim = sim.setup.world.dim
-        axes = "xyz"[:dim]
-        with path.open("w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(
-                ["t", "robot"]
-                + [f"q{a}" for a in axes]
-                + [f"v{a}" for a in axes]
-                + ["cmd0", "cmd1", "cmd2"][: max(dim, 2)]
-                + ["stage", "lyapunov"]
-            )
-            for row in sim.history:
-                for i, rid in enumerate(ids):
-                    tel = row["telemetry"][i]  # type: ignore[index]
-                    cmd = row["command"][i]  # type: ignore[index]
-                    cmd_vals: list[object] = [] if cmd is None else [float(c) for c in cmd]
-                    cmd_vals += [""] * (max(dim, 2) - len(cmd_vals))
-                    w.writerow(
-                        [f"{row['t']:.6f}", rid]
-                        + [f"{c:.9g}" for c in row["position"][i]]  # type: ignore[index]
-                        + [f"{c:.9g}" for c in row["velocity"][i]]  # type: ignore[index]
-                        + cmd_vals
-                        + [
-                            "" if tel is None else tel.get("stage") or "",
-                            "" if tel is None or tel.get("lyapunov") is None else tel["lyapunov"],
-                        ]
-                    )
-    else:
+    if suffix not in TRACE_FORMATS:
         raise ValueError(f"unknown trace format {suffix!r}; use one of {', '.join(TRACE_FORMATS)}")
+    ids = [r.id for r in sim.setup.robots]
+    with atomic_output(path) as fh:
+        if suffix == ".npz":
+            arrays = trace_arrays(sim)
+            np.savez_compressed(fh, robots=np.array(ids), **arrays)  # type: ignore[arg-type]
+        elif suffix == ".json":
+            doc = {
+                "scenario": sim.setup.name,
+                "robots": ids,
+                "dt": sim.setup.config.dt,
+                "steps": _history(sim),
+            }
+            fh.write(strict_json(doc).encode())
+        else:
+            text = io.TextIOWrapper(fh, encoding="utf-8", newline="")
+            try:
+                _write_csv(sim, ids, text)
+                text.flush()
+            finally:
+                text.detach()  # the binary file stays open for atomic_output to finish
+
+
+def _write_csv(sim: Simulation, ids: list[str], fh: IO[str]) -> None:
+    """One row per robot per step (see the module doc)."""
+    dim = sim.setup.world.dim
+    axes = "xyz"[:dim]
+    w = csv.writer(fh)
+    w.writerow(
+        ["t", "robot"]
+        + [f"q{a}" for a in axes]
+        + [f"v{a}" for a in axes]
+        + ["cmd0", "cmd1", "cmd2"][: max(dim, 2)]
+        + ["stage", "lyapunov"]
+    )
+    for row in _history(sim):
+        for i, rid in enumerate(ids):
+            tel = row["telemetry"][i]
+            cmd = row["command"][i]
+            cmd_vals: list[object] = [] if cmd is None else [float(c) for c in cmd]
+            cmd_vals += [""] * (max(dim, 2) - len(cmd_vals))
+            w.writerow(
+                [f"{row['t']:.6f}", rid]
+                + [f"{c:.9g}" for c in row["position"][i]]
+                + [f"{c:.9g}" for c in row["velocity"][i]]
+                + cmd_vals
+                + [
+                    "" if tel is None else tel.get("stage") or "",
+                    "" if tel is None or tel.get("lyapunov") is None else tel["lyapunov"],
+                ]
+            )
