@@ -223,7 +223,9 @@ def cmd_serve(args: argparse.Namespace) -> int:
     _check_host(args.host)
     from sandbox.ui.app import serve
 
-    return serve(args.scenario, host=args.host, port=args.port)
+    return serve(
+        args.scenario, host=args.host, port=args.port, allow_origins=tuple(args.allow_origin)
+    )
 
 
 def cmd_analyze(args: argparse.Namespace) -> int:
@@ -256,6 +258,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("scenario", nargs="?", help="scenario JSON (default: the embedded one)")
     s.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     s.add_argument("--port", type=_port, default=8080, help="port (default 8080)")
+    s.add_argument(
+        "--allow-origin",
+        action="append",
+        default=[],
+        metavar="ORIGIN",
+        help="also accept the websocket from this page origin (scheme://host[:port]), "
+        "for deliberate embedding; repeatable",
+    )
     s.set_defaults(func=cmd_serve)
 
     r = sub.add_parser("run", help="run a scenario headless")
