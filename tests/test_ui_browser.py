@@ -247,8 +247,8 @@ def test_gain_controls_reach_the_session(tab: Tab):
     )
     assert tab.session.state.controller_kind() == kind
     wait_for(lambda: tab.session.field.grid.params.k_rep == 250.0, what="field with new k2")
-    # The slider itself: keyboard steps on its thumb.
-    thumb = tab.slider_thumb("k1")
+    # The (logarithmic) slider: keyboard steps on its thumb.
+    thumb = tab.slider_thumb("log₁₀ k1")
     thumb.focus()
     for _ in range(3):
         thumb.press("ArrowRight")
