@@ -167,6 +167,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     sim = None
     try:
         sim = Simulation(setup, record=out is not None)
+        bar(0.0)  # at once: the engine reports every 1 % of the steps
         sim.run(progress=bar)
     except SimulationError as e:
         bar.close()

@@ -186,6 +186,7 @@ def basin(args: argparse.Namespace) -> int:
         raise _usage(str(e).strip("'\"")) from None
     minima = _basin_minima(setup, index, controller)
     bar = Progress(f"basin {setup.name}")
+    bar(0.0)
     try:
         with memory_ceiling():
             bm = basin_map(
