@@ -180,6 +180,7 @@ def _dragging(session: object, drags: int) -> dict[str, float]:
     time.sleep(gap * drags)
     idle = (s.meter.snapshot() - idle0).sent_bytes  # type: ignore[attr-defined]
     s.latencies.clear()  # type: ignore[attr-defined]
+    s.field.curve_latencies.clear()  # type: ignore[attr-defined]
     gen0 = s.field.generation  # type: ignore[attr-defined]
     wire0 = s.meter.snapshot()  # type: ignore[attr-defined]
     if world.obstacles:
@@ -195,13 +196,16 @@ def _dragging(session: object, drags: int) -> dict[str, float]:
         time.sleep(gap)
     sent = (s.meter.snapshot() - wire0).sent_bytes  # type: ignore[attr-defined]
     updates = max(1, s.field.generation - gen0)  # type: ignore[attr-defined]
+    time.sleep(1.0)  # the last field update lands
     lat = [x * 1e3 for x in s.latencies]  # type: ignore[attr-defined]
+    curves = [x * 1e3 for x in s.field.curve_latencies]  # type: ignore[attr-defined]
     return {
         "drags": float(drags),
         "field_updates": float(updates),
         "bytes_per_field_update": max(0.0, sent - idle) / updates,
         "drag_latency_median_ms": statistics.median(lat) if lat else float("nan"),
         "drag_latency_max_ms": max(lat) if lat else float("nan"),
+        "curves_latency_median_ms": statistics.median(curves) if curves else float("nan"),
         "field_recompute_ms": float(getattr(s.field, "compute_ms", float("nan"))),  # type: ignore[attr-defined]
     }
 

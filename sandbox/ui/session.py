@@ -42,6 +42,7 @@ from sandbox.ui.plots import Plots, set_text, status_text
 from sandbox.ui.scene import SceneView
 from sandbox.ui.state import SessionState
 from sandbox.ui.teach import AnalysisPanel, add_shortcuts
+from sandbox.ui.watchdog import Heartbeat
 from sandbox.ui.wire import WireMeter
 
 __all__ = ["Session", "frame_camera", "keep_top_down", "world_extent"]
@@ -165,6 +166,7 @@ class Session:
         self.analysis: AnalysisView | None = None
         self.analysis_panel: AnalysisPanel | None = None
         self._loading: viser.GuiMarkdownHandle | None = None
+        self._heartbeat: Heartbeat | None = None
         self._scene_rev = -1
         self._view_rev = 0
         self._framed_size: tuple[int, int] | None = None
@@ -222,6 +224,7 @@ class Session:
             self.analysis = AnalysisView(client.scene, self._worker, self.put)
             self.analysis_panel = AnalysisPanel(client.gui, self.put)
             add_shortcuts(client.gui, self.put)
+            self._heartbeat = Heartbeat(client.gui)
         client.camera.on_update(
             lambda cam: self.put(c.CameraMoved(tuple(cam.position), tuple(cam.look_at)))
         )
@@ -332,6 +335,8 @@ class Session:
             if self._loading is not None:
                 self._loading.remove()
                 self._loading = None
+            if self._heartbeat is not None:
+                self._heartbeat.beat()
             self.panel.sync(state)
             set_text(self.panel.status, status_text(state))
             self.plots.update(state, time.perf_counter())

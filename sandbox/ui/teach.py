@@ -168,7 +168,7 @@ class AnalysisPanel:
             pos = ", ".join(f"{x:.3f}" for x in p["position"])
             eig = ", ".join(f"{x:.4g}" for x in p["eigenvalues"])
             test = p.get("curvature_test") or ("kink" if not p.get("smooth", True) else "—")
-            mark = "**▶**" if view.selected == j else ""
+            mark = "▶" if view.selected == j else ""
             kind = p["kind"].replace("_", " ")
             rows.append(f"| {mark}{name} | {kind} | ({pos}) | {eig} | {_esc(test)} |")
         set_text(self.points, "\n".join(rows) if pts else "_No stationary point but the goal._")
