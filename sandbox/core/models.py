@@ -30,15 +30,16 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from sandbox.core.rows import clip_norm
 from sandbox.core.types import Array, Command, CommandKind, RobotState
 from sandbox.core.world import Limits
 
 __all__ = [
     "MODELS",
     "DifferentialDriveParams",
-    "ModelParams",
     "DoubleIntegratorParams",
     "DynamicUnicycleParams",
+    "ModelParams",
     "ModelSpec",
     "PoseStart",
     "UnicycleParams",
@@ -148,20 +149,12 @@ def wrap_angle(a: Array) -> Array:
     return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
 
 
-def _clip_norm(x: Array, bound: float | None) -> Array:
-    if bound is None:
-        return x
-    n = np.linalg.norm(x, axis=1, keepdims=True)
-    scale = np.minimum(1.0, bound / np.maximum(n, 1e-300))
-    return x * scale
-
-
 def _di_step(p: ModelParams, x: Array, cmd: Command, dt: float) -> tuple[Array, Array]:
     assert isinstance(p, DoubleIntegratorParams)
     dim = x.shape[1] // 2
     q, v = x[:, :dim], x[:, dim:]
-    u = _clip_norm(cmd.value, p.max_accel)
-    v_new = _clip_norm(v + u * dt, p.max_speed)
+    u = clip_norm(cmd.value, p.max_accel)
+    v_new = clip_norm(v + u * dt, p.max_speed)
     q_new = q + 0.5 * (v + v_new) * dt
     return np.concatenate([q_new, v_new], axis=1), u
 
@@ -236,7 +229,7 @@ def _unicycle_step(p: ModelParams, x: Array, cmd: Command, dt: float) -> tuple[A
 
 def _dyn_step(p: ModelParams, x: Array, cmd: Command, dt: float) -> tuple[Array, Array]:
     assert isinstance(p, DynamicUnicycleParams)
-    u = _clip_norm(cmd.value, p.max_accel)
+    u = clip_norm(cmd.value, p.max_accel)
     th, V = x[:, 2], np.maximum(x[:, 3], p.min_speed)
     c, s = np.cos(th), np.sin(th)
     w = (u[:, 1] * c - u[:, 0] * s) / V  # (4.4.2)

@@ -58,9 +58,7 @@ def balls(q, center, radius, index, value, normal, nearest, hess, want_hess):  #
                 for a in range(dim):
                     for c in range(dim):
                         eye = 1.0 if a == c else 0.0
-                        hess[i, col, a, c] = (
-                            eye - normal[i, col, a] * normal[i, col, c]
-                        ) * inv
+                        hess[i, col, a, c] = (eye - normal[i, col, a] * normal[i, col, c]) * inv
 
 
 @_jit

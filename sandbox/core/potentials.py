@@ -63,20 +63,22 @@ def attractive(q: Array, goal: Array, k: float, *, hessian: bool = False) -> Fie
     return Field(value, grad, hess)
 
 
-def log_barrier_profile(d: Array, D: float, kr: float) -> tuple[Array, Array, Array]:
+def log_barrier_profile(
+    d: Array, D: float, kr: float, *, second: bool = True
+) -> tuple[Array, Array, Array | None]:
     """(2.1.5): ``Pr(d)``, ``dPr/dd = kr(1/D − 1/d)`` and ``d²Pr/dd² = kr/d²``.
 
     Zero for ``d ≥ D``; value ``+∞`` for ``d ≤ 0`` where the derivatives use the
-    floor ``d = 1e-9·D`` so they stay finite.
+    floor ``d = 1e-9·D`` so they stay finite.  ``second=False`` skips ``d²Pr/dd²``
+    (returned as ``None``).
     """
     d = np.asarray(d, dtype=float)
     active = d < D
-    dd = np.maximum(d, _FLOOR * D)
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        value = np.where(active, kr * (np.log(D / dd) - (D - dd) / D), 0.0)
-    value = np.where(d <= 0.0, np.inf, value)
+    dd = np.maximum(d, _FLOOR * D)  # > 0: log and 1/dd stay finite
+    value = np.where(active, kr * (np.log(D / dd) - (D - dd) / D), 0.0)
+    value[d <= 0.0] = np.inf
     d1 = np.where(active, kr * (1.0 / D - 1.0 / dd), 0.0)
-    d2 = np.where(active, kr / (dd * dd), 0.0)
+    d2 = np.where(active, kr / (dd * dd), 0.0) if second else None
     return value, d1, d2
 
 
@@ -106,12 +108,15 @@ def repulsive(
     ``dist.value`` must already be the robot's clearance (obstacle distance minus
     the robot radius).  ``dist.normal`` is ``∇d`` ``(N, M, dim)``.
     """
-    profile = log_barrier_profile if barrier == "log" else khatib_profile
-    value, d1, d2 = profile(dist.value, D, kr)
+    if barrier == "log":
+        value, d1, d2 = log_barrier_profile(dist.value, D, kr, second=hessian)
+    else:
+        value, d1, d2 = khatib_profile(dist.value, rho0=D, eta=kr)
     total = value.sum(axis=1)
     grad = np.einsum("nm,nmk->nk", d1, dist.normal)
     hess = None
     if hessian:
+        assert d2 is not None
         nn = np.einsum("nm,nmi,nmj->nij", d2, dist.normal, dist.normal)
         if dist.hessian is not None:
             nn = nn + np.einsum("nm,nmij->nij", d1, dist.hessian)

@@ -36,6 +36,7 @@ from pydantic import BaseModel
 from sandbox.core.controllers import ControllerSpec
 from sandbox.core.models import ModelParams, ModelSpec
 from sandbox.core.packed import PackedObstacles
+from sandbox.core.rows import row_norm
 from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import KnownClearance, Limits, Peers, World, WorldView
 from sandbox.sim.stats import RunStats
@@ -193,6 +194,7 @@ class Simulation:
         self._goal = world.targets_at(self.t, self._target_ids)[0]
         self._radii = np.array([r.model_params.radius for r in setup.robots], dtype=float)
         self._idx = [np.array(g.members, dtype=np.intp) for g in self.groups]
+        self._zeros = [np.zeros((len(g.members), world.dim)) for g in self.groups]
         self._whole = [g.members == tuple(range(len(setup.robots))) for g in self.groups]
         self._placed = world.placed_at(self.t)
         self._known: list[KnownClearance | None] = [None] * len(self.groups)
@@ -271,7 +273,7 @@ class Simulation:
         return self._goal.copy()
 
     def distances_to_goal(self) -> Array:
-        return np.linalg.norm(self._pos - self._goal, axis=1)
+        return row_norm(self._pos - self._goal)
 
     def finished(self) -> BoolArray:
         """``(n,)`` robots that have collided or rest within tolerance of a static goal."""
@@ -295,7 +297,7 @@ class Simulation:
         packed, ovel, oacc = self._placed
         if self._targets_static:
             goal = self._goal if self._whole[gi] else self._goal[idx]
-            gvel = gacc = np.zeros_like(goal)
+            gvel = gacc = self._zeros[gi]
         else:
             goal, gvel, gacc = world.targets_at(t, g.targets)
         peers = None
@@ -361,7 +363,9 @@ class Simulation:
             new_state = g.model.observe(g.model_params, x_new)
             known = None
             if placed[0].m:
-                hit, known = self._clearance_after(gi, placed[0], new_state.position, frozen, t_next)
+                hit, known = self._clearance_after(
+                    gi, placed[0], new_state.position, frozen, t_next
+                )
                 if hit.any():
                     x_new[hit] = x[hit]
                     new_state = g.model.observe(g.model_params, x_new)
@@ -390,8 +394,9 @@ class Simulation:
         reach = self._cutoff[gi]
         dist = packed.distance(q, cutoff=reach + radius)
         exact = packed.exact_for(q.shape[0])
-        value = dist.value - radius
-        nearest = value.min(axis=1)
+        value = dist.value
+        value -= radius  # the engine owns this answer: clearances in place
+        nearest = np.minimum.reduce(value, axis=1)
         stats = self.stats
         if not exact:
             # Beyond the cutoff a clearance is only a lower bound: make it exact where
@@ -401,12 +406,11 @@ class Simulation:
                 nearest[rough] = packed.distance(q[rough]).value.min(axis=1) - radius
         stats.min_clearance[idx] = np.minimum(stats.min_clearance[idx], nearest)
         hit = (nearest <= 0.0) & ~frozen
-        for k in np.flatnonzero(hit):
-            stats.collide(
-                int(idx[k]), t_next, self.setup.world.obstacles[int(np.argmin(value[k]))].id
-            )
-        known = KnownClearance(q, replace(dist, value=value), np.inf if exact else reach)
-        return hit, known
+        if hit.any():
+            for k in np.flatnonzero(hit):
+                obstacle = self.setup.world.obstacles[int(np.argmin(value[k]))].id
+                stats.collide(int(idx[k]), t_next, obstacle)
+        return hit, KnownClearance(q, dist, np.inf if exact else reach)
 
     def run(self, *, progress: Callable[[float], object] | None = None) -> None:
         """Step until :meth:`done`; ``progress(fraction)`` is called now and then."""
@@ -420,10 +424,10 @@ class Simulation:
     def _update_goals(self) -> None:
         if not self._targets_static:
             self._goal = self.setup.world.targets_at(self.t, self._target_ids)[0]
-        d = np.linalg.norm(self._pos - self._goal, axis=1)
-        self.stats.reach(d <= self._tol, self.t)
-        speed = np.linalg.norm(self._vel, axis=1)
-        self._resting = (d <= self._tol) & (speed <= self._tol) & self._static_target
+        d = row_norm(self._pos - self._goal)
+        near = d <= self._tol
+        self.stats.reach(near, self.t)
+        self._resting = near & (row_norm(self._vel) <= self._tol) & self._static_target
         self._resting &= ~self.stats.collided
 
     def _initial_clearance(self) -> None:

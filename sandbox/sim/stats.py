@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from sandbox.core.rows import row_norm
 from sandbox.core.types import Array, BoolArray, RobotState
 
 __all__ = ["RunStats"]
@@ -87,12 +88,9 @@ class RunStats:
         trapped: BoolArray | None,
     ) -> None:
         """Path length, peak speed and acceleration, traps of the batch ``idx``."""
-        step = after.position - before.position
-        self.path_length[idx] += np.sqrt(np.einsum("ij,ij->i", step, step))
-        v = after.velocity
-        speed = np.sqrt(np.einsum("ij,ij->i", v, v))
-        self.max_speed[idx] = np.maximum(self.max_speed[idx], speed)
-        accel = np.sqrt(np.einsum("ij,ij->i", applied, applied))
+        self.path_length[idx] += row_norm(after.position - before.position)
+        self.max_speed[idx] = np.maximum(self.max_speed[idx], row_norm(after.velocity))
+        accel = row_norm(applied)
         if frozen.any():
             accel[frozen] = 0.0
             if trapped is not None:

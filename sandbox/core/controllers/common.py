@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import numpy as np
 from pydantic import BaseModel, ConfigDict
 from pydantic import Field as Gain
 
 from sandbox.core.controllers.registry import FieldSpec
 from sandbox.core.potentials import Field, attractive, composite, repulsive
+from sandbox.core.rows import clip_norm, row_dot
 from sandbox.core.types import Array, RobotState
 from sandbox.core.world import WorldView
 
@@ -66,13 +66,4 @@ def standard_field(
 
 def kinetic(state: RobotState) -> Array:
     """``½‖v‖²`` per robot."""
-    v = state.velocity
-    return 0.5 * np.einsum("ij,ij->i", v, v)
-
-
-def clip_norm(x: Array, bound: float | None) -> Array:
-    """Scale rows of ``x`` down to norm ``bound`` (no-op for ``None``)."""
-    if bound is None:
-        return x
-    n = np.linalg.norm(x, axis=1, keepdims=True)
-    return x * np.minimum(1.0, bound / np.maximum(n, 1e-300))
+    return 0.5 * row_dot(state.velocity, state.velocity)

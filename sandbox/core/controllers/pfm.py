@@ -13,6 +13,7 @@ from pydantic import Field
 
 from sandbox.core.controllers.common import FieldGains, gains_field, kinetic, standard_field
 from sandbox.core.controllers.registry import ControllerSpec
+from sandbox.core.rows import row_norm
 from sandbox.core.types import BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import WorldView
 
@@ -50,8 +51,8 @@ def step(
     u = -p.gradient - params.xi * state.velocity
     n = state.n
     sigma = params.sigma
-    speed = np.linalg.norm(state.velocity, axis=1)
-    at_rest = (pr.value > 0.0) & (speed <= sigma) & (np.linalg.norm(u, axis=1) <= sigma)  # Def. 7
+    speed = row_norm(state.velocity)
+    at_rest = (pr.value > 0.0) & (speed <= sigma) & (row_norm(u) <= sigma)  # Def. 7
     # Hysteresis: a trapped robot counts as freed only once it moves at 10σ again.
     trapped = at_rest | (memory.trapped & (speed <= 10.0 * sigma))
     telemetry = Telemetry(

@@ -60,8 +60,8 @@ from dataclasses import dataclass
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from sandbox.core.controllers.registry import ControllerSpec, FieldSpec
 from sandbox.core.controllers.common import default_field
+from sandbox.core.controllers.registry import ControllerSpec, FieldSpec
 from sandbox.core.models import wrap_angle
 from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import WorldView

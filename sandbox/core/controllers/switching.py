@@ -80,6 +80,7 @@ from sandbox.core.controllers.switching_plan import (
     project_to_level,
 )
 from sandbox.core.potentials import attractive, repulsive
+from sandbox.core.rows import row_norm
 from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import WorldView
 
@@ -195,6 +196,54 @@ def _advance_planned_goal(
     m["closed"][sub] |= closed & ~m["stopped"][sub]
 
 
+def _stage_a(
+    memory: SwitchingMemory,
+    world: WorldView,
+    params: SwitchingParams,
+    u: Array,
+    pa: Array,
+    pr: Array,
+    V: Array,
+    trapped: BoolArray,
+) -> tuple[Command, SwitchingMemory, Telemetry]:
+    """The step when every robot is in stage A and none is trapped: the standard law.
+
+    Gives what the general step gives in that case, without its bookkeeping.
+    """
+    n = pa.shape[0]
+    if not np.array_equal(memory.qp, world.goal):
+        memory = replace(memory, qp=np.array(world.goal, dtype=float, copy=True))
+    nan = np.full(n, np.nan)
+    none = np.zeros(n, dtype=bool)
+    telemetry = Telemetry(
+        stage=memory.stage.copy(),
+        stage_names=SPEC.stage_names,
+        lyapunov=V,
+        points={
+            "planned_goal": np.full(memory.qp.shape, np.nan),
+            "switch_point": memory.switch_point.copy(),
+        },
+        scalars={
+            "Pa": pa,
+            "Pr": pr,
+            "V_AB": nan,
+            "VT": nan,
+            "tracking_error": nan,
+            "level_error": nan,
+            "delta": nan,
+            "delta_bound": np.full(n, delta_bound(params, world.limits.max_speed)),
+        },  # fmt: skip
+        contours={"repulsive": nan},
+        events={
+            "trapped": trapped,
+            "switch_AB": none,
+            "switch_BA": none,
+            "level_set_closed": none,
+        },  # fmt: skip
+    )
+    return Command("accel", clip_norm(u, world.limits.max_accel)), memory, telemetry
+
+
 def step(
     state: RobotState, world: WorldView, t: float, params: SwitchingParams, memory: SwitchingMemory
 ) -> tuple[Command, SwitchingMemory, Telemetry]:
@@ -212,6 +261,17 @@ def step(
     # (2.5.2) realises u1 as the velocity itself: solve the loop v = u1 = −∇P − ξu1.
     u_std_v = -(pa.gradient + pr.gradient) / (1.0 + params.xi) if params.velocity_command else u_std
     V = pa.value + pr.value + kinetic(state)
+    speed = row_norm(v)
+    trapped = (
+        (memory.stage != STAGE_B)
+        & (dmin > 0.0)
+        & (dmin < params.D)
+        & (speed <= params.sigma)
+        & (row_norm(u_std_v) <= params.sigma)
+    )  # Definition 7
+    if not (memory.stage == STAGE_B).any() and not trapped.any():
+        return _stage_a(memory, world, params, u_std_v if params.velocity_command else u_std,
+                        pa.value, pr.value, V, trapped)  # fmt: skip
 
     m: dict[str, Any] = {
         k: np.array(getattr(memory, k), copy=True)
@@ -228,17 +288,8 @@ def step(
     if idx_b.size:
         _advance_planned_goal(m, idx_b, state, world, params, dt)
 
-    # B → A once (2.3.5) has stopped qp and V fell below V(t_AB).
+    # B → A once (2.3.5) has stopped qp and V fell below V(t_AB); A → B when trapped.
     to_a = was_b & m["stopped"] & (m["V_AB"] > V)
-    # A → B when trapped (Definition 7).
-    speed = np.linalg.norm(v, axis=1)
-    trapped = (
-        ~was_b
-        & (dmin > 0.0)
-        & (dmin < params.D)
-        & (speed <= params.sigma)
-        & (np.linalg.norm(u_std_v, axis=1) <= params.sigma)
-    )
 
     if np.any(to_a):
         m["stage"][to_a] = STAGE_A

@@ -9,7 +9,6 @@ sandbox choices documented in :mod:`sandbox.core.controllers.switching`: δ = 1.
 from __future__ import annotations
 
 import functools
-
 from typing import Literal
 
 import numpy as np
