@@ -4,13 +4,14 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from sandbox.core.controllers import pfm, polar, switching, tracking
+from sandbox.core.controllers import pfm, polar, switching, time_varying, tracking
 from sandbox.core.controllers.registry import ControllerSpec
 
 __all__ = ["CONTROLLERS", "ControllerSpec", "get_controller"]
 
 CONTROLLERS: Mapping[str, ControllerSpec] = {
-    spec.kind: spec for spec in (pfm.SPEC, switching.SPEC, polar.SPEC, tracking.SPEC)
+    spec.kind: spec
+    for spec in (pfm.SPEC, switching.SPEC, polar.SPEC, tracking.SPEC, time_varying.SPEC)
 }
 
 

@@ -1,0 +1,265 @@
+"""The time-varying continuous controller with a virtual goal (Ch. 3, §3.2).
+
+Augmented system (3.2.4): robot ``q̇r = vr``, ``v̇r = u``; virtual goal ``q̇d = vd``
+with ``qd(t0) = qr(t0)``.
+
+- **Robot** (3.2.12): ``u = −∇Pa(qr − qd) − ∇Pr(qr − qo) − k(vr − vd) + v̇d`` with
+  ``Pa = ka‖·‖²`` (3.3.1) and ``Pr(qr − qo)`` the log barrier of the *inside* of the
+  virtual circle of radius ``Ds`` about ``qd``: clearance ``Ds − R − ‖qr − qd‖``.
+  ``V1 = Pa + Pr + ½‖vr − vd‖²`` (3.2.16) has ``V̇1 = −k‖vr − vd‖²`` (3.2.17), so
+  ``‖qr − qd‖ < Ds − R`` (3.2.18).  The robot sees no real obstacle: it is safe
+  because ``qd`` stays out of Ω′′o (3.2.24).
+- **Virtual goal** (3.2.13)::
+
+      vd = −f1(dis(qd))·∇Pa(qd) − (f1(h1) + f1(h2))·∇Pr(qd, t)⊥ − f1(−h1)f1(−h2)·∇P*r(qd)
+
+  ``h1 = Pa(qd) − P*a(t) + λ1 − γ1``, ``h2 = λ2 − cos θ − γ2``; three stages:
+  **free** (descend Pa), **circulating** (qd in the repelling region Ω̄′′o(t): along
+  the contour of ``Pr(·, t)``), **leaving** (the exit condition held: along −∇P*r,
+  until qd leaves Ω*o).  :mod:`~sandbox.core.controllers.time_varying_law` has the
+  law, :mod:`~sandbox.core.controllers.time_varying_geometry` the obstacles.
+
+Decisions where the text is silent or garbled (over-bars and dots were lost):
+
+- **Obstacles** (Definition 14): Ω′o rounds every polygon's concave corners with
+  ``rf``; Ω′′o is Ω′o grown by ``Ds``, measured as ``d(q, Ω′o) − Ds``.  Both are
+  prepared once per world (``init``) and translated if the world moves.
+- **Repulsion of qd** (3.2.5)/(3.2.6): the log barrier of gain ``kr`` on the
+  clearance ``d`` to Ω′′o; ``Pr(qd, t)`` has range ``D(t)``, ``P*r`` range
+  ``D_star`` (Definition 16 needs ``D_star > Di + ΔD``; sandbox default 2 m).
+  Barriers of all obstacles add.
+- **D(t)** (3.2.7): ``D(t) = Di + ΔD(1 − e^(−(t − t0)))`` with ``t0`` restarted each
+  time qd reaches a repelling region, i.e. when the first term's gate
+  ``f1(dis)`` has fallen to ½ (the first term vanishes at the region's boundary,
+  where ``∇Pr(qd, t) = 0`` too: without the restart qd stalls there), or enters it
+  directly.  Back to ``D = Di`` when qd leaves the region (``t_out``) or Ω*o; qd is
+  then outside the region, so ``Pr(qd, t) = 0`` either way.  ``ΔD = 0.5 m`` by
+  default: the circulation speed is ``‖∇Pr‖ ≈ kr(1/Di − 1/(Di + ΔD))`` per active
+  ``f1(h)``, ≈ 0.3–0.7 m/s.
+- **dis** (3.2.3): ``Rs(1 − g(d(qd, Ω̄′′o(t))))`` with the model's sensor range ``Rs``
+  and the distance ``max(0, d − D(t))`` to the region.
+- **f1** (3.2.10): ``exp(f1_k1 − 1/(f1_k2·s))``, thesis values 1e−14, 1e14 (named
+  ``f1_k1``, ``f1_k2``: the thesis calls them k1, k2, which Ch. 2 uses for Pa, Pr).
+- **P*a, γ1, γ2** (Definition 17, conditions on γ after (3.2.13)): each is a blend
+  ``φ`` of (3.2.8) between its old and new value with ``ke`` from (3.2.11) for the
+  jump ``A`` (``|φ − A| ≤ ε`` after ``tδ``).  ``P*a`` stores ``Pa(qd)`` at every
+  entry and exit.  ``γ1 = γ2 = γ`` rises to ``λ1/2`` at ``t_attr`` — while
+  circulating, once ``P*a`` has settled (``t ≥ t_in + tδ``), when
+  ``Pa − P*a + λ1 ≤ λ1/4`` and ``λ2 − cos θ ≤ λ1/4`` — and falls to 0 when qd leaves
+  Ω*o (``t_free``) or enters the region again (a failed exit restarts the test).
+  The condition is ``Pa ≤ P*a − Δ1`` and ``cos θ ≥ 1 − Δ2`` (Lemma 3.2.2); λ1 = 4/3
+  (the text's "= 3/4" is a slip for (4/3)Δ1).
+- **cos θ** (Definition 18) is taken about the obstacle nearest to qd (the Ω*oi are
+  disjoint under Assumption 6): ``qgc``, ``qdc`` are the nearest points of that
+  Ω′′oi to qg and qd, ``qdb = qdc + D*·n`` the crossing of the normal line with the
+  boundary of Ω*o (``Cr(0)`` of P*r).  Outside Ω*o ``cos θ = 0`` (every term it
+  gates vanishes there).
+- **Rotation** (3.2.14)/(3.2.15): ``direction = "ccw"`` is (3.2.14): ``−∇Pr⊥`` is the
+  outward normal turned by +90°, so qd circulates counter-clockwise, obstacle on
+  its left (Fig. 3.7); ``"cw"`` is (3.2.15) (Fig. 3.9).
+- **Saturation**: (3.2.13)'s first term is ``2ka‖qd − qg‖`` ≈ 136 m/s at the §3.3
+  start.  ``vd = v·(vd_max/‖v‖)·tanh(‖v‖/vd_max)`` — a positive multiple of the
+  thesis's ``v``, so every sign argument of §3.2 (3.2.21, 3.2.29, V3 = Pa(qd))
+  holds, and ``‖vd‖ < vd_max`` (3 m/s; Fig. 3.8 stays within about −2…3.5 m/s).
+- **Virtual circle barrier**: range ``min(Dv, Ds − R)``; a larger range would put
+  the barrier's gradient discontinuity at ``qd``.
+- **Time stepping** (the engine holds ``u`` over ``dt``): ``qd`` moves by Heun's
+  rule, ``qd_{k+1} = qd_k + ½(vd_k + vd_{k+1})dt`` with ``vd_{k+1} = vd(qd_k +
+  vd_k·dt, t_{k+1})`` (the law and its events are evaluated there), and ``v̇d`` is
+  ``(vd_{k+1} − vd_k)/dt``.  Then the error ``qr − qd`` evolves exactly as the
+  zero-order-hold discretisation of ``ë = −∇Pa − ∇Pr − kė``: V1 is that system's
+  energy and rises by no more than its integration error (third order in ``dt``).
+  The evaluation point lies up to ``vd_max·dt`` from where qd ends the step, so an
+  exit from the repelling region needs ``d ≥ D(t) + vd_max·dt`` (else a one-step
+  exit and re-entry follows every arrival).  With ``dt = 0`` (outside a run) qd does
+  not move.
+- ``u`` is clipped to the model's ``max_accel`` when it has one (the proof assumes
+  none); the §3.3 scenarios have none.  The model's speed bound must exceed
+  ``vd_max`` plus the initial lag (the robot starts at rest, qd at ``vd_max``: it
+  peaks at ≈ 1.25·``vd_max``), or its projection spoils the tracking.  The robot must start with
+  ``d(qr(t0), Ω′o) > Ds`` (qd(t0) outside Ω′′o); the analysis checks it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sandbox.core.controllers.common import clip_norm
+from sandbox.core.controllers.registry import ControllerSpec
+from sandbox.core.controllers.time_varying_geometry import (
+    GoalGeometry,
+    Prepared,
+    obstacle_outlines,
+    prepare,
+)
+from sandbox.core.controllers.time_varying_law import (
+    Diagnostics,
+    Phase,
+    barrier,
+    evaluate,
+    initial_phase,
+)
+from sandbox.core.controllers.time_varying_params import TimeVaryingParams
+from sandbox.core.geometry import Shape
+from sandbox.core.types import Array, Command, RobotState, Telemetry
+from sandbox.core.world import WorldView
+
+__all__ = [
+    "SPEC",
+    "TimeVaryingMemory",
+    "TimeVaryingParams",
+    "init",
+    "obstacle_outlines",
+    "step",
+    "virtual_circle",
+]
+
+_TINY = 1e-12
+
+
+@dataclass(frozen=True)
+class TimeVaryingMemory:
+    """Per-robot state (batch axis first).
+
+    Attributes:
+        qd, vd: the virtual goal and its velocity at the time of the next call.
+        phase: its switching memory.
+        diag: what the law found at ``qd`` (reported by the next call).
+        obstacles: Ω′o of this world; goal: the goal's nearest points on it.
+    """
+
+    qd: Array
+    vd: Array
+    phase: Phase
+    diag: Diagnostics
+    obstacles: Prepared
+    goal: GoalGeometry
+
+
+def _shapes(world: WorldView) -> tuple[Shape, ...]:
+    return tuple(world.shapes)
+
+
+def _cutoff(p: TimeVaryingParams) -> float:
+    return p.Ds + p.D_star + 0.5
+
+
+def _goal_geometry(prepared: Prepared, goal: Array, cached: GoalGeometry | None) -> GoalGeometry:
+    if cached is not None and cached.valid_for(goal) and cached.value.shape[1] == prepared.m:
+        return cached
+    return GoalGeometry.of(prepared, goal)
+
+
+def virtual_circle(e: Array, radius: float, p: TimeVaryingParams) -> tuple[Array, Array, Array]:
+    """``Pr(qr − qo)`` of (3.2.12) at errors ``e = qr − qd``: value, gradient, clearance.
+
+    Clearance ``c = Ds − R − ‖e‖`` (``+∞`` for ``c ≤ 0``); range ``min(Dv, Ds − R)``;
+    gain ``kr``.
+    """
+    reach = max(p.Ds - radius, _TINY)
+    norm = np.sqrt((e * e).sum(axis=1))
+    c = reach - norm
+    value, slope = barrier(c, min(p.Dv, reach), p.kr)
+    unit = e / np.fmax(norm, _TINY)[:, None]
+    return np.where(c > 0.0, value, np.inf), -slope[:, None] * unit, c  # ∇c = −e/‖e‖
+
+
+def init(state: RobotState, world: WorldView, params: TimeVaryingParams) -> TimeVaryingMemory:
+    """``qd(t0) = qr(t0)``, ``P*a(t0) = Pa(qd(t0))``; ``vd(t0)`` from (3.2.13)."""
+    prepared = prepare(world.static, _shapes(world), params.rf, None)
+    qd = np.array(state.position, dtype=float, copy=True)
+    gg = GoalGeometry.of(prepared, world.goal)
+    e = qd - world.goal
+    phase = initial_phase(params.ka * np.einsum("ij,ij->i", e, e))
+    dist = prepared.distance(qd, cutoff=_cutoff(params))
+    vd, phase, diag = evaluate(qd, world.t, world.goal, gg, dist, world.sensor_range, params, phase)
+    return TimeVaryingMemory(qd, vd, phase, diag, prepared, gg)
+
+
+def step(
+    state: RobotState,
+    world: WorldView,
+    t: float,
+    params: TimeVaryingParams,
+    memory: TimeVaryingMemory,
+) -> tuple[Command, TimeVaryingMemory, Telemetry]:
+    """(3.2.12) for the robot; qd advances over ``world.dt`` by (3.2.13) (module doc)."""
+    p = params
+    q, v = state.position, state.velocity
+    qd, vd = memory.qd, memory.vd
+    dt = float(world.dt)
+    prepared = memory.obstacles
+    if not (world.static and prepared.rf == p.rf):
+        prepared = prepare(world.static, _shapes(world), p.rf, prepared)
+    phase, diag = memory.phase, memory.diag
+    if dt > 0.0:
+        goal_next = world.goal + world.goal_velocity * dt
+        gg = _goal_geometry(prepared, goal_next, memory.goal if world.static else None)
+        q_pred = qd + vd * dt
+        dist = prepared.distance(q_pred, cutoff=_cutoff(p))
+        vd_next, phase, diag = evaluate(
+            q_pred, t + dt, goal_next, gg, dist, world.sensor_range, p, phase, p.vd_max * dt
+        )
+        qd_next = qd + 0.5 * (vd + vd_next) * dt
+        vd_dot = (vd_next - vd) / dt
+    else:
+        gg, qd_next, vd_next, vd_dot = memory.goal, qd, vd, np.zeros_like(vd)
+
+    e, ev = q - qd, v - vd
+    pr_value, pr_grad, clearance = virtual_circle(e, world.radius, p)
+    u = -2.0 * p.ka * e - pr_grad - p.k * ev + vd_dot  # (3.2.12)
+    u = clip_norm(u, world.limits.max_accel)
+    V1 = p.ka * np.einsum("ij,ij->i", e, e) + pr_value + 0.5 * np.einsum("ij,ij->i", ev, ev)
+
+    old = memory.diag
+    speed = np.linalg.norm(vd, axis=1)
+    telemetry = Telemetry(
+        stage=old.stage.copy(),
+        stage_names=SPEC.stage_names,
+        lyapunov=V1,
+        points={
+            "virtual_goal": qd.copy(),
+            "contact_point": old.points["contact"],
+            "boundary_point": old.points["boundary"],
+            "goal_contact": old.points["goal_contact"],
+        },
+        scalars={
+            "vd_x": vd[:, 0].copy(),
+            "vd_y": vd[:, 1].copy(),
+            "vd_norm": speed,
+            **{k: old.scalars[k] for k in ("Pa_star", "h1", "h2", "cos_theta", "D_t")},
+            "Pa_qd": old.scalars["Pa"],
+            "gamma": old.scalars["gamma"],
+            "d_qd": old.scalars["d"],
+            "f1_dis": old.scalars["f1_dis"],
+            "obstacle": old.scalars["obstacle"],
+            "tracking_error": np.linalg.norm(e, axis=1),
+            "circle_clearance": clearance,
+        },
+        events=dict(old.events),
+    )
+    new_memory = TimeVaryingMemory(qd_next, vd_next, phase, diag, prepared, gg)
+    return Command("accel", u), new_memory, telemetry
+
+
+SPEC = ControllerSpec(
+    kind="time_varying",
+    title="Time-varying control with a virtual goal (Ch. 3)",
+    chapter="Ch. 3, §3.2 (3.2.12)–(3.2.13)",
+    params=TimeVaryingParams,
+    output="accel",
+    dims=frozenset({2}),
+    stage_names=("free", "circulating", "leaving"),
+    init=init,
+    step=step,
+    description=(
+        "A virtual goal qd does the navigating and the robot tracks it inside a virtual "
+        "circle of radius Ds (3.2.12). qd descends Pa until it reaches an obstacle's "
+        "repelling region (concave corners rounded with rf, grown by Ds), then circulates "
+        "along the contour of the slowly growing repulsive potential (3.2.14/3.2.15) until "
+        "Pa has dropped below its value at entry and qd faces the goal (cos θ, Definition "
+        "18), then leaves along −∇P*r and descends Pa again (3.2.13)."
+    ),
+)
