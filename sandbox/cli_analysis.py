@@ -56,6 +56,8 @@ __all__ = [
 
 #: Smallest and largest magnitude of the field's derived numbers (D², k2/D², k1·L², …).
 USABLE = (1e-300, 1e300)
+#: The field's largest force must exceed the search's tolerance by this factor.
+FORCE_MARGIN = 1e3
 
 T = TypeVar("T")
 
@@ -99,6 +101,17 @@ def check_field_numbers(field: Any, paths: dict[str, str]) -> None:
                 f"{paths[gain]}: {field_text(field)} cannot be analysed: "
                 f"{what} = {value:g} is outside {lo:g}..{hi:g}"
             )
+    # The search calls a point stationary when ‖∇P‖ ≤ 1e-9·(1 + 2k1·L): an absolute
+    # floor, so with forces this weak every seed "converges" where it starts.
+    gtol = 1e-9 * (1.0 + 2.0 * k1 * extent)
+    force = max(2.0 * k1 * extent, k2 / D)
+    if force < FORCE_MARGIN * gtol:
+        where = ", ".join(dict.fromkeys((paths["k1"], paths["k2"])))
+        raise _usage(
+            f"{where}: {field_text(field)} cannot be analysed: the forces (2k1·L = "
+            f"{2.0 * k1 * extent:.3g}, k2/D = {k2 / D:.3g}) are below {FORCE_MARGIN:g}× the "
+            f"search's tolerance {gtol:.3g}: every point would look stationary"
+        )
 
 
 def field_text(field: Any) -> str:

@@ -193,13 +193,26 @@ def test_d_1e_minus_200_is_refused_naming_the_gain(tmp_path: Path) -> None:
     assert not out.exists()
 
 
-def test_tiny_gains_report_the_points_and_say_why_conditions_are_missing(tmp_path: Path) -> None:
-    """k1 = k2 = 1e-12: a condition's bisection divides by zero (a core bug, reported)."""
+def test_tiny_gains_exit_2_naming_the_gains(tmp_path: Path) -> None:
+    """k1 = k2 = 1e-12: below the search's absolute tolerance every seed looks stationary."""
     path = write(tmp_path / "tiny.json", gains(k1=1e-12, k2=1e-12))
+    message = (
+        "error: robots[0].controller.k1, robots[0].controller.k2: k1 = 1e-12, k2 = 1e-12, "
+        "D = 1.5 cannot be analysed: the forces (2k1·L = 5.12e-11, k2/D = 6.67e-13) are below "
+        "1000× the search's tolerance 1e-09: every point would look stationary\n"
+    )
+    assert cli("analyze", str(path), "--json") == (2, "", message)
+    out = tmp_path / "b.png"
+    assert cli("basin", str(path), "--grid", "2", "--out", str(out)) == (2, "", message)
+
+
+def test_when_only_conditions_fail_the_points_are_still_reported(tmp_path: Path) -> None:
+    """k2 = 1e-3: a condition's bisection divides by zero (a core bug, reported)."""
+    path = write(tmp_path / "weak.json", gains(k2=1e-3))
     code, out, err = cli("analyze", str(path), "--json")
     assert code == 0
     doc = strict_loads(out)
-    assert doc["conditions"] == []
+    assert doc["conditions"] == [] and doc["stationary_points"] == []
     assert doc["conditions_error"].startswith(
         "the theorem conditions could not be evaluated: ZeroDivisionError: float division by zero"
     )
