@@ -54,7 +54,7 @@ class Field:
 def attractive(q: Array, goal: Array, k: float, *, hessian: bool = False) -> Field:
     """``Pa = k‖q − qg‖²`` (2.1.3) at points ``q`` ``(N, dim)``; goal ``(dim,)`` or ``(N, dim)``."""
     e = q - goal
-    value = k * np.einsum("ij,ij->i", e, e)
+    value = k * np.add.reduce(e * e, axis=1)
     grad = 2.0 * k * e
     hess = None
     if hessian:
@@ -113,13 +113,15 @@ def repulsive(
     else:
         value, d1, d2 = khatib_profile(dist.value, rho0=D, eta=kr)
     total = value.sum(axis=1)
-    grad = np.einsum("nm,nmk->nk", d1, dist.normal)
+    n, m, dim = dist.normal.shape
+    grad = np.matmul(d1[:, None, :], dist.normal).reshape(n, dim)
     hess = None
     if hessian:
         assert d2 is not None
-        nn = np.einsum("nm,nmi,nmj->nij", d2, dist.normal, dist.normal)
+        nn = np.matmul((d2[:, :, None] * dist.normal).transpose(0, 2, 1), dist.normal)
         if dist.hessian is not None:
-            nn = nn + np.einsum("nm,nmij->nij", d1, dist.hessian)
+            flat = dist.hessian.reshape(n, m, dim * dim)
+            nn = nn + np.matmul(d1[:, None, :], flat).reshape(n, dim, dim)
         hess = nn
     return Field(total, grad, hess)
 

@@ -14,11 +14,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
-from sandbox.core.geometry import Distance, Shape, stack_distances
+from sandbox.core.geometry import Distance, Shape
+from sandbox.core.packed import PackedObstacles
 from sandbox.core.potentials import Field, attractive, composite, repulsive
 from sandbox.core.types import Array, BoolArray
 from sandbox.core.world import World
@@ -176,10 +178,17 @@ class PotentialField:
             lo, hi = (np.asarray(b, dtype=float) for b in bounds)
         return cls(tuple(shapes), g, float(k1), float(k2), float(D), float(radius), (lo, hi))
 
+    @cached_property
+    def packed(self) -> PackedObstacles:
+        """The obstacles packed once for every query of this field."""
+        return PackedObstacles.from_shapes(self.shapes, self.dim)
+
     def distances(self, q: Array, *, hessian: bool = False) -> Distance:
         """Robot clearances ``(N, M)``; exact within ``D`` of every obstacle."""
-        dist = stack_distances(self.shapes, q, hessian=hessian, cutoff=self.D + self.radius)
-        return replace(dist, value=dist.value - self.radius)
+        dist = self.packed.distance(q, hessian=hessian, cutoff=self.D + self.radius)
+        value = dist.value
+        value -= self.radius  # this call owns the answer
+        return dist
 
     def sample(self, q: Array, *, hessian: bool = False) -> FieldSample:
         """``Pa``, ``Pr``, ``P`` (value, gradient and optionally Hessian) at ``q``."""
