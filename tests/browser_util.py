@@ -93,6 +93,7 @@ class Tab:
         self.page.goto(app.url)
         self.session: Session = wait_for(
             lambda: next((s for s in app.session_list() if id(s) not in before), None),
+            timeout=LOAD_MS / 1000,
             what="a new session",
         )
         assert self.session.ready.wait(60)
