@@ -58,9 +58,12 @@ Decisions where the text is silent or garbled (over-bars and dots were lost):
   outward normal turned by +90°, so qd circulates counter-clockwise, obstacle on
   its left (Fig. 3.7); ``"cw"`` is (3.2.15) (Fig. 3.9).
 - **Saturation**: (3.2.13)'s first term is ``2ka‖qd − qg‖`` ≈ 136 m/s at the §3.3
-  start.  ``vd = v·(vd_max/‖v‖)·tanh(‖v‖/vd_max)`` — a positive multiple of the
-  thesis's ``v``, so every sign argument of §3.2 (3.2.21, 3.2.29, V3 = Pa(qd))
-  holds, and ``‖vd‖ < vd_max`` (3 m/s; Fig. 3.8 stays within about −2…3.5 m/s).
+  start.  ``vd = v·(b/‖v‖)·tanh(‖v‖/b)`` — a positive multiple of the thesis's
+  ``v``, so every sign argument of §3.2 (3.2.21, 3.2.29, V3 = Pa(qd)) holds, and
+  ``‖vd‖ ≤ b`` with ``b = vd_max`` (3 m/s; Fig. 3.8 stays within about −2…3.5 m/s),
+  cut to ``¾·v̄r`` for a model with speed bound ``v̄r``: the robot, starting at rest
+  while qd runs at ``b``, peaks at ≈ 1.25·``b``, and a robot that cannot keep up
+  leaves the virtual circle (the thesis's robot has no bound).
 - **Virtual circle barrier**: range ``min(Dv, Ds − R)``; a larger range would put
   the barrier's gradient discontinuity at ``qd``.
 - **Time stepping** (the engine holds ``u`` over ``dt``): ``qd`` moves by Heun's
@@ -69,14 +72,14 @@ Decisions where the text is silent or garbled (over-bars and dots were lost):
   ``(vd_{k+1} − vd_k)/dt``.  Then the error ``qr − qd`` evolves exactly as the
   zero-order-hold discretisation of ``ë = −∇Pa − ∇Pr − kė``: V1 is that system's
   energy and rises by no more than its integration error (third order in ``dt``).
-  The evaluation point lies up to ``vd_max·dt`` from where qd ends the step, so an
-  exit from the repelling region needs ``d ≥ D(t) + vd_max·dt`` (else a one-step
+  The evaluation point lies up to ``b·dt`` from where qd ends the step, so an
+  exit from the repelling region needs ``d ≥ D(t) + b·dt`` (else a one-step
   exit and re-entry follows every arrival).  With ``dt = 0`` (outside a run) qd does
   not move.
 - ``u`` is clipped to the model's ``max_accel`` when it has one (the proof assumes
-  none); the §3.3 scenarios have none.  The model's speed bound must exceed
-  ``vd_max`` plus the initial lag (the robot starts at rest, qd at ``vd_max``: it
-  peaks at ≈ 1.25·``vd_max``), or its projection spoils the tracking.  The robot must start with
+  none); the §3.3 scenarios have none.  The guarantees are the double
+  integrator's: a unicycle driven through an acceleration adapter turns before it
+  drives and may lag out of the virtual circle.  The robot must start with
   ``d(qr(t0), Ω′o) > Ds`` (qd(t0) outside Ω′′o); the analysis checks it.
 """
 
@@ -87,7 +90,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sandbox.core.controllers.common import clip_norm
-from sandbox.core.controllers.registry import ControllerSpec
+from sandbox.core.controllers.registry import ControllerSpec, FieldSpec
 from sandbox.core.controllers.time_varying_geometry import (
     GoalGeometry,
     Prepared,
@@ -110,9 +113,11 @@ __all__ = [
     "SPEC",
     "TimeVaryingMemory",
     "TimeVaryingParams",
+    "field",
     "init",
     "obstacle_outlines",
     "step",
+    "vd_bound",
     "virtual_circle",
 ]
 
@@ -140,6 +145,12 @@ class TimeVaryingMemory:
 
 def _shapes(world: WorldView) -> tuple[Shape, ...]:
     return tuple(world.shapes)
+
+
+def vd_bound(p: TimeVaryingParams, world: WorldView) -> float:
+    """The saturation ``b`` of ``‖vd‖``: ``vd_max``, cut to ``¾`` of the model's speed bound."""
+    vbar = world.limits.max_speed
+    return p.vd_max if vbar is None else min(p.vd_max, 0.75 * float(vbar))
 
 
 def _cutoff(p: TimeVaryingParams) -> float:
@@ -174,7 +185,10 @@ def init(state: RobotState, world: WorldView, params: TimeVaryingParams) -> Time
     e = qd - world.goal
     phase = initial_phase(params.ka * np.einsum("ij,ij->i", e, e))
     dist = prepared.distance(qd, cutoff=_cutoff(params))
-    vd, phase, diag = evaluate(qd, world.t, world.goal, gg, dist, world.sensor_range, params, phase)
+    vd, phase, diag = evaluate(
+        qd, world.t, world.goal, gg, dist, world.sensor_range, params, phase, 0.0,
+        vd_bound(params, world),
+    )  # fmt: skip
     return TimeVaryingMemory(qd, vd, phase, diag, prepared, gg)
 
 
@@ -199,8 +213,9 @@ def step(
         gg = _goal_geometry(prepared, goal_next, memory.goal if world.static else None)
         q_pred = qd + vd * dt
         dist = prepared.distance(q_pred, cutoff=_cutoff(p))
+        b = vd_bound(p, world)
         vd_next, phase, diag = evaluate(
-            q_pred, t + dt, goal_next, gg, dist, world.sensor_range, p, phase, p.vd_max * dt
+            q_pred, t + dt, goal_next, gg, dist, world.sensor_range, p, phase, b * dt, b
         )
         qd_next = qd + 0.5 * (vd + vd_next) * dt
         vd_dot = (vd_next - vd) / dt
@@ -244,6 +259,16 @@ def step(
     return Command("accel", u), new_memory, telemetry
 
 
+def field(params: TimeVaryingParams) -> FieldSpec:
+    """``Pa = ka‖q − qg‖²`` (3.3.1), so ``k1 = ka``, and the log barrier (3.2.5) of gain
+    ``kr`` and range ``Di``: indicative only — the robot descends ``Pa(qr − qd)``
+    toward the virtual goal, and qd's barrier is measured from Ω′′o (the obstacles
+    rounded with ``rf`` and grown by ``Ds``), not from the obstacles."""
+    return FieldSpec(
+        params.ka, params.kr, params.Di, {"k1": "ka", "k2": "kr", "D": "Di"}, indicative=True
+    )
+
+
 SPEC = ControllerSpec(
     kind="time_varying",
     title="Time-varying control with a virtual goal (Ch. 3)",
@@ -262,4 +287,5 @@ SPEC = ControllerSpec(
         "Pa has dropped below its value at entry and qd faces the goal (cos θ, Definition "
         "18), then leaves along −∇P*r and descends Pa again (3.2.13)."
     ),
+    field=field,
 )

@@ -203,13 +203,14 @@ def evaluate(
     p: TimeVaryingParams,
     phase: Phase,
     slack: float = 0.0,
+    bound: float | None = None,
 ) -> tuple[Array, Phase, Diagnostics]:
     """``vd`` of (3.2.13) at ``(qd, t)`` and the updated :class:`Phase`.
 
     ``dist`` are qd's distances to Ω′o (radius 0), exact within ``Ds + D*``.  An
     exit from the repelling region needs ``d ≥ D(t) + slack``: the caller evaluates
     the law at a predicted point that may lie up to ``slack`` from where qd ends
-    the step.
+    the step.  ``bound`` is the saturation of ``‖vd‖`` (default ``vd_max``).
     """
     n = qd.shape[0]
     k1, k2 = p.f1_k1, p.f1_k2
@@ -300,7 +301,7 @@ def evaluate(
         perp = grad_pr @ (_J.T if p.direction == "ccw" else -_J.T)
         w = f1(np.concatenate([h1, h2, -h1, -h2]), k1, k2).reshape(4, n)
         v = v - (w[0] + w[1])[:, None] * perp - (w[2] * w[3])[:, None] * grad_ps
-    vd = saturate(v, p.vd_max)
+    vd = saturate(v, p.vd_max if bound is None else bound)
     stage = np.where(attr, LEAVING, np.where(inside, CIRCULATING, FREE)).astype(np.int64)
     diag = Diagnostics(
         stage=stage,

@@ -136,9 +136,10 @@ class TimeVaryingParams(BaseModel):
         3.0,
         gt=0,
         le=100,
-        description="Saturation (m/s) of the virtual goal's speed: vd = v·(vd_max/‖v‖)·"
-        "tanh(‖v‖/vd_max) for the v of (3.2.13), so ‖vd‖ < vd_max (Fig. 3.8 stays within "
-        "about −2…3.5 m/s; the unsaturated first term is ≈136 m/s at the start).",
+        description="Saturation b (m/s) of the virtual goal's speed: vd = v·(b/‖v‖)·"
+        "tanh(‖v‖/b) for the v of (3.2.13), so ‖vd‖ ≤ b (Fig. 3.8 stays within about "
+        "−2…3.5 m/s; the unsaturated first term is ≈136 m/s at the start); b is cut to "
+        "¾ of the model's speed bound so the robot can keep up.",
     )
     direction: Literal["ccw", "cw"] = Field(
         "ccw",
