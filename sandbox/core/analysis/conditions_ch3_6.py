@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from sandbox.core.analysis.conditions import (
     INF,
     ConditionInputs,
@@ -17,6 +19,7 @@ from sandbox.core.analysis.conditions import (
     pair_gaps,
     register,
 )
+from sandbox.core.geometry import Shape, stack_distances
 
 __all__: list[str] = []
 
@@ -188,6 +191,16 @@ def _eq_5321(inputs: ConditionInputs) -> Outcome:
 # -- Chapters 3 and 4: obstacle separation -----------------------------------------
 
 
+def _rounded_shapes(inputs: ConditionInputs) -> tuple[Shape, ...]:
+    """Ω′o of Definition 14: the obstacles with concave corners rounded by the gain ``rf``."""
+    rf = inputs.gain("rf", 0.0)
+    if rf <= 0.0 or inputs.dim != 2:
+        return inputs.shapes
+    from sandbox.core.controllers.time_varying_geometry import round_shape
+
+    return tuple(round_shape(s, rf) for s in inputs.shapes)
+
+
 @register(
     "assumption-6",
     "h(Ω′oi, Ω′oj) ≥ r + 2R",
@@ -197,16 +210,70 @@ def _eq_5321(inputs: ConditionInputs) -> Outcome:
 def _assumption_6(inputs: ConditionInputs) -> Outcome:
     r = inputs.gain("r", 3.0)
     need = r + 2.0 * inputs.radius
-    gaps = pair_gaps(inputs.shapes)
+    gaps = pair_gaps(_rounded_shapes(inputs))
     bad = [f"obstacles {i} and {j}: {fmt(g)} m" for i, j, g in gaps if g < need]
     worst = min((g for _, _, g in gaps), default=INF)
     holds = not bad
     note = "" if "r" in inputs.gains else " (r = 3 m, §3.3: the controller has no gain r)"
     return Outcome(
         holds,
-        f"smallest gap between obstacles {fmt(worst)} m {'≥' if holds else '<'} r + 2R = {fmt(need)} m{note}"
+        f"smallest gap between the rounded obstacles Ω′o {fmt(worst)} m "
+        f"{'≥' if holds else '<'} r + 2R = {fmt(need)} m{note}"
         + ("" if holds else "; too close: " + ", ".join(bad)),
         {"min_gap": worst, "rhs": need},
+    )
+
+
+@register(
+    "lemma-3.2.2",
+    "Ω*oi ∩ Ω*oj = ∅, i.e. h(Ω′oi, Ω′oj) > 2(Ds + D*)",
+    "Ch. 3, Lemma 3.2.2 (proof)",
+    applies_to=("time_varying",),
+    needs=("Ds", "D_star"),
+)
+def _lemma_3_2_2(inputs: ConditionInputs) -> Outcome:
+    need = 2.0 * (inputs.gain("Ds") + inputs.gain("D_star"))
+    gaps = pair_gaps(_rounded_shapes(inputs))
+    bad = [f"obstacles {i} and {j}: {fmt(g)} m" for i, j, g in gaps if not g > need]
+    worst = min((g for _, _, g in gaps), default=INF)
+    holds = not bad
+    return Outcome(
+        holds,
+        f"smallest gap between the rounded obstacles {fmt(worst)} m {'>' if holds else '≤'} "
+        f"2(Ds + D*) = {fmt(need)} m: the regions where the virtual goal circulates and "
+        f"leaves {'are disjoint' if holds else 'overlap, so cos θ and the exit test mix obstacles'}"
+        + ("" if holds else "; " + ", ".join(bad)),
+        {"min_gap": worst, "rhs": need},
+    )
+
+
+@register(
+    "theorem-3.2.1",
+    "d(qr(t0), Ω′o) > Ds > R",
+    "Ch. 3, Theorem 3.2.1 (3.2.18), (3.2.24)",
+    applies_to=("time_varying",),
+    needs=("Ds",),
+)
+def _theorem_3_2_1(inputs: ConditionInputs) -> Outcome:
+    ds, radius = inputs.gain("Ds"), inputs.radius
+    shapes = _rounded_shapes(inputs)
+    start = np.asarray(inputs.start, dtype=float)[None, :]
+    d0 = float(stack_distances(shapes, start).value.min()) if shapes else INF
+    holds = d0 > ds > radius
+    why = (
+        ""
+        if holds
+        else (
+            ": Ds must exceed R for the virtual circle to hold the robot"
+            if not ds > radius
+            else ": qd(t0) = qr(t0) starts inside Ω′′o, the virtual goal's barrier is infinite"
+        )
+    )
+    return Outcome(
+        holds,
+        f"start clearance to Ω′o {fmt(d0)} m {'>' if d0 > ds else '≤'} Ds = {fmt(ds)} m, "
+        f"R = {fmt(radius)} m{why}",
+        {"start_distance": d0, "Ds": ds, "R": radius},
     )
 
 
