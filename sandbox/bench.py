@@ -1,16 +1,23 @@
-"""``reactive-sandbox bench``: throughput figures, reported as numbers and ratios.
+"""``reactive-sandbox bench``: throughput figures, each beside a reference measured
+in the same run, so the ratios mean something on any machine.
 
 Never asserted in tests (wall-clock times depend on the machine).  Sections:
 
-- ``engine``: the single-robot engine on ``round_obstacle.json``, robot-steps/s;
-- ``batch``: the same scenario with 4096 robots in one batch, and the ratio;
-- ``stationary``: stationary points of the default scenario's field (10 obstacles);
-- ``basin``: a 64 × 64 basin map of 2,000 steps on the default scenario under pfm,
-  its robot-steps/s and the ratio to the single-robot engine on the same scenario;
+- ``engine``: one pfm robot among 1, 10 and 50 circles and polygons, the engine
+  against the plain-numpy loop of :mod:`sandbox.sim.reference` (same law, same
+  integrator), with the largest difference of their paths;
+- ``switching``: ``ch2_escape_2d`` under its switching law against the reference
+  loop running pfm on the same scene (the issue's 0.3× goal);
+- ``batch``: 4096 robots in one batch on ``round_obstacle``, robot-obstacle-steps/s
+  and the ratio per robot-step to the single-robot engine;
+- ``stationary``: the stationary points of ``ch2_escape_2d`` (kink search
+  included) against one 200 × 200 evaluation of the same field;
+- ``basin``: a 64 × 64 basin map of 2,000 steps on the default scenario under pfm;
 - ``field``: the browser's field + level curves, 200 × 200 grid, 10 polygons.
 
-``--quick`` shrinks the repetitions and the basin grid (32 × 32, 500 steps).
-The browser session's frame rate and drag latency need Chromium:
+Times are the best of a few repetitions (CPU time of this process), so other
+load on the machine inflates them less.  ``--quick`` shrinks every section.  The
+browser session's frame rate and drag latency need Chromium:
 ``python -m sandbox.ui.bench``.
 """
 
@@ -18,13 +25,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import statistics
 import time
+from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
+from sandbox.core import packed_jit
 from sandbox.scenario import load_scenario
 from sandbox.scenario.catalog import default_scenario_path, scenario_dir
 from sandbox.sim.engine import Setup, Simulation
@@ -33,14 +41,81 @@ from sandbox.sim.setup import setup_from_scenario, with_controller
 __all__ = ["bench", "engine_rate"]
 
 
-def engine_rate(setup: Setup, steps: int) -> float:
+def _best(fn: Callable[[], object], repeats: int) -> float:
+    """Smallest CPU time of ``repeats`` calls of ``fn`` (s)."""
+    times = []
+    for _ in range(repeats):
+        start = time.process_time()
+        fn()
+        times.append(time.process_time() - start)
+    return max(min(times), 1e-9)
+
+
+def engine_rate(setup: Setup, steps: int, repeats: int = 1) -> float:
     """Robot-steps per second of ``steps`` engine steps (no recording)."""
-    sim = Simulation(setup, record=False)
-    start = time.perf_counter()
-    for _ in range(steps):
-        sim.step()
-    elapsed = time.perf_counter() - start
-    return len(setup.robots) * steps / elapsed
+
+    def run() -> None:
+        sim = Simulation(setup, record=False)
+        for _ in range(steps):
+            sim.step()
+
+    return len(setup.robots) * steps / _best(run, repeats)
+
+
+def bench_scene(count: int, shape: str) -> Setup:
+    """One pfm robot crossing a 50 m square with ``count`` circles or hexagons."""
+    from sandbox.core.controllers import get_controller
+    from sandbox.core.geometry import Circle, Polygon
+    from sandbox.core.models import get_model
+    from sandbox.core.world import Obstacle, Target, World
+    from sandbox.sim.engine import RobotSetup, SimConfig
+
+    rng = np.random.default_rng(0)
+    hexagon = np.linspace(0.0, 2.0 * np.pi, 7)[:-1] + 0.3
+    obstacles = []
+    for i in range(count):
+        c = np.array([5.0 + (i % 7) * 6.0, 8.0 + (i // 7) * 6.0]) + rng.uniform(-1, 1, 2)
+        s = (
+            Circle((float(c[0]), float(c[1])), 1.0)
+            if shape == "circle"
+            else Polygon(tuple((c[0] + np.cos(a), c[1] + np.sin(a)) for a in hexagon))
+        )
+        obstacles.append(Obstacle(f"o{i}", s))
+    world = World(
+        2,
+        (np.zeros(2), np.full(2, 50.0)),
+        tuple(obstacles),
+        {"g": Target("g", np.array([45.0, 47.0]))},
+    )
+    model, ctrl = get_model("double_integrator"), get_controller("pfm")
+    x0 = np.array([2.0, 3.0, 0.0, 0.0])
+    robot = RobotSetup("r1", model, model.params(), ctrl, ctrl.params(), x0, "g")
+    return Setup(f"{count} {shape}s", world, (robot,), SimConfig(dt=0.01, duration=1e9))
+
+
+def _against_reference(setup: Setup, steps: int, repeats: int) -> dict[str, Any]:
+    from sandbox.sim.reference import reference_scene, run_reference
+
+    ref = reference_scene(
+        with_controller(setup, "pfm") if setup.robots[0].controller.kind != "pfm" else setup
+    )
+    ref_rate = len(setup.robots) * steps / _best(lambda: run_reference(ref, steps), repeats)
+    rate = engine_rate(setup, steps, repeats)
+    out = {
+        "robots": len(setup.robots),
+        "obstacles": len(setup.world.obstacles),
+        "engine_robot_steps_per_s": round(rate),
+        "reference_robot_steps_per_s": round(ref_rate),
+        "ratio": round(rate / ref_rate, 2),
+    }
+    if setup.robots[0].controller.kind == "pfm":
+        sim = Simulation(setup, record=False)
+        for _ in range(steps):
+            sim.step()
+        out["max_path_difference_m"] = float(
+            np.abs(sim.positions() - run_reference(ref, steps)[0]).max()
+        )
+    return out
 
 
 def _replicate(setup: Setup, n: int) -> Setup:
@@ -61,16 +136,17 @@ def _stationary_section(setup: Setup, repeats: int) -> dict[str, Any]:
     from sandbox.sim.batch import field_for_robot
 
     field, _ = field_for_robot(setup, setup.robots[0])
-    times, found = [], 0
-    for _ in range(repeats):
-        start = time.perf_counter()
-        found = len(find_stationary_points(field).points)
-        times.append((time.perf_counter() - start) * 1e3)
+    found = len(find_stationary_points(field).points)  # compiles what needs compiling
+    search = _best(lambda: find_stationary_points(field), repeats)
+    _, grid = field.grid(200)
+    sample = _best(lambda: field.sample(grid), repeats)
     return {
         "scenario": setup.name,
         "obstacles": len(setup.world.obstacles),
         "points": found,
-        "median_ms": round(statistics.median(times), 1),
+        "search_ms": round(search * 1e3, 1),
+        "field_200x200_ms": round(sample * 1e3, 1),
+        "ratio_to_field": round(search / sample, 2),
     }
 
 
@@ -79,15 +155,15 @@ def _basin_section(setup: Setup, grid: int, steps: int) -> dict[str, Any]:
 
     pfm = with_controller(setup, "pfm")
     duration = steps * setup.config.dt
-    start = time.perf_counter()
+    start = time.process_time()
     result = basin_map(pfm, controller="pfm", grid=grid, duration=duration)
-    wall = time.perf_counter() - start
-    solo = engine_rate(replace(pfm, robots=pfm.robots[:1]), 300)
-    rate = result.robot_steps / wall
+    cpu = time.process_time() - start
+    solo = engine_rate(replace(pfm, robots=pfm.robots[:1]), 300, 2)
+    rate = result.robot_steps / cpu
     return {
         "grid": f"{grid}x{grid}",
         "steps": steps,
-        "wall_s": round(wall, 2),
+        "cpu_s": round(cpu, 2),
         "robot_steps_per_s": round(rate),
         "single_robot_steps_per_s": round(solo),
         "ratio_to_single": round(rate / solo, 1),
@@ -104,24 +180,39 @@ def _field_section(repeats: int) -> dict[str, Any]:
 def bench(args: argparse.Namespace) -> int:
     """Run every section and print the figures (``--json``: one object)."""
     quick = bool(getattr(args, "quick", False))
-    results: dict[str, Any] = {}
+    steps, repeats = (400, 2) if quick else (2000, 3)
+    results: dict[str, Any] = {"compiled_kernels": packed_jit.AVAILABLE}
+    for shape in ("circle", "polygon"):
+        for count in (1, 10, 50):
+            scene = bench_scene(count, shape)
+            results[f"engine_{count}_{shape}s"] = _against_reference(scene, steps, repeats)
+    escape = setup_from_scenario(load_scenario(scenario_dir() / "ch2_escape_2d.json"))
+    results["switching"] = {
+        "scenario": "ch2_escape_2d",
+        **_against_reference(escape, steps, repeats),
+    }
     setup = setup_from_scenario(load_scenario(scenario_dir() / "round_obstacle.json"))
-    single = engine_rate(setup, 500 if quick else 3000)
-    results["engine"] = {"scenario": "round_obstacle", "robot_steps_per_s": round(single)}
-    batch = engine_rate(_replicate(setup, 4096), 20 if quick else 100)
+    single = engine_rate(setup, steps, repeats)
+    batch = engine_rate(_replicate(setup, 4096), 10 if quick else 50, 1)
+    m = len(setup.world.obstacles)
     results["batch"] = {
         "robots": 4096,
         "robot_steps_per_s": round(batch),
+        "robot_obstacle_steps_per_s": round(batch * max(m, 1)),
+        "single_robot_steps_per_s": round(single),
         "ratio_to_single": round(batch / single, 1),
     }
     default = setup_from_scenario(load_scenario(default_scenario_path()))
-    results["stationary"] = _stationary_section(default, 3 if quick else 10)
+    results["stationary"] = _stationary_section(escape, 2 if quick else 5)
     results["basin"] = _basin_section(default, 32 if quick else 64, 500 if quick else 2000)
     results["field"] = _field_section(5 if quick else 30)
     if getattr(args, "json", False):
         print(json.dumps(results, indent=2))
     else:
         for name, section in results.items():
-            figures = ", ".join(f"{k} = {v}" for k, v in section.items())
-            print(f"{name:>12}: {figures}")
+            if isinstance(section, dict):
+                figures = ", ".join(f"{k} = {v}" for k, v in section.items())
+            else:
+                figures = str(section)
+            print(f"{name:>18}: {figures}")
     return 0

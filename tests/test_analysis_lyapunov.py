@@ -6,13 +6,12 @@ import numpy as np
 import pytest
 
 from sandbox.core.analysis.lyapunov import (
-    MONITOR_RULES,
     MonitorRule,
     find_increases,
     monitor_history,
     monitor_series,
 )
-from sandbox.core.controllers import CONTROLLERS
+from sandbox.core.controllers import CONTROLLERS, get_controller
 from sandbox.core.geometry import Circle, Polygon
 from sandbox.sim.engine import Simulation
 from tests.engine_util import point_mass_setup
@@ -102,7 +101,7 @@ def test_switching_rules_by_stage():
     t = np.arange(len(stages), dtype=float)
     V = np.array([10, 9, 8, 8.5, 9.0, 9.5, 9.0, 7, 6.5])  # V rises in B: allowed
     VT = np.array([np.nan, np.nan, np.nan, 0.1, 0.08, 0.06, 0.05, np.nan, np.nan])
-    rules = MONITOR_RULES["switching"]
+    rules = get_controller("switching").monitors
     assert monitor_series(t, stages, {"lyapunov": V, "VT": VT}, rules) == []
     V_bad = V.copy()
     V_bad[8] = 7.5  # a rise in the second stage A

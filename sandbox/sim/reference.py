@@ -86,7 +86,7 @@ def run_reference(s: ReferenceScene, steps: int) -> tuple[Array, Array]:
     """Positions after ``steps`` steps and the minimum clearance, per robot."""
     q, v = s.q0.copy(), s.v0.copy()
     k1, k2, D, xi, R, vmax, dt = s.k1, s.k2, s.D, s.xi, s.R, s.vmax, s.dt
-    ax, ay, dx, dy, il2, nx, ny = s.seg
+    ax, ay, dx, dy, il2, _, _ = s.seg
     slope = dx / np.where(dy != 0.0, dy, 1.0)
     by = ay + dy
     min_clear = np.full(q.shape[0], np.inf)

@@ -26,16 +26,16 @@ that ended at the row's ``t``.
 from __future__ import annotations
 
 import itertools
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from sandbox.core.controllers.registry import DEFAULT_MONITORS, MonitorRule
 from sandbox.core.types import Array, BoolArray
 
 __all__ = [
-    "MONITOR_RULES",
     "Increase",
     "MonitorRule",
     "find_increases",
@@ -137,44 +137,6 @@ def find_increases(
     return out
 
 
-@dataclass(frozen=True)
-class MonitorRule:
-    """``quantity`` (``"lyapunov"`` or a telemetry scalar) must not rise in ``stages``.
-
-    ``stages`` of ``None``: every stage.  ``floor(params)``: level below which
-    rises are allowed (e.g. ``½λmax(Q)δ²`` for ``VT``).
-    """
-
-    quantity: str
-    statement: str
-    stages: tuple[str, ...] | None = None
-    floor: Callable[[Any], float] | None = None
-
-
-def _vt_floor(params: Any) -> float:
-    if params is None:
-        return -np.inf
-    g, ka, xi, delta = (float(getattr(params, n)) for n in ("gamma", "ka", "xi", "delta"))
-    lam = np.linalg.eigvalsh(np.array([[1.0, g], [g, ka + g * xi]]))
-    return 0.5 * float(lam[-1]) * delta * delta
-
-
-MONITOR_RULES: dict[str, tuple[MonitorRule, ...]] = {
-    "pfm": (MonitorRule("lyapunov", "Lemma 2.3.3: V̇ = −ξ‖v‖² ≤ 0"),),
-    "switching": (
-        MonitorRule("lyapunov", "stage A (2.1.6): V̇ = −ξ‖v‖² ≤ 0", stages=("A",)),
-        MonitorRule(
-            "VT",
-            "stage B (2.3.9): V̇T ≤ min(ξ − γ, kaγ)(δ² − ‖v‖² − ‖qr − qp‖²)",
-            stages=("B",),
-            floor=_vt_floor,
-        ),
-    ),
-}
-
-_DEFAULT_RULES = (MonitorRule("lyapunov", "the controller's Lyapunov function is nonincreasing"),)
-
-
 def monitor_series(
     times: Array,
     stages: Sequence[str | None],
@@ -229,7 +191,7 @@ def monitor_history(
     times: list[float] = []
     stages: list[str | None] = []
     series: dict[str, list[float]] = {}
-    chosen = rules if rules is not None else MONITOR_RULES.get(controller, _DEFAULT_RULES)
+    chosen = rules if rules is not None else _rules(controller)
     names = {r.quantity for r in chosen}
     for row in history:
         tel_all = row.get("telemetry")
@@ -248,3 +210,11 @@ def monitor_history(
         return []
     arrays = {k: np.array(v) for k, v in series.items()}
     return monitor_series(np.array(times), stages, arrays, chosen, params=params, tol=tol)
+
+
+def _rules(controller: str) -> tuple[MonitorRule, ...]:
+    """The monitors ``controller``'s spec declares (the default rule if unknown)."""
+    from sandbox.core.controllers import CONTROLLERS
+
+    spec = CONTROLLERS.get(controller)
+    return spec.monitors if spec is not None else DEFAULT_MONITORS

@@ -12,7 +12,7 @@ import numpy as np
 from pydantic import Field
 
 from sandbox.core.controllers.common import FieldGains, gains_field, kinetic, standard_field
-from sandbox.core.controllers.registry import ControllerSpec
+from sandbox.core.controllers.registry import ControllerSpec, MonitorRule
 from sandbox.core.rows import row_norm
 from sandbox.core.types import BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import WorldView
@@ -80,4 +80,6 @@ SPEC = ControllerSpec(
         "Gets trapped at local minima in front of flat or concave obstacles."
     ),
     field=gains_field,
+    lyapunov="V = Pa + Pr + ½‖v‖² (Lemma 2.3.3)",
+    monitors=(MonitorRule("lyapunov", "Lemma 2.3.3: V̇ = −ξ‖v‖² ≤ 0"),),
 )

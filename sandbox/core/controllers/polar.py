@@ -61,7 +61,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from sandbox.core.controllers.common import default_field
-from sandbox.core.controllers.registry import ControllerSpec, FieldSpec
+from sandbox.core.controllers.registry import ControllerSpec, FieldSpec, MonitorRule
 from sandbox.core.models import wrap_angle
 from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import WorldView
@@ -243,4 +243,6 @@ SPEC = ControllerSpec(
         "while its clearance is at most Do."
     ),
     field=field,
+    lyapunov="V = ½Φ(θr − φ)², the heading error (Theorem 5.3.1, (5.3.23)): not a distance to the target",
+    monitors=(MonitorRule("lyapunov", "(5.3.9)/(5.3.23): the heading error's V is nonincreasing"),),
 )

@@ -21,7 +21,16 @@ from pydantic import BaseModel
 from sandbox.core.types import Command, CommandKind, RobotState, Telemetry
 from sandbox.core.world import WorldView
 
-__all__ = ["ControllerSpec", "FieldFn", "FieldSpec", "InitFn", "StepFn"]
+__all__ = [
+    "DEFAULT_MONITORS",
+    "ControllerSpec",
+    "FieldFn",
+    "FieldSpec",
+    "InitFn",
+    "MonitorRule",
+    "StepFn",
+    "no_field",
+]
 
 InitFn = Callable[[RobotState, WorldView, Any], Any]
 StepFn = Callable[[RobotState, WorldView, float, Any, Any], tuple[Command, Any, Telemetry]]
@@ -48,6 +57,25 @@ class FieldSpec:
 FieldFn = Callable[[Any], FieldSpec | None]
 
 
+@dataclass(frozen=True)
+class MonitorRule:
+    """``quantity`` (``"lyapunov"`` or a telemetry scalar) must not rise in ``stages``.
+
+    ``stages`` of ``None``: every stage.  ``floor(params)``: level below which
+    rises are allowed (e.g. ``½λmax(Q)δ²`` for ``VT``).  Checked along a recorded
+    run by :mod:`sandbox.core.analysis.lyapunov`.
+    """
+
+    quantity: str
+    statement: str
+    stages: tuple[str, ...] | None = None
+    floor: Callable[[Any], float] | None = None
+
+
+#: For a controller that names no rule of its own.
+DEFAULT_MONITORS = (MonitorRule("lyapunov", "the controller's Lyapunov function is nonincreasing"),)
+
+
 def no_field(params: Any) -> FieldSpec | None:
     """For controllers that descend no potential."""
     return None
@@ -70,6 +98,9 @@ class ControllerSpec:
         description: a paragraph for the UI and ``list``.
         field: ``params -> FieldSpec | None``, the potential the law descends; the
             analyses, basin maps and UI overlays all take it from here.
+        lyapunov: the Lyapunov function its telemetry's ``lyapunov`` reports, with
+            its equation number, for plots and reports.
+        monitors: what must not rise along a run (:class:`MonitorRule`).
         needs_peers: the controller reads ``world.peers`` (the other robots).
         per_robot_params: robots of this controller with different gains are still
             batched; ``step`` then receives a tuple of parameter objects, one a member.
@@ -86,6 +117,8 @@ class ControllerSpec:
     step: StepFn
     description: str = ""
     field: FieldFn = no_field
+    lyapunov: str = "V"
+    monitors: tuple[MonitorRule, ...] = DEFAULT_MONITORS
     needs_peers: bool = False
     per_robot_params: bool = False
 

@@ -71,8 +71,8 @@ import numpy as np
 import numpy.typing as npt
 
 from sandbox.core.controllers.common import clip_norm, gains_field, kinetic
-from sandbox.core.controllers.registry import ControllerSpec
-from sandbox.core.controllers.switching_params import SwitchingParams, delta_bound
+from sandbox.core.controllers.registry import ControllerSpec, MonitorRule
+from sandbox.core.controllers.switching_params import SwitchingParams, delta_bound, vt_floor
 from sandbox.core.controllers.switching_plan import (
     TINY,
     escape_tangent,
@@ -232,14 +232,14 @@ def _stage_a(
             "level_error": nan,
             "delta": nan,
             "delta_bound": np.full(n, delta_bound(params, world.limits.max_speed)),
-        },  # fmt: skip
+        },
         contours={"repulsive": nan},
         events={
             "trapped": trapped,
             "switch_AB": none,
             "switch_BA": none,
             "level_set_closed": none,
-        },  # fmt: skip
+        },
     )
     return Command("accel", clip_norm(u, world.limits.max_accel)), memory, telemetry
 
@@ -382,4 +382,14 @@ SPEC = ControllerSpec(
         "value at the switch."
     ),
     field=gains_field,
+    lyapunov="V = Pa + Pr + ½‖v‖² (Lemma 2.3.3); VT (2.3.7) in stage B",
+    monitors=(
+        MonitorRule("lyapunov", "stage A (2.1.6): V̇ = −ξ‖v‖² ≤ 0", stages=("A",)),
+        MonitorRule(
+            "VT",
+            "stage B (2.3.9): V̇T ≤ min(ξ − γ, kaγ)(δ² − ‖v‖² − ‖qr − qp‖²)",
+            stages=("B",),
+            floor=vt_floor,
+        ),
+    ),
 )

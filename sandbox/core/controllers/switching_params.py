@@ -16,7 +16,12 @@ from pydantic import Field, model_validator
 
 from sandbox.core.controllers.common import FieldGains
 
-__all__ = ["SwitchingParams", "delta_bound"]
+__all__ = [
+    "SwitchingParams",
+    "delta_bound",
+    "q_eigenvalues",
+    "vt_floor",
+]
 
 
 class SwitchingParams(FieldGains):
@@ -73,13 +78,26 @@ class SwitchingParams(FieldGains):
 
 
 @functools.lru_cache(maxsize=64)
+def q_eigenvalues(params: SwitchingParams) -> tuple[float, float]:
+    """``λmin, λmax`` of ``Q = [[1, γ], [γ, ka + γξ]]``, the matrix of ``VT`` (2.3.7)."""
+    g = params.gamma
+    lam = np.linalg.eigvalsh(np.array([[1.0, g], [g, params.ka + g * params.xi]]))
+    return float(lam[0]), float(lam[1])
+
+
+@functools.lru_cache(maxsize=64)
 def delta_bound(params: SwitchingParams, max_speed: float | None) -> float:
     """The right side of (2.3.4): ``sqrt(λmin(Q)/λmax(Q))·min(ε, v̄r)``.
 
-    ``Q = [[1, γ], [γ, ka + γξ]]``; ``max_speed = None`` (no bound) gives ``min = ε``.
+    ``max_speed = None`` (no bound) gives ``min = ε``.
     """
-    g = params.gamma
-    q = np.array([[1.0, g], [g, params.ka + g * params.xi]])
-    lam = np.linalg.eigvalsh(q)
+    lo, hi = q_eigenvalues(params)
     vbar = np.inf if max_speed is None else float(max_speed)
-    return float(np.sqrt(lam[0] / lam[1]) * min(params.epsilon, vbar))
+    return float(np.sqrt(lo / hi) * min(params.epsilon, vbar))
+
+
+def vt_floor(params: SwitchingParams | None) -> float:
+    """``½λmax(Q)δ²``: below it (2.3.9) lets ``VT`` rise (the ball ``‖z‖ ≤ δ``)."""
+    if params is None:
+        return -np.inf
+    return 0.5 * q_eigenvalues(params)[1] * params.delta * params.delta

@@ -53,7 +53,7 @@ import numpy.typing as npt
 from pydantic import BaseModel, ConfigDict, Field
 
 from sandbox.core.controllers.common import clip_norm
-from sandbox.core.controllers.registry import ControllerSpec, FieldSpec
+from sandbox.core.controllers.registry import ControllerSpec, FieldSpec, MonitorRule
 from sandbox.core.potentials import attractive, repulsive
 from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import WorldView
@@ -288,4 +288,6 @@ SPEC = ControllerSpec(
         "V1 = ½‖vr − v'g‖² + Pa + Pr is then nonincreasing (4.3.18)."
     ),
     field=field,
+    lyapunov="V1 = ½‖vr − v'g‖² + Pa + Pr (4.3.18)",
+    monitors=(MonitorRule("lyapunov", "(4.3.18): V̇1 = −ξ‖vr − v'g‖² ≤ 0 between switches"),),
 )
