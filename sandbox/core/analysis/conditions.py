@@ -12,7 +12,7 @@ This module is the mechanism and the shared geometry (:func:`shape_gap`,
 :mod:`~sandbox.core.analysis.conditions_ch2` (Ch. 2) and
 :mod:`~sandbox.core.analysis.conditions_ch3_6` (Ch. 3–6), imported (hence
 registered, in that order) at the end of this module.  The field a condition sees
-(``inputs.field``) takes its gains by :func:`~sandbox.core.analysis.field.field_gains`.
+(``inputs.field``) is the controller's own (:func:`~sandbox.core.analysis.field.field_gains`).
 
 Interpretations (where the thesis leaves a quantity open):
 
@@ -146,7 +146,9 @@ class ConditionInputs:
     @cached_property
     def field(self) -> PotentialField:
         """The Ch. 2 field with this robot's radius and the gains of :func:`field_gains`."""
-        gains, _ = field_gains(self.gains)
+        gains, _ = field_gains(
+            self.params if self.params is not None else self.gains, self.controller
+        )
         return PotentialField(
             self.shapes,
             np.asarray(self.goal, dtype=float),

@@ -6,8 +6,9 @@
 comes from :mod:`sandbox.core.potentials` and :mod:`sandbox.core.geometry`, so the
 analyses see exactly the field the controllers use.
 
-:func:`field_gains` is the one rule for which of a controller's gains define that
-field; the analyses, the basin maps and the UI overlays all use it.
+:func:`controller_field` asks the controller's spec which field it descends
+(``ControllerSpec.field``); the analyses, the basin maps and the UI overlays all
+use it, so no table of gain names lives here.
 """
 
 from __future__ import annotations
@@ -18,76 +19,79 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+from pydantic import ValidationError
 
+from sandbox.core.controllers import CONTROLLERS, ControllerSpec
+from sandbox.core.controllers.common import FieldGains
+from sandbox.core.controllers.registry import FieldSpec
 from sandbox.core.geometry import Distance, Shape
 from sandbox.core.packed import PackedObstacles
 from sandbox.core.potentials import Field, attractive, composite, repulsive
 from sandbox.core.types import Array, BoolArray
 from sandbox.core.world import World
 
-__all__ = ["FIELD_DEFAULTS", "FieldSample", "PotentialField", "field_gain_sources", "field_gains"]
+__all__ = [
+    "FIELD_DEFAULTS",
+    "FieldSample",
+    "PotentialField",
+    "controller_field",
+    "field_gain_sources",
+    "field_gains",
+]
 
-#: The §2.4 values (pfm's defaults), for controllers that lack a field gain.
-FIELD_DEFAULTS: dict[str, float] = {"k1": 1.0, "k2": 100.0, "D": 1.5}
-
-#: Where each field gain may come from, in order: ``(name, factor)`` with the
-#: field gain ``= factor · controller gain``.  ``Pa = (ka/2)‖q − qg‖²`` (4.3.5) is
-#: ``k1‖q − qg‖²`` with ``k1 = ka/2``; ``kr`` (Ch. 3/4) is the repulsive gain of its
-#: chapters; ``Di`` is the thesis's per-obstacle range.
-_FIELD_SOURCES: dict[str, tuple[tuple[str, float], ...]] = {
-    "k1": (("k1", 1.0), ("ka", 0.5)),
-    "k2": (("k2", 1.0), ("kr", 1.0)),
-    # Ch. 5 has no potential: its ``D`` is the stopping distance at the target and
-    # ``ko`` a steering gain, so a polar law's field is drawn with ``Do`` (where it
-    # starts avoiding) and the default k2.
-    "D": (("Do", 1.0), ("D", 1.0), ("Di", 1.0)),
+#: The §2.4 values (pfm's defaults, :class:`FieldGains`), for a controller without a field.
+FIELD_DEFAULTS: dict[str, float] = {
+    name: float(FieldGains.model_fields[name].default) for name in ("k1", "k2", "D")
 }
 
 
-def _lookup(params: object, name: str) -> float | None:
-    value = params.get(name) if isinstance(params, Mapping) else getattr(params, name, None)
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        return None
-    v = float(value)
-    return v if math.isfinite(v) and v > 0.0 else None
+def _spec_for(params: object, kind: str | None) -> tuple[ControllerSpec | None, object]:
+    """The controller spec ``params`` belong to, and ``params`` as its parameter model."""
+    spec = CONTROLLERS.get(kind) if kind is not None else None
+    if spec is None:
+        spec = next((c for c in CONTROLLERS.values() if type(params) is c.params), None)
+    if spec is None or isinstance(params, spec.params):
+        return spec, params
+    if isinstance(params, Mapping):
+        try:
+            return spec, spec.params(**params)
+        except (ValidationError, TypeError):
+            return spec, spec.params.model_construct(**params)
+    return None, params
 
 
-def field_gain_sources(controller_params: object) -> dict[str, str]:
-    """For ``k1``, ``k2``, ``D``: the controller gain each is taken from.
+def controller_field(params: object, kind: str | None = None) -> FieldSpec:
+    """The field (2.1.3) + (2.1.5) a controller descends: its spec's ``field``.
 
-    Values are ``"k1"``, ``"ka/2"``, ``"kr"``, … or ``"default"`` (:data:`FIELD_DEFAULTS`).
+    ``params`` is the controller's parameter object, or a mapping of its gains
+    with ``kind`` naming the controller.  A controller that declares no field,
+    an unknown parameter object, or a field gain that is not a finite positive
+    number, takes :data:`FIELD_DEFAULTS` (``sources`` says ``"default"``).
     """
-    out = {}
-    for gain, sources in _FIELD_SOURCES.items():
-        out[gain] = "default"
-        for name, factor in sources:
-            if _lookup(controller_params, name) is not None:
-                out[gain] = name if factor == 1.0 else f"{name}/{round(1 / factor):d}"
-                break
-    return out
+    spec, p = _spec_for(params, kind)
+    fs = spec.field(p) if spec is not None else None
+    if fs is None:
+        return FieldSpec(**FIELD_DEFAULTS, sources=dict.fromkeys(FIELD_DEFAULTS, "default"))
+    gains = {"k1": fs.k1, "k2": fs.k2, "D": fs.D}
+    sources = {k: fs.sources.get(k, k) for k in gains}
+    for name, value in gains.items():
+        if not (math.isfinite(value) and value > 0.0):
+            gains[name], sources[name] = FIELD_DEFAULTS[name], "default"
+    return FieldSpec(**gains, sources=sources, indicative=fs.indicative)
 
 
-def field_gains(controller_params: object) -> tuple[dict[str, float], tuple[str, ...]]:
-    """The Ch. 2 field gains ``{k1, k2, D}`` a controller's parameters describe.
+def field_gain_sources(controller_params: object, kind: str | None = None) -> dict[str, str]:
+    """For ``k1``, ``k2``, ``D``: the controller gain each is taken from (or ``"default"``)."""
+    return dict(controller_field(controller_params, kind).sources)
 
-    ``controller_params`` is a parameter object (attributes) or a mapping of gains
-    by thesis name.  The rule: ``k1`` from ``k1``, else ``ka/2`` (``Pa = (ka/2)‖·‖²``,
-    4.3.5); ``k2`` from ``k2`` or ``kr``; ``D`` from ``Do`` (Ch. 5's avoidance distance), ``D`` or ``Di``; only
-    finite positive numbers count.  A gain found nowhere takes pfm's default
-    (:data:`FIELD_DEFAULTS`); the second value names those, in ``k1, k2, D`` order.
-    """
-    gains: dict[str, float] = {}
-    defaulted: list[str] = []
-    for gain, sources in _FIELD_SOURCES.items():
-        for name, factor in sources:
-            v = _lookup(controller_params, name)
-            if v is not None:
-                gains[gain] = factor * v
-                break
-        else:
-            gains[gain] = FIELD_DEFAULTS[gain]
-            defaulted.append(gain)
-    return gains, tuple(defaulted)
+
+def field_gains(
+    controller_params: object, kind: str | None = None
+) -> tuple[dict[str, float], tuple[str, ...]]:
+    """The gains ``{k1, k2, D}`` of :func:`controller_field` and those defaulted."""
+    fs = controller_field(controller_params, kind)
+    gains = {"k1": fs.k1, "k2": fs.k2, "D": fs.D}
+    return gains, tuple(k for k in gains if fs.sources.get(k) == "default")
 
 
 @dataclass(frozen=True)
