@@ -9,7 +9,6 @@ the Hessian by central finite differences of a closed-form ``P`` written here
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -281,14 +280,10 @@ def ten_obstacle_field(D=1.5):
     )
 
 
-def test_ten_obstacles_match_a_dense_search_and_are_fast():
+def test_ten_obstacles_match_a_dense_search():
+    """The seeded search finds what a dense grid of seeds finds (its speed: ``bench``)."""
     f = ten_obstacle_field()
-    find_stationary_points(f)  # warm-up
-    times = []
-    for _ in range(3):
-        t = time.perf_counter()
-        res = find_stationary_points(f)
-        times.append(time.perf_counter() - t)
+    res = find_stationary_points(f)
     # Reference: plain grid seeds at D/8 everywhere in the repelling regions.
     lo, hi = f.bounds
     h = f.D / 8
@@ -302,8 +297,6 @@ def test_ten_obstacles_match_a_dense_search_and_are_fast():
     assert len(res.local_minima) >= 3  # rectangles and the U give minima
     for p in res.points:
         assert p.residual < 1e-6
-    print(f"10-obstacle stationary points: best {min(times) * 1e3:.0f} ms")
-    assert min(times) < 0.5  # target 0.1 s on an idle machine; loose for shared CI
 
 
 def test_field_is_the_one_the_controllers_use():

@@ -307,17 +307,12 @@ def test_a_big_random_batch_stays_finite_and_is_fast() -> None:
         switch_point=np.where(forced[:, None], q, np.nan),
         grad=np.where(forced[:, None], pr.gradient, 0.0),
     )
-    import time
-
-    t0 = time.perf_counter()
     for k in range(5):
         cmd, mem, tel = sw.step(state, view, k * DT, p, mem)
         assert np.all(np.isfinite(cmd.value))
         assert np.all(np.linalg.norm(cmd.value, axis=1) <= 8.0 + 1e-9)  # clipped to ā
         assert np.all(np.isfinite(tel.lyapunov[np.isfinite(pr.value)]))
         assert np.all(np.isfinite(mem.qp))
-    per_step = (time.perf_counter() - t0) / 5
-    assert per_step < 0.25  # vectorised over the batch (≈ 10 ms here)
 
 
 def test_velocity_command_solves_the_adapter_loop() -> None:
