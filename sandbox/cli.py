@@ -1,4 +1,4 @@
-"""The ``reactive-sandbox`` command line (CONTRACTS.md).
+"""The ``reactive-sandbox`` command line (the public contract of the README).
 
 Exit codes: 0 success; 1 the run finished but failed its goal (``run --check``)
 or went non-finite (the message names the robot and the time); 2 bad input, with

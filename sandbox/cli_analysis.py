@@ -1,4 +1,4 @@
-"""``reactive-sandbox analyze`` and ``reactive-sandbox basin`` (CONTRACTS.md).
+"""``reactive-sandbox analyze`` and ``reactive-sandbox basin`` (the README's command line).
 
 ``analyze SCENARIO [--robot ID] [--json]``: stationary points of the field the
 robot sees at ``t = 0`` (its target, radius and the field gains ``k1``, ``k2``,

@@ -1,4 +1,4 @@
-"""``reactive-sandbox basin SCENARIO --out FILE.{png,json}`` (CONTRACTS.md).
+"""``reactive-sandbox basin SCENARIO --out FILE.{png,json}`` (the README's command line).
 
 ``[--controller KIND] [--robot ID] [--grid N] [--duration S]``: the basin map of
 :func:`sandbox.sim.batch.basin_map`, as a colour image (one block per start,

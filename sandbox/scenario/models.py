@@ -1,4 +1,4 @@
-"""The scenario file, format version 1 (``/work/shared/spec/CONTRACTS.md``).
+"""The scenario file, format version 1 (the public format; see the README and ``schema``).
 
 :class:`Scenario` is the whole document.  Validating one (``Scenario.model_validate``
 or :func:`sandbox.scenario.parse_scenario`) reports *every* fault at once, each at

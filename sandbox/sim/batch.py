@@ -52,7 +52,6 @@ import numpy as np
 from sandbox.core.analysis.field import FIELD_DEFAULTS, PotentialField, field_gains
 from sandbox.core.analysis.stationary import find_stationary_points
 from sandbox.core.controllers import get_controller
-from sandbox.core.geometry import stack_distances
 from sandbox.core.types import Array
 from sandbox.sim.basin_labels import (
     BLOCKED,
@@ -115,12 +114,12 @@ def field_for_robot(
 ) -> tuple[PotentialField, tuple[str, ...]]:
     """The Ch. 2 field ``robot`` sees at ``t``, and the gains taken from pfm's defaults.
 
-    The gains are :func:`~sandbox.core.analysis.field.field_gains` of the
-    controller's parameters (``k1`` or ``ka/2``, ``k2``/``kr``/``ko``, ``D``/``Di``,
-    else pfm's :data:`PFM_DEFAULTS`); the second value names those defaulted.
+    The gains are the field the controller's spec declares
+    (:func:`~sandbox.core.analysis.field.field_gains`; pfm's :data:`PFM_DEFAULTS`
+    where it declares none); the second value names those defaulted.
     """
-    gains, missing = field_gains(robot.controller_params)
-    radius = float(getattr(robot.model_params, "radius", 0.0) or 0.0)
+    gains, missing = field_gains(robot.controller_params, robot.controller.kind)
+    radius = robot.model_params.radius
     field = PotentialField.from_world(setup.world, robot.target, radius=radius, t=t, **gains)
     return field, missing
 
@@ -208,10 +207,10 @@ def basin_map(
     if dim == 3:
         plane = float(base.x0[2])
         starts[:, 2] = plane
-    radius = float(getattr(base.model_params, "radius", 0.0) or 0.0)
-    shapes, _, _ = world.shapes_at(0.0)
-    if shapes:
-        clear = stack_distances(shapes, starts, cutoff=radius + 1.0).value.min(axis=1) - radius
+    radius = base.model_params.radius
+    packed = world.packed
+    if packed.m:
+        clear = packed.distance(starts, cutoff=radius + 1.0).value.min(axis=1) - radius
     else:
         clear = np.full(starts.shape[0], np.inf)
     free = clear > 0.0

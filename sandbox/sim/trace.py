@@ -43,7 +43,7 @@ def _f(x: float) -> float | None:
 
 
 def summary(sim: Simulation, wall_time_s: float, controller: str | None = None) -> dict[str, Any]:
-    """The ``run --json`` object of CONTRACTS.md."""
+    """The ``run --json`` summary (the README's command-line contract)."""
     tol = sim.setup.config.goal_tolerance
     dist = sim.distances_to_goal()
     robots = []

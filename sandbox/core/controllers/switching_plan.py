@@ -18,9 +18,9 @@ In stage B the planned goal ``qp`` slides along the equipotential
   along the plane curve ``Sr ∩ Π`` (the ``Cr`` of Lemma 2.3.2).  For an obstacle
   face normal to z the first move is along ``−x`` for ``"ccw"``.
 
-**Interpretation** (THESIS_DIGEST): integrating ``n⊥`` drifts off the level set,
-so after every move ``qp`` is projected back onto ``Pr(qp) = level`` by two
-Newton steps along ``∇Pr`` (in 3-D along ``∇Pr`` projected onto ``Π``, which
+**Interpretation** (of (2.3.3), whose dots the text lost): integrating ``n⊥``
+drifts off the level set, so after every move ``qp`` is projected back onto
+``Pr(qp) = level`` by Newton steps along ``∇Pr`` (three by default) (in 3-D along ``∇Pr`` projected onto ``Π``, which
 keeps ``qp`` exactly in the escape plane).
 
 Where ``∇Pr(qp)`` vanishes (between two obstacles whose pushes cancel) the last
