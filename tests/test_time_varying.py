@@ -39,11 +39,11 @@ CASES: dict[str, tuple[str, tuple[str, ...]]] = {
     "ch3_wall.json": ("cw", ("wall",)),
 }
 NAMES = list(CASES)
-#: V1 may rise per step by at most V1_TOL·dt³·V1(t0): the engine holds u over a step,
-#: which integrates the error system of (3.2.12) with a local energy error of order
-#: dt³ (7e-4 at dt = 0.025 s and V1(t0) = 4.5; the largest rise seen is 5.7e-5, at
-#: the turning point of the initial lag; without the feed-forward v̇d it is ≈ 4).
-V1_TOL = 10.0
+#: V1 may rise per step by at most V1_TOL·V1(t0): rounding.  The discrete law keeps
+#: V1 nonincreasing (its damping acts at the step's mid-point, see the module doc);
+#: without the feed-forward v̇d it rises by ≈ 4, with the damping held from the
+#: step's start by ≈ 6e-5.
+V1_TOL = 1e-12
 
 
 @dataclass(frozen=True)
@@ -187,12 +187,12 @@ def test_theorem_3_2_1_collision_free_inside_the_virtual_circle(name: str) -> No
 def test_v1_never_increases(name: str) -> None:
     tr = trace(name)
     rise = np.diff(tr.V1)
-    tol = V1_TOL * tr.dt**3 * tr.V1[0]
+    tol = V1_TOL * tr.V1[0]
     assert rise.max() <= tol, f"V1 rose by {rise.max():.3g} at t = {tr.t[1:][rise.argmax()]}"
-    assert rise[rise > 0].sum() < 1e-4 * tr.V1[0]
     # V1(t0) = ½‖vd(t0)‖² (the robot starts at rest at qd), then it decays to ~0.
     assert tr.V1[0] == pytest.approx(0.5 * np.sum(tr.vd[0] ** 2))
     assert tr.V1[0] > 1.0 and tr.V1[-1] < 1e-6
+    assert tr.V1[tr.t <= 1.0][-1] < 0.5 * tr.V1[0]  # the initial lag is damped out
 
 
 @pytest.mark.parametrize("name", NAMES)

@@ -69,9 +69,14 @@ Decisions where the text is silent or garbled (over-bars and dots were lost):
 - **Time stepping** (the engine holds ``u`` over ``dt``): ``qd`` moves by Heun's
   rule, ``qd_{k+1} = qd_k + ½(vd_k + vd_{k+1})dt`` with ``vd_{k+1} = vd(qd_k +
   vd_k·dt, t_{k+1})`` (the law and its events are evaluated there), and ``v̇d`` is
-  ``(vd_{k+1} − vd_k)/dt``.  Then the error ``qr − qd`` evolves exactly as the
-  zero-order-hold discretisation of ``ë = −∇Pa − ∇Pr − kė``: V1 is that system's
-  energy and rises by no more than its integration error (third order in ``dt``).
+  ``(vd_{k+1} − vd_k)/dt``: the error ``e = qr − qd`` then evolves exactly as the
+  zero-order-hold discretisation of ``ë = −∇Pa − ∇Pr − kė``, whatever qd does.
+  The damping term uses the error velocity at the middle of the step,
+  ``ė + ½ë·dt``, i.e. the feedback part of (3.2.12) is divided by ``1 + ½k·dt``
+  (0.96 at dt = 0.025 s): then ``V1(k+1) − V1(k) = −k‖ė_mid‖²dt + ½Δeᵀ∇²(Pa + Pr)Δe``,
+  which is ≤ 0 while the barrier's stiffness stays below ``2k/dt`` — V1 is
+  nonincreasing step by step to rounding (damping held from the step's start
+  instead lets it rise by ≈ ½k|ė·ë|dt² where ė turns, 6e-5 in the §3.3 start).
   The evaluation point lies up to ``b·dt`` from where qd ends the step, so an
   exit from the repelling region needs ``d ≥ D(t) + b·dt`` (else a one-step
   exit and re-entry follows every arrival).  With ``dt = 0`` (outside a run) qd does
@@ -90,7 +95,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sandbox.core.controllers.common import clip_norm
-from sandbox.core.controllers.registry import ControllerSpec, FieldSpec
+from sandbox.core.controllers.registry import ControllerSpec, FieldSpec, MonitorRule
 from sandbox.core.controllers.time_varying_geometry import (
     GoalGeometry,
     Prepared,
@@ -224,7 +229,8 @@ def step(
 
     e, ev = q - qd, v - vd
     pr_value, pr_grad, clearance = virtual_circle(e, world.radius, p)
-    u = -2.0 * p.ka * e - pr_grad - p.k * ev + vd_dot  # (3.2.12)
+    # (3.2.12), its damping at the step's mid-point velocity error (module doc)
+    u = (-2.0 * p.ka * e - pr_grad - p.k * ev) / (1.0 + 0.5 * p.k * dt) + vd_dot
     u = clip_norm(u, world.limits.max_accel)
     V1 = p.ka * np.einsum("ij,ij->i", e, e) + pr_value + 0.5 * np.einsum("ij,ij->i", ev, ev)
 
@@ -288,4 +294,6 @@ SPEC = ControllerSpec(
         "18), then leaves along −∇P*r and descends Pa again (3.2.13)."
     ),
     field=field,
+    lyapunov="V1 = Pa(qr − qd) + Pr(qr − qo) + ½‖vr − vd‖² (3.2.16)",
+    monitors=(MonitorRule("lyapunov", "(3.2.17): V̇1 = −k‖vr − vd‖² ≤ 0"),),
 )
