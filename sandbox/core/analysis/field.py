@@ -46,18 +46,21 @@ FIELD_DEFAULTS: dict[str, float] = {
 
 
 def _spec_for(params: object, kind: str | None) -> tuple[ControllerSpec | None, object]:
-    """The controller spec ``params`` belong to, and ``params`` as its parameter model."""
-    spec = CONTROLLERS.get(kind) if kind is not None else None
-    if spec is None:
-        spec = next((c for c in CONTROLLERS.values() if type(params) is c.params), None)
-    if spec is None or isinstance(params, spec.params):
+    """The controller spec ``params`` belong to, and ``params`` as its parameter model.
+
+    A parameter object names its controller by its type; a mapping of gains needs
+    ``kind``.
+    """
+    spec = next((c for c in CONTROLLERS.values() if type(params) is c.params), None)
+    if spec is not None:
         return spec, params
-    if isinstance(params, Mapping):
-        try:
-            return spec, spec.params(**params)
-        except (ValidationError, TypeError):
-            return spec, spec.params.model_construct(**params)
-    return None, params
+    spec = CONTROLLERS.get(kind) if kind is not None else None
+    if spec is None or not isinstance(params, Mapping):
+        return None, params
+    try:
+        return spec, spec.params(**params)
+    except (ValidationError, TypeError):
+        return spec, spec.params.model_construct(**params)
 
 
 def controller_field(params: object, kind: str | None = None) -> FieldSpec:
