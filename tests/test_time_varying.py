@@ -8,6 +8,7 @@ independent of the controller's own geometry.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -366,6 +367,44 @@ def test_batch_rows_match_single_robots_and_dt_zero_holds_qd() -> None:
     mem = spec.init(state, view, p)
     _, mem2, _ = spec.step(state, view, 0.0, p, mem)
     assert np.array_equal(mem2.qd, mem.qd)
+
+
+def test_memory_is_rows_of_robots_and_follows_a_moving_obstacle() -> None:
+    from sandbox.core.controllers.time_varying_geometry import Prepared
+    from sandbox.core.motion import ConstantVelocity
+    from sandbox.core.world import Obstacle, Target
+
+    spec = CONTROLLERS["time_varying"]
+    p = TimeVaryingParams()
+    cup = Polygon([(8, 10), (9, 10), (9, 13), (11, 13), (11, 10), (12, 10), (12, 14), (8, 14)])
+    world = World(
+        dim=2,
+        bounds=(np.zeros(2), np.full(2, 40.0)),
+        obstacles=(Obstacle("cup", cup, ConstantVelocity((0.5, 0.0))),),
+        targets={"goal": Target("goal", np.array([10.0, 30.0]))},
+    )
+    n = 3
+    state = RobotState(np.array([[9.0, 2.0], [12.0, 3.0], [6.0, 4.0]]), np.zeros((3, 2)))
+    view = world.view(0.0, ("goal",) * n, radius=0.1, sensor_range=3.0, limits=Limits(), dt=0.02)
+    mem = spec.init(state, view, p)
+    for f in dataclasses.fields(mem):
+        value = getattr(mem, f.name)
+        if isinstance(value, np.ndarray):
+            assert value.shape[0] == n, f.name  # a batch can be cut row by row
+        else:
+            assert isinstance(value, Prepared), f.name  # shared by the batch
+    for k in range(50):
+        t = 0.02 * k
+        view = world.view(t, ("goal",) * n, radius=0.1, sensor_range=3.0, limits=Limits(), dt=0.02)
+        cmd, mem, _ = spec.step(state, view, t, p, mem)
+        assert np.all(np.isfinite(cmd.value))
+    moved = mem.obstacles.shapes[0]
+    assert moved.reference == pytest.approx(cup.reference + np.array([0.49, 0.0]))
+    assert moved.rf == p.rf  # rounded once, then translated
+    q = np.array([[10.0, 11.0]])  # inside the rounded cup's filled corners once moved
+    assert moved.distance(q).value[0] == pytest.approx(
+        round_shape(cup, p.rf).distance(q - np.array([0.49, 0.0])).value[0]
+    )
 
 
 def test_conditions_of_chapter_3() -> None:

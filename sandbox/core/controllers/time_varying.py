@@ -93,6 +93,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from sandbox.core.controllers.common import clip_norm
 from sandbox.core.controllers.registry import ControllerSpec, FieldSpec, MonitorRule
@@ -103,15 +104,18 @@ from sandbox.core.controllers.time_varying_geometry import (
     prepare,
 )
 from sandbox.core.controllers.time_varying_law import (
+    EVENTS,
     Diagnostics,
     Phase,
     barrier,
     evaluate,
     initial_phase,
+    pack_phase,
+    unpack_phase,
 )
 from sandbox.core.controllers.time_varying_params import TimeVaryingParams
 from sandbox.core.geometry import Shape
-from sandbox.core.types import Array, Command, RobotState, Telemetry
+from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import WorldView
 
 __all__ = [
@@ -131,21 +135,58 @@ _TINY = 1e-12
 
 @dataclass(frozen=True)
 class TimeVaryingMemory:
-    """Per-robot state (batch axis first).
+    """Per-robot state, every array with the batch axis first (so a batch can be cut
+    to some of its robots row by row).
 
     Attributes:
         qd, vd: the virtual goal and its velocity at the time of the next call.
-        phase: its switching memory.
-        diag: what the law found at ``qd`` (reported by the next call).
-        obstacles: Ω′o of this world; goal: the goal's nearest points on it.
+        phase: its switching memory, ``(N, 11)`` (:func:`~.time_varying_law.pack_phase`).
+        stage, scalars, points, events: the :class:`~.time_varying_law.Diagnostics`
+            the law found at ``qd`` (reported by the next call).
+        goal, goal_value, goal_nearest, goal_normal: the goal and its nearest points on
+            each Ω′oi (:class:`~.time_varying_geometry.GoalGeometry`).
+        obstacles: Ω′o of this world (shared by the batch).
     """
 
     qd: Array
     vd: Array
-    phase: Phase
-    diag: Diagnostics
+    phase: Array
+    stage: npt.NDArray[np.int64]
+    scalars: Array
+    points: Array
+    events: BoolArray
+    goal: Array
+    goal_value: Array
+    goal_nearest: Array
+    goal_normal: Array
     obstacles: Prepared
-    goal: GoalGeometry
+
+    @classmethod
+    def of(
+        cls, qd: Array, vd: Array, phase: Phase, diag: Diagnostics, gg: GoalGeometry, ob: Prepared
+    ) -> TimeVaryingMemory:
+        return cls(
+            qd,
+            vd,
+            pack_phase(phase),
+            diag.stage,
+            diag.scalars,
+            diag.points,
+            diag.events,
+            gg.goal,
+            gg.value,
+            gg.nearest,
+            gg.normal,
+            ob,
+        )
+
+    @property
+    def diag(self) -> Diagnostics:
+        return Diagnostics(self.stage, self.scalars, self.points, self.events)
+
+    @property
+    def goal_geometry(self) -> GoalGeometry:
+        return GoalGeometry(self.goal, self.goal_value, self.goal_nearest, self.goal_normal)
 
 
 def _shapes(world: WorldView) -> tuple[Shape, ...]:
@@ -191,10 +232,18 @@ def init(state: RobotState, world: WorldView, params: TimeVaryingParams) -> Time
     phase = initial_phase(params.ka * np.einsum("ij,ij->i", e, e))
     dist = prepared.distance(qd, cutoff=_cutoff(params))
     vd, phase, diag = evaluate(
-        qd, world.t, world.goal, gg, dist, world.sensor_range, params, phase, 0.0,
+        qd,
+        world.t,
+        world.goal,
+        gg,
+        dist,
+        world.sensor_range,
+        params,
+        phase,
+        0.0,
         vd_bound(params, world),
-    )  # fmt: skip
-    return TimeVaryingMemory(qd, vd, phase, diag, prepared, gg)
+    )
+    return TimeVaryingMemory.of(qd, vd, phase, diag, gg, prepared)
 
 
 def step(
@@ -212,10 +261,11 @@ def step(
     prepared = memory.obstacles
     if not (world.static and prepared.rf == p.rf):
         prepared = prepare(world.static, _shapes(world), p.rf, prepared)
-    phase, diag = memory.phase, memory.diag
+    phase, diag = unpack_phase(memory.phase), memory.diag
+    gg = memory.goal_geometry
     if dt > 0.0:
         goal_next = world.goal + world.goal_velocity * dt
-        gg = _goal_geometry(prepared, goal_next, memory.goal if world.static else None)
+        gg = _goal_geometry(prepared, goal_next, gg if world.static else None)
         q_pred = qd + vd * dt
         dist = prepared.distance(q_pred, cutoff=_cutoff(p))
         b = vd_bound(p, world)
@@ -225,43 +275,42 @@ def step(
         qd_next = qd + 0.5 * (vd + vd_next) * dt
         vd_dot = (vd_next - vd) / dt
     else:
-        gg, qd_next, vd_next, vd_dot = memory.goal, qd, vd, np.zeros_like(vd)
+        qd_next, vd_next, vd_dot = qd, vd, np.zeros_like(vd)
 
     e, ev = q - qd, v - vd
     pr_value, pr_grad, clearance = virtual_circle(e, world.radius, p)
     # (3.2.12), its damping at the step's mid-point velocity error (module doc)
     u = (-2.0 * p.ka * e - pr_grad - p.k * ev) / (1.0 + 0.5 * p.k * dt) + vd_dot
     u = clip_norm(u, world.limits.max_accel)
-    V1 = p.ka * np.einsum("ij,ij->i", e, e) + pr_value + 0.5 * np.einsum("ij,ij->i", ev, ev)
+    V1 = p.ka * (e * e).sum(axis=1) + pr_value + 0.5 * (ev * ev).sum(axis=1)
 
     old = memory.diag
-    speed = np.linalg.norm(vd, axis=1)
     telemetry = Telemetry(
         stage=old.stage.copy(),
         stage_names=SPEC.stage_names,
         lyapunov=V1,
         points={
             "virtual_goal": qd.copy(),
-            "contact_point": old.points["contact"],
-            "boundary_point": old.points["boundary"],
-            "goal_contact": old.points["goal_contact"],
+            "contact_point": old.point("contact"),
+            "boundary_point": old.point("boundary"),
+            "goal_contact": old.point("goal_contact"),
         },
         scalars={
             "vd_x": vd[:, 0].copy(),
             "vd_y": vd[:, 1].copy(),
-            "vd_norm": speed,
-            **{k: old.scalars[k] for k in ("Pa_star", "h1", "h2", "cos_theta", "D_t")},
-            "Pa_qd": old.scalars["Pa"],
-            "gamma": old.scalars["gamma"],
-            "d_qd": old.scalars["d"],
-            "f1_dis": old.scalars["f1_dis"],
-            "obstacle": old.scalars["obstacle"],
-            "tracking_error": np.linalg.norm(e, axis=1),
+            "vd_norm": np.sqrt((vd * vd).sum(axis=1)),
+            **{k: old.scalar(k) for k in ("Pa_star", "h1", "h2", "cos_theta", "D_t")},
+            "Pa_qd": old.scalar("Pa"),
+            "gamma": old.scalar("gamma"),
+            "d_qd": old.scalar("d"),
+            "f1_dis": old.scalar("f1_dis"),
+            "obstacle": old.scalar("obstacle"),
+            "tracking_error": np.sqrt((e * e).sum(axis=1)),
             "circle_clearance": clearance,
         },
-        events=dict(old.events),
+        events={name: old.event(name).copy() for name in EVENTS},
     )
-    new_memory = TimeVaryingMemory(qd_next, vd_next, phase, diag, prepared, gg)
+    new_memory = TimeVaryingMemory.of(qd_next, vd_next, phase, diag, gg, prepared)
     return Command("accel", u), new_memory, telemetry
 
 

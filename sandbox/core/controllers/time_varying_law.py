@@ -23,8 +23,12 @@ from sandbox.core.types import Array, BoolArray
 
 __all__ = [
     "CIRCULATING",
+    "EVENTS",
     "FREE",
     "LEAVING",
+    "PHASE_FIELDS",
+    "POINTS",
+    "SCALARS",
     "Diagnostics",
     "Phase",
     "barrier",
@@ -33,7 +37,9 @@ __all__ = [
     "evaluate",
     "f1",
     "initial_phase",
+    "pack_phase",
     "saturate",
+    "unpack_phase",
 ]
 
 FREE, CIRCULATING, LEAVING = 0, 1, 2
@@ -152,31 +158,72 @@ class Phase:
     g_ke: Array
 
 
+PHASE_FIELDS = tuple(Phase.__dataclass_fields__)
+
+
+def pack_phase(phase: Phase) -> Array:
+    """``(N, 11)`` columns in :data:`PHASE_FIELDS` order (booleans as 0/1)."""
+    return np.column_stack([getattr(phase, f) for f in PHASE_FIELDS]).astype(float)
+
+
+def unpack_phase(a: Array) -> Phase:
+    """The inverse of :func:`pack_phase`."""
+    return Phase(a[:, 0] > 0.5, a[:, 1] > 0.5, *(a[:, i].copy() for i in range(2, a.shape[1])))
+
+
 def initial_phase(pa0: Array) -> Phase:
     """``P*a(t0) = Pa(qd(t0))`` (Definition 17 (1)), ``γ = 0``, outside every region."""
     n = pa0.shape[0]
     nan, zero = np.full(n, np.nan), np.zeros(n)
     no = np.zeros(n, dtype=bool)
-    return Phase(no, no.copy(), nan, pa0.copy(), pa0.copy(), nan.copy(), zero, zero.copy(),
-                 zero.copy(), nan.copy(), zero.copy())  # fmt: skip
+    return Phase(
+        no,
+        no.copy(),
+        nan,
+        pa0.copy(),
+        pa0.copy(),
+        nan.copy(),
+        zero,
+        zero.copy(),
+        zero.copy(),
+        nan.copy(),
+        zero.copy(),
+    )
+
+
+#: The scalars, points and events of :class:`Diagnostics`, in column order.
+SCALARS = ("Pa", "Pa_star", "h1", "h2", "cos_theta", "gamma", "D_t", "d", "f1_dis", "obstacle")
+POINTS = ("contact", "boundary", "goal_contact")
+EVENTS = ("entered", "exited", "attracted", "freed")
 
 
 @dataclass(frozen=True)
 class Diagnostics:
     """What :func:`evaluate` found at ``(qd, t)``, for telemetry (batch axis first).
 
-    ``stage`` (:data:`FREE`, :data:`CIRCULATING`, :data:`LEAVING`); scalars ``Pa``
-    (``Pa(qd)``), ``Pa_star``, ``h1``, ``h2``, ``cos_theta`` (NaN outside Ω*o),
-    ``gamma``, ``D_t``, ``d`` (qd's clearance to Ω′′o), ``f1_dis`` (the first term's
-    gate), ``obstacle`` (index of the nearest obstacle, NaN outside Ω*o); points
-    ``contact`` (qdc), ``boundary`` (qdb), ``goal_contact`` (qgc) of Definition 18
-    (NaN outside Ω*o); ``events`` entered / exited / attracted / freed.
+    ``stage`` (:data:`FREE`, :data:`CIRCULATING`, :data:`LEAVING`); ``scalars``
+    ``(N, 10)`` in :data:`SCALARS` order: ``Pa`` (``Pa(qd)``), ``Pa_star``, ``h1``,
+    ``h2``, ``cos_theta`` (NaN outside Ω*o), ``gamma``, ``D_t``, ``d`` (qd's clearance
+    to Ω′′o), ``f1_dis`` (the first term's gate), ``obstacle`` (index of the nearest
+    obstacle, NaN outside Ω*o); ``points`` ``(N, 3, 2)``: ``contact`` (qdc),
+    ``boundary`` (qdb), ``goal_contact`` (qgc) of Definition 18 (NaN outside Ω*o);
+    ``events`` ``(N, 4)``: entered / exited / attracted / freed.  Plain arrays, so a
+    memory holding them can be sliced by robot.
     """
 
     stage: npt.NDArray[np.int64]
-    scalars: dict[str, Array]
-    points: dict[str, Array]
-    events: dict[str, BoolArray]
+    scalars: Array
+    points: Array
+    events: BoolArray
+
+    def scalar(self, name: str) -> Array:
+        return self.scalars[:, SCALARS.index(name)]
+
+    def point(self, name: str) -> Array:
+        return self.points[:, POINTS.index(name)]
+
+    def event(self, name: str) -> BoolArray:
+        return self.events[:, EVENTS.index(name)]
 
 
 def _cos_theta(
@@ -272,8 +319,9 @@ def evaluate(
         t_D[~inside & in_star & (w1 <= 0.5) & np.isnan(t_D)] = t
         # Definition 18 about the nearest obstacle (the Ω*oi are disjoint, Assumption 6).
         nrm = normal[ar, j]
-        cos_th, qdc, qdb, qgc = _cos_theta(goal, nearest[ar, j], nrm, g_near[ar, j],
-                                           g_normal[ar, j], p)  # fmt: skip
+        cos_th, qdc, qdb, qgc = _cos_theta(
+            goal, nearest[ar, j], nrm, g_near[ar, j], g_normal[ar, j], p
+        )
         cos_th = np.where(in_star, cos_th, 0.0)
     h1 = pa - pa_star + p.lambda1 - gamma
     h2 = p.lambda2 - cos_th - gamma
@@ -303,26 +351,25 @@ def evaluate(
         v = v - (w[0] + w[1])[:, None] * perp - (w[2] * w[3])[:, None] * grad_ps
     vd = saturate(v, p.vd_max if bound is None else bound)
     stage = np.where(attr, LEAVING, np.where(inside, CIRCULATING, FREE)).astype(np.int64)
+    near = in_star[:, None]
     diag = Diagnostics(
         stage=stage,
-        scalars={
-            "Pa": pa,
-            "Pa_star": pa_star,
-            "h1": h1,
-            "h2": h2,
-            "cos_theta": np.where(in_star, cos_th, np.nan),
-            "gamma": gamma,
-            "D_t": D_now,
-            "d": d,
-            "f1_dis": w1,
-            "obstacle": np.where(in_star, j.astype(float), np.nan),
-        },
-        points={
-            "contact": np.where(in_star[:, None], qdc, np.nan),
-            "boundary": np.where(in_star[:, None], qdb, np.nan),
-            "goal_contact": np.where(in_star[:, None], qgc, np.nan),
-        },
-        events={"entered": entered, "exited": exited, "attracted": attracted, "freed": freed},
+        scalars=np.column_stack(
+            [
+                pa,
+                pa_star,
+                h1,
+                h2,
+                np.where(in_star, cos_th, np.nan),
+                gamma,
+                D_now,
+                d,
+                w1,
+                np.where(in_star, j.astype(float), np.nan),
+            ]
+        ),
+        points=np.stack([np.where(near, x, np.nan) for x in (qdc, qdb, qgc)], axis=1),
+        events=np.column_stack([entered, exited, attracted, freed]),
     )
     new_phase = Phase(inside, attr, t_D, pa_from, pa_to, pa_t, pa_ke, g_from, g_to, g_t, g_ke)
     return vd, new_phase, diag
