@@ -407,6 +407,25 @@ def test_memory_is_rows_of_robots_and_follows_a_moving_obstacle() -> None:
     )
 
 
+def test_a_start_inside_the_grown_obstacle_gives_finite_commands() -> None:
+    """Theorem 3.2.1's premise fails (qd(t0) in Ω′′o): no guarantee, but no NaN either."""
+    spec = CONTROLLERS["time_varying"]
+    p = TimeVaryingParams()
+    world = _world((Rectangle((10.0, 10.0), (8.0, 1.0)),), (10.0, 20.0))
+    state = RobotState(np.array([[10.0, 9.0]]), np.zeros((1, 2)))  # 0.5 m from the wall
+    view = world.view(0.0, ("goal",), radius=0.1, sensor_range=3.0, limits=Limits(), dt=0.02)
+    mem = spec.init(state, view, p)
+    for k in range(100):
+        view = world.view(
+            0.02 * k, ("goal",), radius=0.1, sensor_range=3.0, limits=Limits(), dt=0.02
+        )
+        cmd, mem, _ = spec.step(state, view, 0.02 * k, p, mem)
+        assert np.all(np.isfinite(cmd.value)) and np.all(np.isfinite(mem.qd))
+        v = state.velocity + cmd.value * 0.02
+        state = RobotState(state.position + 0.5 * (state.velocity + v) * 0.02, v)
+    assert np.linalg.norm(mem.vd, axis=1).max() <= p.vd_max + 1e-12
+
+
 def test_conditions_of_chapter_3() -> None:
     def inputs(
         shapes: tuple[object, ...], start: tuple[float, float], **gains: float
