@@ -86,6 +86,18 @@ Decisions where the text is silent or garbled (over-bars and dots were lost):
   integrator's: a unicycle driven through an acceleration adapter turns before it
   drives and may lag out of the virtual circle.  The robot must start with
   ``d(qr(t0), Ω′o) > Ds`` (qd(t0) outside Ω′′o); the analysis checks it.
+
+Telemetry (each row describes the step's start): stages ``free``, ``circulating``,
+``leaving``; ``lyapunov`` is V1 (3.2.16); points ``virtual_goal`` (qd),
+``contact_point`` (qdc), ``boundary_point`` (qdb), ``goal_contact`` (qgc), the last
+three NaN outside Ω*o; scalars ``vd_x``, ``vd_y``, ``vd_norm``, ``Pa_star``, ``Pa_qd``,
+``h1``, ``h2``, ``cos_theta`` (NaN outside Ω*o), ``gamma``, ``D_t``, ``d_qd`` (qd's
+clearance to Ω′′o: the contour qd follows is Ω′o grown by ``Ds + d_qd``),
+``obstacle`` (index of the obstacle qd is about, NaN outside Ω*o), ``f1_dis`` (the
+first term's gate), ``tracking_error`` (‖qr − qd‖) and ``circle_clearance``
+(``Ds − R − ‖qr − qd‖``); events ``entered`` (t_in), ``exited`` (t_out),
+``attracted`` (t_attr), ``freed`` (t_free).  :func:`obstacle_outlines` gives the
+rings of Ω′o, Ω′′o, Ω̄′′o and Ω*o for drawing.
 """
 
 from __future__ import annotations
