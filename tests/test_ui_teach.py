@@ -129,9 +129,14 @@ def test_out_of_bounds_gains_are_refused_and_never_clamped(tab: Tab):
     params = lambda: tab.session.state.setup.robots[0].controller_params  # noqa: E731
     assert params().k1 == 1.0
     box = tab.number_box("k1")
-    for typed in ("-5", "500"):
+    refused = []
+    real = tab.session.state.notify
+    tab.session.state.notify = lambda n: (refused.append(n.body), real(n))  # type: ignore[method-assign]
+    for k, typed in enumerate(("-5", "500")):
         box.fill(typed)
         box.press("Enter")
+        wait_for(lambda k=k: len(refused) > k, what=f"{typed} refused")
+        assert "(0, 100]" in refused[k] and "k1" in refused[k]
         tab.page.get_by_text("Gain refused").first.wait_for()
         assert "(0, 100]" in tab.page.inner_text("body")
         tab.page.wait_for_timeout(4 * GAP_MS)
@@ -149,7 +154,6 @@ def test_out_of_bounds_gains_are_refused_and_never_clamped(tab: Tab):
 
 def test_a_drag_on_empty_space_keeps_the_view_top_down(tab: Tab):
     cam = tab.session.client.camera
-    wait_for(lambda: tab.session._applied, what="the framing to be applied")
     box = tab.canvas_box()
     # A point of the floor with nothing under it: the top-left of the bounds.
     lo, hi = tab.session.state.setup.world.bounds

@@ -20,6 +20,7 @@ __all__ = [
     "obstacle_mesh",
     "polyline_segments",
     "region_outline",
+    "scale_bar",
 ]
 
 
@@ -145,3 +146,25 @@ def region_outline(shape: Shape, reach: float, z: float = 0.0, tolerance: float 
         return box_edges(np.asarray(shape.size, dtype=float) / 2.0 + reach)
     lo, hi = shape.bounds()
     return box_edges((np.asarray(hi) - np.asarray(lo)) / 2.0 + reach)
+
+
+def scale_bar(lo: Array, hi: Array, z: float = 0.0) -> tuple[Array, float]:
+    """A 1-2-5 length about a fifth of the scene, drawn just below its lower-left corner.
+
+    Returns segments ``(3, 2, 3)`` (the bar and its end ticks) and the length (m).
+    """
+    lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+    span = float(np.max(hi[:2] - lo[:2]))
+    raw = span / 5.0
+    mag = 10.0 ** np.floor(np.log10(raw))
+    length = float(max(m * mag for m in (1.0, 2.0, 5.0) if m * mag <= raw))
+    y = lo[1] - 0.03 * span
+    x0, x1, tick = lo[0], lo[0] + length, 0.008 * span
+    segs = np.array(
+        [
+            [[x0, y, z], [x1, y, z]],
+            [[x0, y - tick, z], [x0, y + tick, z]],
+            [[x1, y - tick, z], [x1, y + tick, z]],
+        ]
+    )
+    return segs, length

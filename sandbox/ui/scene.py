@@ -24,7 +24,13 @@ import viser
 
 from sandbox.core.geometry import Box, Circle, Shape, Sphere
 from sandbox.ui import commands as c
-from sandbox.ui.meshes import box_edges, circle_ring, obstacle_mesh, polyline_segments
+from sandbox.ui.meshes import (
+    box_edges,
+    circle_ring,
+    obstacle_mesh,
+    polyline_segments,
+    scale_bar,
+)
 from sandbox.ui.state import SessionState
 from sandbox.ui.style import COLORS, ROBOT_COLORS, Scale, tint
 from sandbox.ui.tracks import TrackView
@@ -161,6 +167,16 @@ class SceneView:
             thickness=1.5,
             thickness_units="screen",
         )
+        if self.dim == 2:
+            bar, length = scale_bar(lo, hi)
+            self.scene.add_line_segments(
+                f"{ROOT}/scale", bar, COLORS["scale_bar"], thickness=2.5, thickness_units="screen"
+            )
+            mid = bar[0].mean(axis=0)
+            self.scene.add_label(
+                f"{ROOT}/scale/label", f"{length:g} m", position=(mid[0], mid[1], 0.0),
+                anchor="top-center", font_screen_scale=0.9,
+            )  # fmt: skip
 
     def _obstacle(self, i: int, shape: Shape) -> ObstacleNode:
         name = f"{ROOT}/obstacles/{i}"

@@ -171,7 +171,9 @@ class Session:
         self._view_rev = 0
         self._framed_size: tuple[int, int] | None = None
         self._framed_pose: np.ndarray | None = None
-        self._applied = False  # the browser has applied the last framing
+        #: The camera as the browser last had it before the latest framing: reports
+        #: of it were sent before the browser applied the framing (stale).
+        self._stale: np.ndarray | None = None
 
     # -- control (any thread) ------------------------------------------------
 
@@ -293,13 +295,14 @@ class Session:
     def _camera_reported(self, report: c.CameraMoved) -> None:
         """Keep a 2-D view top-down: a rotation the browser reports is turned back.
 
-        Reports sent before the browser applied the last framing describe the old
-        camera and are ignored until one matches the framing.
+        The browser reports only the moves its user makes; a report of the camera it
+        had before the latest framing was sent before it applied the framing and is
+        ignored.
         """
         if self.client is None:
             return
-        if self._framed_pose is not None and not self._applied:
-            self._applied = bool(np.allclose(report.look_at, self._framed_pose[3:], atol=1e-3))
+        pose = np.concatenate([report.position, report.look_at])
+        if self._stale is not None and np.allclose(pose, self._stale, rtol=1e-5, atol=1e-6):
             return
         if self.state.dim == 2 and keep_top_down(self.client, report.position, report.look_at):
             self._framed_pose = None
@@ -349,8 +352,10 @@ class Session:
             reframe = bool(np.allclose(pose, self._framed_pose, rtol=1e-4, atol=1e-6))
             self._framed_size = size
         if reframe and state.setup is not None:
+            cam = client.camera
+            if cam.update_timestamp != 0.0:
+                self._stale = np.concatenate([cam.position, cam.look_at])
             frame_camera(client, world_extent(state.setup))
             self._framed_size = canvas_size(client)
             cam = client.camera
             self._framed_pose = np.concatenate([cam.position, cam.look_at])
-            self._applied = False
