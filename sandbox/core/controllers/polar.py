@@ -63,6 +63,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from sandbox.core.controllers.common import default_field
 from sandbox.core.controllers.registry import ControllerSpec, FieldSpec, MonitorRule
 from sandbox.core.models import wrap_angle
+from sandbox.core.rows import row_norm
 from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import WorldView
 
@@ -174,7 +175,7 @@ def step(
 
     # Target in polar coordinates (5.2.2, 5.2.3).
     rel = world.goal - q
-    rho = np.linalg.norm(rel, axis=1)
+    rho = row_norm(rel)
     phi_rg = np.arctan2(rel[:, 1], rel[:, 0])
     v_track = np.where(rho > params.D, v_bar, 0.0)  # (5.3.1), interpreted
 

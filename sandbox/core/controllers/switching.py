@@ -80,7 +80,7 @@ from sandbox.core.controllers.switching_plan import (
     project_to_level,
 )
 from sandbox.core.potentials import attractive, repulsive
-from sandbox.core.rows import row_norm
+from sandbox.core.rows import row_dot, row_norm
 from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import WorldView
 
@@ -160,9 +160,7 @@ def _advance_planned_goal(
     tangent = m["tangent"][idx] if dim == 3 else None
     moving = ~(m["stopped"][idx] | m["closed"][idx])
     e = q - qp
-    denom = (params.gamma * (1.0 + params.xi) + params.ka) * (
-        np.linalg.norm(v, axis=1) + np.linalg.norm(e, axis=1) + 1.0
-    )
+    denom = (params.gamma * (1.0 + params.xi) + params.ka) * (row_norm(v) + row_norm(e) + 1.0)
     speed = params.delta**2 * min(params.xi - params.gamma, params.ka * params.gamma) / denom
     nperp, ok = perp_direction(m["grad"][idx], _sign(params), tangent)
     move = moving & ok & (dt > 0.0)
@@ -183,15 +181,15 @@ def _advance_planned_goal(
     bad = ~np.isfinite(err)  # landed in an obstacle: keep the previous point
     proj[bad] = start[bad]
     err[bad] = m["level_error"][sub][bad]
-    has_grad = np.linalg.norm(grad, axis=1) > TINY
+    has_grad = row_norm(grad) > TINY
     m["grad"][sub[has_grad]] = grad[has_grad]
     m["qp"][sub] = proj
     m["level_error"][sub] = err
-    m["travelled"][sub] += np.linalg.norm(proj - start, axis=1)
+    m["travelled"][sub] += row_norm(proj - start)
     # (2.3.5): δ = 0 once Pa(qp(t_AB)) − Pa(qp(t)) ≥ σ.
     pa = attractive(proj, world.goal[sub], params.k1).value
     m["stopped"][sub] |= m["Pa_AB"][sub] - pa >= params.sigma
-    back = np.linalg.norm(proj - m["switch_point"][sub], axis=1)
+    back = row_norm(proj - m["switch_point"][sub])
     closed = (m["travelled"][sub] > 4.0 * params.epsilon) & (back < 0.5 * params.epsilon)
     m["closed"][sub] |= closed & ~m["stopped"][sub]
 
@@ -299,7 +297,7 @@ def step(
     if np.any(trapped):
         g = pr.gradient[trapped]
         fallback = -pa.gradient[trapped]  # equal to ∇Pr at a stationary point (2.1.7)
-        weak = np.linalg.norm(g, axis=1) <= TINY
+        weak = row_norm(g) <= TINY
         g[weak] = fallback[weak]
         m["stage"][trapped] = STAGE_B
         m["qp"][trapped] = q[trapped]
@@ -326,10 +324,10 @@ def step(
     u = clip_norm(u, world.limits.max_accel)
 
     nan = np.full(n, np.nan)
-    err_norm = np.linalg.norm(e, axis=1)
+    err_norm = row_norm(e)
     vt = 0.5 * (
-        np.einsum("ij,ij->i", v, v)
-        + 2.0 * params.gamma * np.einsum("ij,ij->i", e, v)
+        row_dot(v, v)
+        + 2.0 * params.gamma * row_dot(e, v)
         + (params.ka + params.gamma * params.xi) * err_norm**2
     )  # (2.3.7)
     delta_now = np.where(m["stopped"] | m["closed"], 0.0, params.delta)

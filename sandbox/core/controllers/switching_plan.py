@@ -33,6 +33,7 @@ from __future__ import annotations
 import numpy as np
 
 from sandbox.core.potentials import repulsive
+from sandbox.core.rows import row_dot, row_norm
 from sandbox.core.types import Array, BoolArray
 from sandbox.core.world import WorldView
 
@@ -44,7 +45,7 @@ TINY = 1e-12
 
 def _unit(x: Array) -> tuple[Array, BoolArray]:
     """Rows of ``x`` normalised, and a mask of rows that could be (norm > TINY)."""
-    n = np.linalg.norm(x, axis=1)
+    n = row_norm(x)
     ok = n > TINY
     out = np.divide(x, n[:, None], out=np.zeros_like(x), where=ok[:, None])
     return out, ok
@@ -131,16 +132,16 @@ def project_to_level(
             g = g_full
         else:
             t = tangent[rows]
-            g = g_full - np.einsum("ij,ij->i", g_full, t)[:, None] * t
-        denom = np.einsum("ij,ij->i", g_full, g)
-        gnorm = np.linalg.norm(g_full, axis=1)
+            g = g_full - row_dot(g_full, t)[:, None] * t
+        denom = row_dot(g_full, g)
+        gnorm = row_norm(g_full)
         finite = np.isfinite(pr)
         ok = finite & (denom > TINY * TINY) & (gnorm > TINY)
         resid = np.subtract(pr, level[rows], out=np.zeros_like(pr), where=ok)
         e = np.divide(np.abs(resid), gnorm, out=np.zeros_like(resid), where=ok)
         err[rows] = np.where(finite, e, np.inf)
         step = np.divide(resid, denom, out=np.zeros_like(resid), where=ok)[:, None] * g
-        length = np.linalg.norm(step, axis=1)
+        length = row_norm(step)
         scale = np.minimum(1.0, max_step / np.maximum(length, 1e-300))
         q[rows] = q[rows] - step * scale[:, None]
         rows = rows[ok & (e > tol)]

@@ -55,6 +55,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from sandbox.core.controllers.common import clip_norm
 from sandbox.core.controllers.registry import ControllerSpec, FieldSpec, MonitorRule
 from sandbox.core.potentials import attractive, repulsive
+from sandbox.core.rows import row_dot, row_norm
 from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import WorldView
 
@@ -119,9 +120,9 @@ def boundary_point(world: WorldView, i: int, qg: Array, fallback: Array, D: floa
     """
     ref = world.obstacles.reference[i]
     ray = qg - ref
-    norm = np.linalg.norm(ray, axis=1)
+    norm = row_norm(ray)
     alt = fallback - ref
-    alt_norm = np.linalg.norm(alt, axis=1)
+    alt_norm = row_norm(alt)
     unit = np.where(
         (norm > 1e-12)[:, None],
         ray / np.maximum(norm, 1e-300)[:, None],
@@ -242,7 +243,7 @@ def step(
     u = -pa.gradient - pr.gradient - params.xi * ev + ad  # (4.3.4)
     u = clip_norm(u, world.limits.max_accel)
 
-    V1 = 0.5 * np.einsum("ij,ij->i", ev, ev) + pa.value + pr.value  # (4.3.18)
+    V1 = 0.5 * row_dot(ev, ev) + pa.value + pr.value  # (4.3.18)
     telemetry = Telemetry(
         stage=riding.astype(np.int64),
         stage_names=SPEC.stage_names,
@@ -251,8 +252,8 @@ def step(
         scalars={
             "Pa": pa.value,
             "Pr": pr.value,
-            "tracking_error": np.linalg.norm(q - world.goal, axis=1),
-            "desired_error": np.linalg.norm(q - qd, axis=1),
+            "tracking_error": row_norm(q - world.goal),
+            "desired_error": row_norm(q - qd),
             "obstacle": np.where(riding, obstacle, -1).astype(float),
         },
         events={
