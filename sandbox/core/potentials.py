@@ -14,6 +14,7 @@ the clearance; :func:`repulsive` lifts them to space with the chain rule
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Literal
 
@@ -144,9 +145,14 @@ def bump(x: Array, a: float, b: float) -> Array:
     return np.where(inside, f, 0.0)
 
 
+@functools.lru_cache(maxsize=4)
+def _gauss_legendre(nodes: int) -> tuple[Array, Array]:
+    return np.polynomial.legendre.leggauss(nodes)  # type: ignore[no-any-return]
+
+
 def _bump_integral(a: float, b: float, upper: Array, nodes: int = 64) -> Array:
     """``∫_a^upper f`` by Gauss–Legendre on ``[a, upper]`` (f is smooth, flat at ends)."""
-    x, w = np.polynomial.legendre.leggauss(nodes)
+    x, w = _gauss_legendre(nodes)
     upper = np.asarray(upper, dtype=float)
     half = 0.5 * (upper - a)
     pts = a + half[..., None] * (x + 1.0)
