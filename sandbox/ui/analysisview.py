@@ -16,7 +16,6 @@ an edit has settled; nothing here re-derives the math.
 
 from __future__ import annotations
 
-import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -104,11 +103,11 @@ class AnalysisView:
         self._asked: object = None
         self._edited = 0.0
         self._drawn: object = None
+        self._curve: object = None
         self._basin_worker: LatestWorker | None = None
         self._basin_gen = 0
         self._basin_key: object = None
         self._basin_drawn: object = None
-        self._lock = threading.Lock()
 
     def stop(self, timeout: float = 2.0) -> None:
         self._basin_gen += 1
@@ -116,20 +115,14 @@ class AnalysisView:
             self._basin_worker.stop(timeout)
 
     def clear(self) -> None:
-        self.result, self.selected, self._key, self._asked, self._drawn = (
-            None,
-            None,
-            None,
-            None,
-            None,
-        )
+        self.result, self.selected, self._key, self._asked = None, None, None, None
+        self._drawn = self._curve = None
         self._basin_key = self._basin_drawn = None
         self._basin_gen += 1
         self.basin_progress = self.basin_counts = None
 
     def select(self, index: int | None) -> None:
         self.selected = index
-        self._drawn = None
 
     # -- per frame ---------------------------------------------------------------
 
@@ -168,21 +161,24 @@ class AnalysisView:
     def _draw(self, state: SessionState, grid: Any) -> None:
         show = bool(state.overlays.get("stationary", True))
         shade = bool(state.overlays.get("attraction", True))
-        key = (id(self.result), self.selected, show, shade, id(grid))
-        if key == self._drawn:
-            return
-        self._drawn = key
-        self.scene.remove_by_name(f"{ROOT}/points")
-        self.scene.remove_by_name(f"{ROOT}/selected")
-        if state.setup is None or self.result is None:
+        if state.setup is None:
             return
         lo, hi = (np.asarray(b, dtype=float) for b in state.setup.world.bounds)
         s = Scale(float(np.max(hi - lo)))
-        if show:
-            for j, (p, name) in enumerate(zip(self.points, point_names(self.points), strict=True)):
-                self._glyph(j, p, name, s, state.dim)
-        self._draw_selected(state, grid, s)
-        self._draw_region(state, shade, lo, hi)
+        key = (id(self.result), self.selected, show, shade)
+        if key != self._drawn:  # glyphs and M: only for a new result or selection
+            self._drawn = key
+            self.scene.remove_by_name(f"{ROOT}/points")
+            if self.result is not None and show:
+                names = point_names(self.points)
+                for j, (p, name) in enumerate(zip(self.points, names, strict=True)):
+                    self._glyph(j, p, name, s, state.dim)
+            self._draw_region(state, shade, lo, hi)
+        curve = (key, id(grid))
+        if curve != self._curve:  # the selected level curve follows the field
+            self._curve = curve
+            self.scene.remove_by_name(f"{ROOT}/selected")
+            self._draw_selected(state, grid, s)
 
     def _glyph(self, j: int, p: dict[str, Any], name: str, s: Scale, dim: int) -> None:
         pos = np.asarray(p["position"], dtype=float)

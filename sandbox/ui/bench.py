@@ -98,7 +98,8 @@ def bench_session(
     drags: int = 20,
     port: int = 8765,
 ) -> dict[str, float]:
-    """A served session watched by headless Chromium, every overlay on.
+    """A served session watched by headless Chromium, every overlay on (but the basin
+    map, a background batch simulation that would compete with the engine).
 
     Figures: published frames/s and achieved speed at ``speed``×; the UI's wall
     time per frame outside ``Simulation.step`` and the engine's time per step
@@ -126,8 +127,8 @@ def bench_session(
             page.goto(app.url)
             session = _watch(app, page)
             out["page_ready_s"] = time.perf_counter() - t_open
-            for name in OVERLAYS:
-                session.put(c.SetOverlay(name, True))  # type: ignore[attr-defined]
+            for name in OVERLAYS:  # every per-frame overlay; the basin map is a batch job
+                session.put(c.SetOverlay(name, name != "basin"))  # type: ignore[attr-defined]
             time.sleep(2.0)  # overlays drawn, stationary points found
             out["first_page_kbytes"] = session.meter.snapshot().sent_bytes / 1e3  # type: ignore[attr-defined]
             out.update(_playing(session, speed, seconds))

@@ -4,7 +4,8 @@ stationary points.
 The field of the selected robot (its goal, radius and gains) is recomputed only
 when something it depends on changes: the world or gains (``world_rev``), the
 selected robot, a moving goal or obstacle (at most 5 times a second), or the
-slice height in 3-D.  The grid and the level sets are computed on the session's
+slice height in 3-D (on a coarser grid while an edit goes on, then in full).
+The grid and the level sets are computed on the session's
 field thread (latest request wins) so a drag moves the obstacle at once and the
 curves follow when ready; each level set is one line-segment node whose points
 are replaced in place.  The analysis (stationary points, …) is
@@ -41,6 +42,9 @@ __all__ = ["FieldView", "LatestWorker"]
 
 ROOT = "/sandbox"
 _DYNAMIC_PERIOD = 0.2
+#: Grid nodes per side: while an edit goes on (within _SETTLE s of the last one) the
+#: field is sampled coarser, so a drag's updates cost a third; then in full.
+_COARSE, _FINE, _SETTLE = 120, 200, 0.35
 #: Level curves are simplified to this fraction of a grid cell (sub-pixel).
 _SIMPLIFY = 0.35
 
@@ -100,12 +104,13 @@ def _field_job(
     params: FieldParams,
     z: float | None,
     potentials: tuple[Potential, ...],
+    resolution: int = 200,
 ) -> Callable[[], _FieldResult]:
     """The work of one field update, for the field worker (pure: no scene access)."""
 
     def job() -> _FieldResult:
         start = time.perf_counter()
-        grid = compute_field(shapes, bounds, params, z=z)
+        grid = compute_field(shapes, bounds, params, z=z, resolution=resolution)
         cell = float(grid.x[1] - grid.x[0]) if len(grid.x) > 1 else 0.0
         sets: dict[str, list[np.ndarray]] = {
             p: level_sets(grid, p, tolerance=_SIMPLIFY * cell)[1] for p in potentials
@@ -123,6 +128,8 @@ class FieldView:
         self.field_worker = field_worker
         self._asked: object = None
         self._seq = self._drawn_seq = self._scene_seq = 0
+        self._edited = -1e9
+        self._resolution = _FINE
         self._sets: dict[str, list[np.ndarray]] = {}
         #: Seconds from an edit to the level curves that show it (recent ones).
         self.curve_latencies: collections.deque[float] = collections.deque(maxlen=100)
@@ -172,14 +179,22 @@ class FieldView:
         edit_key = (state.scene_rev, state.world_rev, state.robot)
         motion_key = (params.goal, z, None if setup.world.static else sim.t)
         now = time.perf_counter()
-        recompute = force or self._asked is None or edit_key != self._edit_key
+        edited = edit_key != self._edit_key
+        old = self._edit_key
+        if edited and isinstance(old, tuple) and edit_key[0] == old[0]:
+            self._edited = now  # an edit (not a new scenario): coarse while it goes on
+        coarse = now - self._edited < _SETTLE
+        recompute = force or self._asked is None or edited
         if not recompute and motion_key != self._motion_key:
             recompute = now - self._last >= _DYNAMIC_PERIOD
+        if not recompute and not coarse and self._resolution < _FINE:
+            recompute = True  # the drag has settled: the full-resolution field
         if recompute:
             self._edit_key, self._motion_key, self._last = edit_key, motion_key, now
             shapes, _, _ = setup.world.shapes_at(sim.t)
             on = tuple(p for p in POTENTIALS if state.overlays.get(p, False))
-            job = _field_job(tuple(shapes), setup.world.bounds, params, z, on)
+            self._resolution = _COARSE if coarse else _FINE
+            job = _field_job(tuple(shapes), setup.world.bounds, params, z, on, self._resolution)
             self._seq += 1
             key = (edit_key, motion_key)
             self._asked = key

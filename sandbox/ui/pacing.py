@@ -18,7 +18,10 @@ from __future__ import annotations
 import threading
 from dataclasses import dataclass
 
-__all__ = ["LoopStats", "Pacer"]
+__all__ = ["UI_SHARE", "LoopStats", "Pacer"]
+
+#: The largest share of the wall time frames may take while the engine is behind.
+UI_SHARE = 0.3
 
 
 @dataclass(frozen=True)
@@ -80,9 +83,14 @@ class Pacer:
             )
 
     def adapt(self, behind: bool) -> None:
-        """Stretch the interval while the simulation falls behind, else shrink it back."""
+        """Stretch the interval while the simulation falls behind, else shrink it back.
+
+        While it falls behind, a frame's own cost is also held to :data:`UI_SHARE`
+        of the interval, so the engine keeps the rest of the wall time.
+        """
         if behind:
-            self.interval = min(self.longest, self.interval * 1.1)
+            floor = min(self.longest, self.publish_s / UI_SHARE)
+            self.interval = min(self.longest, max(self.interval * 1.1, floor))
         else:
             self.interval = max(self.base, self.interval * 0.97)
 
