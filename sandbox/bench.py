@@ -89,7 +89,8 @@ def bench_scene(count: int, shape: str) -> Setup:
     )
     model, ctrl = get_model("double_integrator"), get_controller("pfm")
     x0 = np.array([2.0, 3.0, 0.0, 0.0])
-    robot = RobotSetup("r1", model, model.params(), ctrl, ctrl.params(), x0, "g")
+    params = model.params.model_validate({})
+    robot = RobotSetup("r1", model, params, ctrl, ctrl.params(), x0, "g")
     return Setup(f"{count} {shape}s", world, (robot,), SimConfig(dt=0.01, duration=1e9))
 
 

@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Iterator
-
 import math
+from collections.abc import Iterator
 
 import numpy as np
 import pytest
@@ -335,7 +334,9 @@ def test_cutoff_is_exact_near_and_a_lower_bound_far(shape: Shape, seed: int, cut
     assert np.all(cut.value[~near] <= exact.value[~near] + 1e-12)
     for arr in (cut.value, cut.normal, cut.nearest):
         assert np.all(np.isfinite(arr))
-    close(cut.hessian[~near], 0.0)
+    # Far points are either answered exactly (balls always are) or by the box.
+    boxed = ~near & (cut.value != exact.value)
+    close(cut.hessian[boxed], 0.0)
 
 
 @SETTINGS

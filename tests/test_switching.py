@@ -33,9 +33,7 @@ def make_view(shapes, goal, *, radius=0.5, limits=None, n=1, dt=DT) -> WorldView
         targets={"goal": Target("goal", np.asarray(goal, float))},
     )
     limits = Limits(max_speed=2.0) if limits is None else limits
-    return world.view(
-        0.0, ("goal",) * n, radius=radius, sensor_range=2.0, limits=limits, dt=dt
-    )
+    return world.view(0.0, ("goal",) * n, radius=radius, sensor_range=2.0, limits=limits, dt=dt)
 
 
 def field(view: WorldView, q, params=None):

@@ -144,15 +144,15 @@ class PackedObstacles:
                 raise TypeError(f"cannot pack shape {s!r}")
         m = len(shapes)
         boxes_lohi = [s.bounds() for s in shapes]  # type: ignore[attr-defined]
-        lo = np.array([b[0] for b in boxes_lohi], dtype=float).reshape(m, dim)
-        hi = np.array([b[1] for b in boxes_lohi], dtype=float).reshape(m, dim)
-        ref = np.array([s.reference for s in shapes], dtype=float).reshape(m, dim)  # type: ignore[attr-defined]
+        lo = np.array([b[0] for b in boxes_lohi], dtype=np.float64).reshape(m, dim)
+        hi = np.array([b[1] for b in boxes_lohi], dtype=np.float64).reshape(m, dim)
+        ref = np.array([s.reference for s in shapes], dtype=np.float64).reshape(m, dim)  # type: ignore[attr-defined]
         balls = None
         if ball_i:
             balls = _Balls(
                 np.array(ball_i, dtype=np.intp),
-                np.array([shapes[j]._c for j in ball_i], dtype=float),  # type: ignore[attr-defined]
-                np.array([shapes[j].radius for j in ball_i], dtype=float),  # type: ignore[attr-defined]
+                np.array([shapes[j]._c for j in ball_i], dtype=np.float64),  # type: ignore[attr-defined]
+                np.array([shapes[j].radius for j in ball_i], dtype=np.float64),  # type: ignore[attr-defined]
             )
         buckets: dict[int, list[int]] = {}
         for j in ring_i:
@@ -168,14 +168,14 @@ class PackedObstacles:
         if box_i:
             boxes = _Boxes(
                 np.array(box_i, dtype=np.intp),
-                np.array([shapes[j]._c for j in box_i], dtype=float),  # type: ignore[attr-defined]
-                np.array([shapes[j]._h for j in box_i], dtype=float),  # type: ignore[attr-defined]
+                np.array([shapes[j]._c for j in box_i], dtype=np.float64),  # type: ignore[attr-defined]
+                np.array([shapes[j]._h for j in box_i], dtype=np.float64),  # type: ignore[attr-defined]
             )
         return cls(dim, m, lo, hi, ref, balls, tuple(rings), boxes)
 
     def translated(self, offsets: Array) -> PackedObstacles:
         """The set with obstacle ``j`` moved by ``offsets[j]`` (``(M, dim)``)."""
-        off = np.asarray(offsets, dtype=float).reshape(self.m, self.dim)
+        off = np.asarray(offsets, dtype=np.float64).reshape(self.m, self.dim)
         balls = self.balls
         if balls is not None:
             balls = _Balls(balls.index, balls.center + off[balls.index], balls.radius)
@@ -214,11 +214,11 @@ class PackedObstacles:
         out = _empty(n, self.m, self.dim, hessian)
         if self.m == 0:
             return out
-        cull = cutoff is not None and not self.exact_for(n)
         close: BoolArray | None = None
-        if cull:
-            assert cutoff is not None
-            close = self._box_fill(q, check_cutoff(cutoff), hessian, out)
+        if cutoff is not None:
+            cutoff = check_cutoff(cutoff)
+            if not self.exact_for(n):
+                close = self._box_fill(q, cutoff, hessian, out)
         if packed_jit.AVAILABLE:
             self._compiled(q, hessian, out, close)
             return out
@@ -352,7 +352,12 @@ class PackedObstacles:
 def _ring_pairs(
     qv: Array, seg: Array, valid: BoolArray, hessian: bool
 ) -> tuple[Array, Array, Array, Array | None]:
-    """Distances of points to rings, as :func:`~sandbox.core.shapes2d.ring_distance`.
+    """Exact signed distances of points to rings (closed polylines, interior left).
+
+    The nearest segment gives the value; even-odd ray casting its sign.  The
+    normal is the edge normal where the nearest point is inside an edge, else
+    radial from the nearest vertex, with Hessian ``(I − n nᵀ)/d`` there and 0 on
+    an edge.
 
     ``qv`` is ``(2, ..., 1)`` and broadcasts against the segment rows ``seg[i]``
     (``(..., W)``); the answers have the broadcast shape without ``W``.
@@ -395,7 +400,7 @@ def _ring_pairs(
 def _box_pairs(
     q: Array, center: Array, half: Array, hessian: bool
 ) -> tuple[Array, Array, Array, Array | None]:
-    """Distance of point ``q[i]`` to axis-aligned box ``i``, as :class:`~.shapes3d.Box`."""
+    """Distance of point ``q[i]`` to axis-aligned box ``i`` (conventions: :class:`~.shapes3d.Box`)."""
     n = q.shape[0]
     rows = np.arange(n)
     rel = q - center

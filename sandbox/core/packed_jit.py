@@ -26,7 +26,7 @@ try:
 
     AVAILABLE = True
 except ImportError:  # pragma: no cover - exercised when numba is absent
-    numba = None
+    numba = None  # type: ignore[assignment]
     AVAILABLE = False
 
 

@@ -1,5 +1,5 @@
-"""Shared numpy routines of the obstacle shapes: the :class:`Distance` record,
-argument checks, the ``cutoff`` machinery, the ball distance and :class:`BaseShape`.
+"""Shared pieces of the obstacle shapes: the :class:`Distance` record, argument
+checks and :class:`BaseShape` (whose ``distance`` is the packed kernels').
 
 Used by :mod:`sandbox.core.shapes2d` and :mod:`sandbox.core.shapes3d` (which
 re-export what they use); import shapes through :mod:`sandbox.core.geometry`.
@@ -9,27 +9,21 @@ Conventions (sign, normal, Hessian) are described in :mod:`sandbox.core.shapes2d
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
 
-from sandbox.core.types import Array, BoolArray
+from sandbox.core.types import Array
 
 __all__ = [
     "BaseShape",
     "Distance",
-    "Exact",
     "as_points",
-    "ball_distance",
     "check_cutoff",
     "check_finite",
     "check_positive",
     "check_vector",
-    "curvature_hessian",
-    "cutoff_distances",
-    "with_cutoff",
 ]
 
 _TINY = 1e-12  # |ρ| below this: Hessian reported as 0 (never divide by ~0)
@@ -51,9 +45,6 @@ class Distance:
     normal: Array
     nearest: Array
     hessian: Array | None = None
-
-
-Exact = Callable[[Array, bool], Distance]
 
 
 def as_points(points: Array, dim: int) -> Array:
@@ -96,15 +87,6 @@ def check_positive(name: str, value: object) -> float:
     return x
 
 
-def curvature_hessian(normal: Array, rho: Array, curved: BoolArray) -> Array:
-    """``(I - n nᵀ) / ρ`` where ``curved`` and ``|ρ| > _TINY``, else 0."""
-    dim = normal.shape[1]
-    ok = curved & (np.abs(rho) > _TINY)
-    inv = np.divide(1.0, rho, out=np.zeros_like(rho), where=ok)
-    proj = np.eye(dim) - normal[:, :, None] * normal[:, None, :]
-    return proj * inv[:, None, None]
-
-
 def check_cutoff(cutoff: float) -> float:
     """``cutoff`` as a float ``>= 0`` (``inf`` allowed), or ``ValueError``."""
     c = float(cutoff)
@@ -113,81 +95,13 @@ def check_cutoff(cutoff: float) -> float:
     return c
 
 
-def cutoff_distances(
-    q: Array, lo: Array, hi: Array, cutoff: float, hessian: bool, exact: Sequence[Exact]
-) -> Distance:
-    """``(N, M, ...)`` distances to ``M`` shapes with boxes ``lo, hi`` (``(M, dim)``).
-
-    Shape ``j``'s ``exact`` runs only on points within ``cutoff`` of its box; the
-    others get the box distance (a lower bound ``> cutoff``), the box's normal and
-    nearest point, and a zero Hessian.  The box quantities are computed straight in
-    the output layout (``(N, M * dim)`` rows) with few temporaries: large fresh
-    allocations are what costs most here.
-    """
-    cutoff = check_cutoff(cutoff)
-    n, dim = q.shape
-    m = len(exact)
-    normal = np.tile(q, (1, m))
-    nearest = np.clip(normal, lo.ravel(), hi.ravel())
-    normal -= nearest
-    normal3 = normal.reshape(n, m, dim)
-    value = normal3[..., 0] * normal3[..., 0]
-    tmp = np.empty_like(value)
-    for i in range(1, dim):
-        value += np.multiply(normal3[..., i], normal3[..., i], out=tmp)
-    np.sqrt(value, out=value)
-    # Where the box distance is 0 the gap is 0 too: any finite divisor gives 0.
-    np.divide(1.0, np.maximum(value, _TINY, out=tmp), out=tmp)
-    for i in range(dim):
-        normal3[..., i] *= tmp
-    nearest3 = nearest.reshape(n, m, dim)
-    hess = np.zeros((n, m, dim, dim)) if hessian else None
-    close = np.ascontiguousarray((value <= cutoff).T)
-    for j, fn in enumerate(exact):
-        idx = np.flatnonzero(close[j])
-        if idx.size == 0:
-            continue
-        sub = fn(q[idx], hessian)
-        value[idx, j] = sub.value
-        normal3[idx, j] = sub.normal
-        nearest3[idx, j] = sub.nearest
-        if hess is not None and sub.hessian is not None:
-            hess[idx, j] = sub.hessian
-    return Distance(value, normal3, nearest3, hess)
-
-
-def with_cutoff(
-    q: Array, lo: Array, hi: Array, cutoff: float | None, hessian: bool, exact: Exact
-) -> Distance:
-    """One shape's distance, exact where within ``cutoff`` of its box ``[lo, hi]``.
-
-    ``cutoff=None`` means exact everywhere; see :func:`cutoff_distances`.
-    """
-    if cutoff is None:
-        return exact(q, hessian)
-    d = cutoff_distances(q, lo[None], hi[None], cutoff, hessian, [exact])
-    n, dim = q.shape
-    hess = None if d.hessian is None else d.hessian.reshape(n, dim, dim)
-    return Distance(d.value.reshape(n), d.normal.reshape(n, dim), d.nearest.reshape(n, dim), hess)
-
-
-def ball_distance(q: Array, center: Array, radius: float, hessian: bool) -> Distance:
-    """Signed distance to a circle or sphere: ``‖q - c‖ - r``, Hessian ``(I-nnᵀ)/‖q-c‖``.
-
-    At the centre the normal is ``e₁`` and the Hessian 0.
-    """
-    rel = q - center
-    r = np.sqrt(np.einsum("ij,ij->i", rel, rel))
-    ok = r > _TINY
-    normal = np.zeros_like(q)
-    normal[:, 0] = 1.0
-    np.divide(rel, r[:, None], out=normal, where=ok[:, None])
-    hess = curvature_hessian(normal, r, ok) if hessian else None
-    return Distance(r - radius, normal, center + radius * normal, hess)
-
-
 class BaseShape:
-    """Shared behaviour; subclasses set ``_DIM``, ``_lo``, ``_hi`` and ``_exact``."""
+    """Shared behaviour; subclasses set ``_DIM``, ``_lo`` and ``_hi``.
+
+    :meth:`distance` packs the shape on first use and asks the kernels of
+    :mod:`sandbox.core.packed`, which every caller of many shapes uses too: one
+    implementation of each distance.
+    """
 
     _DIM: ClassVar[int] = 2
     _lo: Array
@@ -201,12 +115,22 @@ class BaseShape:
         """Axis-aligned bounding box ``(min, max)`` of the shape."""
         return self._lo.copy(), self._hi.copy()
 
-    def _exact(self, q: Array, hessian: bool) -> Distance:
-        raise NotImplementedError
-
     def distance(
         self, points: Array, *, hessian: bool = False, cutoff: float | None = None
     ) -> Distance:
-        """Signed distance of ``(N, dim)`` points (``cutoff``: see :func:`with_cutoff`)."""
+        """Signed distance of ``(N, dim)`` points.
+
+        ``cutoff``: points farther than it from the shape's bounding box may be
+        answered with the box distance (a lower bound), its normal and nearest
+        point and a zero Hessian.
+        """
+        from sandbox.core.packed import PackedObstacles
+
         q = as_points(points, self._DIM)
-        return with_cutoff(q, self._lo, self._hi, cutoff, hessian, self._exact)
+        packed = self.__dict__.get("_packed")
+        if packed is None:
+            packed = PackedObstacles.from_shapes([self], self._DIM)
+            object.__setattr__(self, "_packed", packed)
+        d = packed.distance(q, hessian=hessian, cutoff=cutoff)
+        hess = None if d.hessian is None else d.hessian[:, 0]
+        return Distance(d.value[:, 0], d.normal[:, 0], d.nearest[:, 0], hess)

@@ -1,9 +1,10 @@
-"""The 2-D obstacle shapes and their segment-ring distance kernel.
+"""The 2-D obstacle shapes and the boundary-segment tables the distance kernels read.
 
 Import these through :mod:`sandbox.core.geometry`; this module exists only to keep
-files small (the :class:`Distance` record and the kernels shared with 3-D live in
-:mod:`sandbox.core.shape_kernels`, re-exported here).  Every ``distance`` is vectorised over an ``(N, 2)`` array of points:
-pure numpy on arrays precomputed at construction, no per-point Python or shapely.
+files small (the :class:`Distance` record and the checks shared with 3-D live in
+:mod:`sandbox.core.shape_kernels`, re-exported here).  Every ``distance`` is the
+kernel of :mod:`sandbox.core.packed` on arrays precomputed at construction: no
+per-point Python or shapely.
 
 The signed distance ``d(q)`` is the clearance of Definition 14's obstacles: positive
 outside, negative inside, zero on the boundary.  Its gradient is the outward unit
@@ -28,16 +29,11 @@ from sandbox.core.shape_kernels import (
     _TINY,
     BaseShape,
     Distance,
-    Exact,
     as_points,
-    ball_distance,
     check_cutoff,
     check_finite,
     check_positive,
     check_vector,
-    curvature_hessian,
-    cutoff_distances,
-    with_cutoff,
 )
 from sandbox.core.types import Array
 
@@ -46,18 +42,13 @@ __all__ = [
     "BaseShape",
     "Circle",
     "Distance",
-    "Exact",
     "Polygon",
     "Rectangle",
     "as_points",
-    "ball_distance",
     "check_cutoff",
     "check_finite",
     "check_positive",
     "check_vector",
-    "curvature_hessian",
-    "cutoff_distances",
-    "with_cutoff",
 ]
 _QUAD_SEGS = 16  # segments per quarter circle for rounded corners (sagitta 1.2e-3 rf)
 _CIRCLE_QUAD_SEGS = 64  # for Circle.to_shapely only
@@ -77,51 +68,6 @@ def _segments(rings: list[Array]) -> Array:
     a, d, length2 = a[keep], d[keep], length2[keep]
     length = np.sqrt(length2)
     return np.vstack([a.T, d.T, 1.0 / length2, d[:, 1] / length, -d[:, 0] / length])
-
-
-def _ring_chunk(qx: Array, qy: Array, seg: Array) -> tuple[Array, ...]:
-    """Nearest-segment data for contiguous point columns; work arrays are ``(S, n)``."""
-    ax, ay, dx, dy, il2 = (seg[i, :, None] for i in range(5))
-    wx, wy = qx - ax, qy - ay
-    t = (wx * dx + wy * dy) * il2
-    np.clip(t, 0.0, 1.0, out=t)
-    ex, ey = wx - t * dx, wy - t * dy
-    k = (ex * ex + ey * ey).argmin(axis=0)
-    cols = np.arange(qx.shape[0])
-    # Even-odd ray casting (pnpoly) over every ring: holes and parts come for free.
-    crosses = (ay > qy) != (ay + dy > qy)
-    slope = dx / np.where(dy != 0.0, dy, 1.0)
-    crosses &= qx < ax + (qy - ay) * slope
-    inside = (np.count_nonzero(crosses, axis=0) & 1).astype(bool)
-    return k, t[k, cols], ex[k, cols], ey[k, cols], inside
-
-
-def ring_distance(q: Array, seg: Array, hessian: bool) -> Distance:
-    """Exact signed distance to the boundary made of segments ``seg`` (see ``_segments``).
-
-    Vectorised over ``(S, n)`` arrays for chunks of ``n`` points small enough to
-    stay in cache.  The normal is the edge normal where the nearest point is inside
-    an edge, else radial from the nearest vertex (Hessian ``(I - n nᵀ)/d``).
-    """
-    qx, qy = np.ascontiguousarray(q[:, 0]), np.ascontiguousarray(q[:, 1])
-    step = max(1, _CHUNK // seg.shape[1])
-    parts = [
-        _ring_chunk(qx[i : i + step], qy[i : i + step], seg)
-        for i in range(0, max(1, len(qx)), step)
-    ]
-    k, tk, exk, eyk, inside = (np.concatenate(col) for col in zip(*parts, strict=True))
-    ax, ay, dx, dy, _, nx, ny = seg
-    dist = np.sqrt(exk * exk + eyk * eyk)
-    sign = np.where(inside, -1.0, 1.0)
-    radial = ((tk <= 0.0) | (tk >= 1.0)) & (dist > _TINY)
-    scale = np.divide(sign, dist, out=np.zeros_like(dist), where=radial)
-    normal = np.column_stack(
-        [np.where(radial, exk * scale, nx[k]), np.where(radial, eyk * scale, ny[k])]
-    )
-    value = sign * dist
-    nearest = np.column_stack([ax[k] + tk * dx[k], ay[k] + tk * dy[k]])
-    hess = curvature_hessian(normal, value, radial) if hessian else None
-    return Distance(value, normal, nearest, hess)
 
 
 def _oriented_rings(geom: shapely.Geometry) -> list[Array]:
@@ -159,9 +105,6 @@ class Circle(BaseShape):
 
     def to_shapely(self) -> shapely.Geometry:
         return shapely.Point(self.center).buffer(self.radius, quad_segs=_CIRCLE_QUAD_SEGS)
-
-    def _exact(self, q: Array, hessian: bool) -> Distance:
-        return ball_distance(q, self._c, self.radius, hessian)
 
 
 @dataclass(frozen=True)
@@ -206,9 +149,6 @@ class Rectangle(BaseShape):
 
     def to_shapely(self) -> shapely.Geometry:
         return shapely.Polygon(self.corners())
-
-    def _exact(self, q: Array, hessian: bool) -> Distance:
-        return ring_distance(q, self._seg, hessian)
 
 
 @dataclass(frozen=True)
@@ -265,6 +205,7 @@ class Polygon(BaseShape):
         """The same (rounded) polygon moved by ``offset``; no shapely rework."""
         o = np.array(check_vector("offset", offset, 2))
         moved = copy.copy(self)
+        moved.__dict__.pop("_packed", None)
         seg = self._seg.copy()
         seg[:2] += o[:, None]
         verts = tuple((x + o[0], y + o[1]) for x, y in self.vertices)
@@ -281,6 +222,3 @@ class Polygon(BaseShape):
 
     def to_shapely(self) -> shapely.Geometry:
         return self._geom
-
-    def _exact(self, q: Array, hessian: bool) -> Distance:
-        return ring_distance(q, self._seg, hessian)

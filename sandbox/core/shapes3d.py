@@ -12,14 +12,7 @@ from typing import ClassVar
 import numpy as np
 import shapely
 
-from sandbox.core.shapes2d import (
-    _TINY,
-    BaseShape,
-    Distance,
-    ball_distance,
-    check_positive,
-    check_vector,
-)
+from sandbox.core.shapes2d import BaseShape, check_positive, check_vector
 from sandbox.core.types import Array
 
 __all__ = ["Box", "Sphere"]
@@ -55,9 +48,6 @@ class Sphere(_Shape3D):
     def translated(self, offset: Array) -> Sphere:
         return Sphere(tuple(self._c + check_vector("offset", offset, 3)), self.radius)
 
-    def _exact(self, q: Array, hessian: bool) -> Distance:
-        return ball_distance(q, self._c, self.radius, hessian)
-
 
 @dataclass(frozen=True)
 class Box(_Shape3D):
@@ -92,29 +82,3 @@ class Box(_Shape3D):
 
     def translated(self, offset: Array) -> Box:
         return Box(tuple(self._c + check_vector("offset", offset, 3)), self.size)
-
-    def _exact(self, q: Array, hessian: bool) -> Distance:
-        n = q.shape[0]
-        rows = np.arange(n)
-        rel = q - self._c
-        sign = np.where(rel >= 0.0, 1.0, -1.0)
-        a = np.abs(rel) - self._h
-        pos = np.maximum(a, 0.0)
-        out = np.sqrt(np.einsum("ij,ij->i", pos, pos))
-        outside = out > 0.0
-        face = a.argmax(axis=1)
-        value = np.where(outside, out, a[rows, face])
-        normal = np.zeros_like(q)
-        normal[rows, face] = sign[rows, face]
-        normal[outside] = (pos * sign)[outside] / out[outside, None]
-        nearest = np.clip(q, self._lo, self._hi)
-        ins = np.flatnonzero(~outside)
-        f = face[ins]
-        nearest[ins, f] = self._c[f] + sign[ins, f] * self._h[f]
-        hess = None
-        if hessian:
-            curved = outside & (out > _TINY)
-            inv = np.divide(1.0, out, out=np.zeros_like(out), where=curved)
-            mask = np.eye(3) * (a > 0.0)[:, None, :]
-            hess = (mask - normal[:, :, None] * normal[:, None, :]) * inv[:, None, None]
-        return Distance(value, normal, nearest, hess)

@@ -240,10 +240,18 @@ class World:
         sensor_range: float,
         limits: Limits,
         dt: float = 0.0,
+        placed: tuple[PackedObstacles, Array, Array] | None = None,
+        goals: tuple[Array, Array, Array] | None = None,
+        peers: Peers | None = None,
+        known: KnownClearance | None = None,
     ) -> WorldView:
-        """Freeze the world at ``t`` for robots whose targets are ``target_ids``."""
-        packed, vel, acc = self.placed_at(t)
-        goal, gvel, gacc = self.targets_at(t, target_ids)
+        """Freeze the world at ``t`` for robots whose targets are ``target_ids``.
+
+        ``placed`` (:meth:`placed_at`) and ``goals`` (:meth:`targets_at`) may be
+        given when the caller already has them for ``t``; the engine does.
+        """
+        packed, vel, acc = self.placed_at(t) if placed is None else placed
+        goal, gvel, gacc = self.targets_at(t, target_ids) if goals is None else goals
         return WorldView(
             t=t,
             dim=self.dim,
@@ -259,5 +267,7 @@ class World:
             limits=limits,
             static=self.static,
             dt=dt,
+            peers=peers,
+            known=known,
             source=self,
         )

@@ -27,7 +27,7 @@ from pydantic import (
 )
 
 from sandbox.core.controllers import CONTROLLERS, ControllerSpec
-from sandbox.core.models import MODELS, ModelSpec
+from sandbox.core.models import MODELS, ModelParams, ModelSpec
 from sandbox.scenario.faults import Fault, faults_from_errors, raise_faults
 from sandbox.scenario.kinds import START_CLASSES, ControllerConfig, RobotModel, StartState
 from sandbox.scenario.limits import (
@@ -374,7 +374,7 @@ class Robot(_Model):
         """The registry entry of this robot's controller."""
         return CONTROLLERS[self.controller.kind]
 
-    def model_params(self) -> BaseModel:
+    def model_params(self) -> ModelParams:
         """The model parameters as an instance of the registry's ``spec.params``."""
         return self.model_spec.params.model_validate(self.model.model_dump(exclude={"kind"}))
 

@@ -31,6 +31,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+import numpy.typing as npt
 from pydantic import BaseModel
 
 from sandbox.core.controllers import ControllerSpec
@@ -255,7 +256,7 @@ class Simulation:
         return self.stats.max_accel
 
     @property
-    def trapped_events(self) -> Array:
+    def trapped_events(self) -> npt.NDArray[np.int64]:
         return self.stats.trapped_events
 
     def positions(self) -> Array:
@@ -294,40 +295,26 @@ class Simulation:
     def _view(self, gi: int, t: float) -> WorldView:
         g, idx = self.groups[gi], self._idx[gi]
         world = self.setup.world
-        packed, ovel, oacc = self._placed
+        goals = None
         if self._targets_static:
             goal = self._goal if self._whole[gi] else self._goal[idx]
-            gvel = gacc = self._zeros[gi]
-        else:
-            goal, gvel, gacc = world.targets_at(t, g.targets)
+            goals = (goal, self._zeros[gi], self._zeros[gi])
         peers = None
         if g.controller.needs_peers:
-            peers = Peers(
-                tuple(r.id for r in self.setup.robots),
-                self._pos.copy(),
-                self.velocities(),
-                self._radii,
-                idx,
-            )
+            ids = tuple(r.id for r in self.setup.robots)
+            peers = Peers(ids, self._pos.copy(), self.velocities(), self._radii, idx)
         p = g.model_params
-        return WorldView(
-            t=t,
-            dim=world.dim,
-            bounds=world.bounds,
-            goal=goal,
-            goal_velocity=gvel,
-            goal_accel=gacc,
-            obstacles=packed,
-            obstacle_velocity=ovel,
-            obstacle_accel=oacc,
+        return world.view(
+            t,
+            g.targets,
             radius=p.radius,
             sensor_range=p.sensor_range,
             limits=p.limits,
-            static=world.static,
             dt=self._dt,
+            placed=self._placed,
+            goals=goals,
             peers=peers,
             known=self._known[gi],
-            source=world,
         )
 
     def _fail(self, g: Group, bad_rows: Array, what: str, t: float) -> SimulationError:

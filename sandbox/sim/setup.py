@@ -22,7 +22,7 @@ def setup_from_scenario(scenario: Scenario, *, duration: float | None = None) ->
         model = get_model(r.model.kind)
         params = r.model_params()
         start = r.start_state()
-        x0 = np.asarray(model.initial_state(params, start, scenario.dimension), dtype=float)
+        x0 = np.asarray(model.initial_state(params, start, scenario.dimension), dtype=np.float64)
         robots.append(
             RobotSetup(
                 id=r.id,

@@ -74,13 +74,14 @@ def controller_field(params: object, kind: str | None = None) -> FieldSpec:
     spec, p = _spec_for(params, kind)
     fs = spec.field(p) if spec is not None else None
     if fs is None:
-        return FieldSpec(**FIELD_DEFAULTS, sources=dict.fromkeys(FIELD_DEFAULTS, "default"))
+        k1, k2, D = (FIELD_DEFAULTS[k] for k in ("k1", "k2", "D"))
+        return FieldSpec(k1, k2, D, sources=dict.fromkeys(FIELD_DEFAULTS, "default"))
     gains = {"k1": fs.k1, "k2": fs.k2, "D": fs.D}
     sources = {k: fs.sources.get(k, k) for k in gains}
     for name, value in gains.items():
         if not (math.isfinite(value) and value > 0.0):
             gains[name], sources[name] = FIELD_DEFAULTS[name], "default"
-    return FieldSpec(**gains, sources=sources, indicative=fs.indicative)
+    return FieldSpec(gains["k1"], gains["k2"], gains["D"], sources, fs.indicative)
 
 
 def field_gain_sources(controller_params: object, kind: str | None = None) -> dict[str, str]:
