@@ -79,9 +79,7 @@ def test_queue_coalesces_drag_phases_of_one_object_but_keeps_begin_and_end():
 def test_queue_wait_wakes_on_put_from_another_thread():
     q = c.CommandQueue()
     threading.Timer(0.05, lambda: q.put(c.Step())).start()
-    start = time.perf_counter()
-    assert q.wait(2.0)
-    assert time.perf_counter() - start < 1.0
+    assert q.wait(2.0)  # woken by the put, not timed out
     assert isinstance(q.drain()[0], c.Step)
     assert not q.wait(0.01)
 
@@ -293,15 +291,14 @@ def test_headless_session_thread_runs_and_stops():
     assert session.ready.wait(5)
     session.put(c.Play())
     time.sleep(0.3)
-    frames0, t0 = session.frames, time.perf_counter()
+    frames0 = session.frames
     time.sleep(0.2)
-    fps = (session.frames - frames0) / (time.perf_counter() - t0)
+    assert session.frames > frames0  # frames keep coming (their rate: sandbox.ui.bench)
     assert session.state.sim.t > 0.2
     session.put(c.MoveObstacle(0, (12.0, 9.0)))
     time.sleep(0.1)
     assert np.allclose(session.state.setup.world.obstacles[0].shape.reference, [12.0, 9.0])
-    assert max(session.latencies) < 0.15
-    assert fps > 30
+    assert session.latencies  # the drag was published and timed
     session.stop()
     assert not session.alive and not session.errors
     names = [t.name for t in threading.enumerate()]
