@@ -15,9 +15,11 @@ from typing import Any
 
 import numpy as np
 
+from sandbox.core.constants import TINY
+
 __all__ = ["AVAILABLE", "balls", "boxes", "rings"]
 
-_TINY = 1e-12
+_TINY = TINY  # a global: numba freezes it into the compiled code
 
 try:
     if os.environ.get("REACTIVE_SANDBOX_NUMBA", "1") == "0":

@@ -20,6 +20,7 @@ from typing import Literal
 
 import numpy as np
 
+from sandbox.core.constants import BARRIER_FLOOR
 from sandbox.core.geometry import Distance
 from sandbox.core.types import Array
 
@@ -38,9 +39,7 @@ __all__ = [
 
 Barrier = Literal["log", "khatib"]
 
-#: Clearances below this fraction of D are treated as this fraction of D when a
-#: finite gradient is needed (the value is still +∞ for d ≤ 0).
-_FLOOR = 1e-9
+_FLOOR = BARRIER_FLOOR
 
 
 @dataclass(frozen=True)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from sandbox.core.constants import DIVISION_FLOOR
 from sandbox.core.types import Array
 
 __all__ = ["clip_norm", "row_dot", "row_norm"]
@@ -27,5 +28,5 @@ def clip_norm(x: Array, bound: float | None) -> Array:
     """Rows of ``x`` scaled down to norm ``bound`` (``None``: unchanged)."""
     if bound is None:
         return x
-    scale = np.minimum(1.0, bound / np.maximum(row_norm(x), 1e-300))
+    scale = np.minimum(1.0, bound / np.maximum(row_norm(x), DIVISION_FLOOR))
     return x * scale[:, None]  # type: ignore[no-any-return]

@@ -14,6 +14,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from sandbox.core.constants import TINY
 from sandbox.core.types import Array
 
 __all__ = [
@@ -26,7 +27,7 @@ __all__ = [
     "check_vector",
 ]
 
-_TINY = 1e-12  # |ρ| below this: Hessian reported as 0 (never divide by ~0)
+_TINY = TINY  # |ρ| below this: Hessian reported as 0 (never divide by ~0)
 
 
 @dataclass(frozen=True)

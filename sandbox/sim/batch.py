@@ -51,6 +51,7 @@ import numpy as np
 
 from sandbox.core.analysis.field import FIELD_DEFAULTS, PotentialField, field_gains
 from sandbox.core.analysis.stationary import find_stationary_points
+from sandbox.core.constants import CLEARANCE_REACH
 from sandbox.core.controllers import get_controller
 from sandbox.core.types import Array
 from sandbox.sim.basin_labels import (
@@ -210,7 +211,8 @@ def basin_map(
     radius = base.model_params.radius
     packed = world.packed
     if packed.m:
-        clear = packed.distance(starts, cutoff=radius + 1.0).value.min(axis=1) - radius
+        reach = radius + CLEARANCE_REACH
+        clear = packed.distance(starts, cutoff=reach).value.min(axis=1) - radius
     else:
         clear = np.full(starts.shape[0], np.inf)
     free = clear > 0.0

@@ -34,6 +34,7 @@ import numpy as np
 import numpy.typing as npt
 from pydantic import BaseModel
 
+from sandbox.core.constants import CLEARANCE_REACH
 from sandbox.core.controllers import ControllerSpec
 from sandbox.core.models import ModelParams, ModelSpec
 from sandbox.core.packed import PackedObstacles
@@ -207,7 +208,7 @@ class Simulation:
         """Clearance up to which the step's distances are exact (shared with the controller)."""
         params = g.controller_params
         fld = g.controller.field(params if isinstance(params, BaseModel) else params[0])
-        return max(1.0, fld.D if fld is not None else 1.0)
+        return max(CLEARANCE_REACH, fld.D if fld is not None else CLEARANCE_REACH)
 
     def _init_memory(self, gi: int) -> object:
         g = self.groups[gi]

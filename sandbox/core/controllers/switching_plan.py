@@ -32,15 +32,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from sandbox.core.constants import TINY
 from sandbox.core.potentials import repulsive
 from sandbox.core.rows import row_dot, row_norm
 from sandbox.core.types import Array, BoolArray
 from sandbox.core.world import WorldView
 
 __all__ = ["escape_tangent", "perp_direction", "project_to_level", "repulsion_at"]
-
-#: Gradients shorter than this are treated as vanishing.
-TINY = 1e-12
 
 
 def _unit(x: Array) -> tuple[Array, BoolArray]:

@@ -107,6 +107,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from sandbox.core.constants import TINY
 from sandbox.core.controllers.common import clip_norm
 from sandbox.core.controllers.registry import ControllerSpec, FieldSpec, MonitorRule
 from sandbox.core.controllers.time_varying_geometry import (
@@ -142,7 +143,7 @@ __all__ = [
     "virtual_circle",
 ]
 
-_TINY = 1e-12
+_TINY = TINY
 
 
 @dataclass(frozen=True)

@@ -16,6 +16,7 @@ from functools import lru_cache
 import numpy as np
 import numpy.typing as npt
 
+from sandbox.core.constants import BARRIER_FLOOR, TINY
 from sandbox.core.controllers.time_varying_geometry import GoalGeometry
 from sandbox.core.controllers.time_varying_params import TimeVaryingParams
 from sandbox.core.geometry import Distance
@@ -43,8 +44,8 @@ __all__ = [
 ]
 
 FREE, CIRCULATING, LEAVING = 0, 1, 2
-_FLOOR = 1e-9  # clearances are floored at this fraction of the range for gradients
-_TINY = 1e-12
+_FLOOR = BARRIER_FLOOR  # clearances floored at this fraction of the range for gradients
+_TINY = TINY
 _J = np.array([[0.0, -1.0], [1.0, 0.0]])  # (3.2.14)
 
 
