@@ -14,10 +14,11 @@ import numpy as np
 import viser
 import viser.uplot as up
 
+from sandbox.core.controllers import CONTROLLERS
 from sandbox.ui.overlays import field_params
 from sandbox.ui.state import PLOT_COLUMNS, SessionState
 
-__all__ = ["LYAPUNOV", "Plots", "lyapunov_name", "set_text", "status_text", "thin"]
+__all__ = ["Plots", "lyapunov_name", "set_text", "status_text", "thin"]
 
 _COL = {name: i for i, name in enumerate(PLOT_COLUMNS)}
 _PERIOD = 0.25  # seconds between plot refreshes
@@ -70,23 +71,12 @@ def status_text(state: SessionState) -> str:
     return text
 
 
-#: What each controller's telemetry ``lyapunov`` is (until ControllerSpec names it).
-LYAPUNOV: dict[str, str] = {
-    "pfm": "V = P(q) + ½‖v‖², the energy of the standard law (2.1.6)",
-    "switching": "V of Lemma 2.3.3: P + ½‖v‖² in stage A, the planned-goal energy in stage B",
-    "tracking": "V1 of (4.3.18), the tracking error energy",
-    "polar": "V = ½φ̃² of (5.3.9): the heading error, not the distance (it can be 0 far "
-    "from the goal); E of (5.3.23) bounds the avoidance stage",
-    "time_varying": "V of the time-varying law (Ch. 3)",
-}
-
-
 def lyapunov_name(kind: str | None, spec: Any = None) -> str:
-    """The Lyapunov function a controller reports, with its equation."""
-    named = getattr(spec, "lyapunov_name", None)
-    if isinstance(named, str) and named:
-        return named
-    return LYAPUNOV.get(kind or "", "V reported by the controller")
+    """The Lyapunov function a controller reports, with its equation (its spec's)."""
+    if spec is None and kind is not None:
+        spec = CONTROLLERS.get(kind)
+    named = getattr(spec, "lyapunov", None)
+    return named if isinstance(named, str) and named else "V reported by the controller"
 
 
 def set_text(handle: Any, text: str) -> None:

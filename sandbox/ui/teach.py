@@ -18,10 +18,10 @@ import viser
 
 from sandbox.ui import commands as c
 from sandbox.ui.analysisview import AnalysisView, point_names
-from sandbox.ui.plots import LYAPUNOV, lyapunov_name, set_text
+from sandbox.ui.plots import lyapunov_name, set_text
 from sandbox.ui.style import BASIN_COLORS, COLORS, ROBOT_COLORS, TELEMETRY_COLORS, tint
 
-__all__ = ["LYAPUNOV", "AnalysisPanel", "add_shortcuts", "help_text", "legend", "lyapunov_name"]
+__all__ = ["AnalysisPanel", "add_shortcuts", "help_text", "legend", "lyapunov_name"]
 
 
 def _esc(text: object) -> str:

@@ -64,18 +64,24 @@ def _barrier_inverse(level: float, k2: float, D: float) -> float:
         return D
     if not math.isfinite(level):
         return 0.0
-    lo, hi = 0.0, D
-    # Pr is decreasing in d; bisect in log space for the tiny clearances.
-    lo = D * 1e-300
+
+    # Pr is decreasing in d; bisect on u = ln(d/D) ∈ [−700, 0] so that tiny
+    # clearances neither underflow nor divide by zero.
+    def pr(u: float) -> float:
+        return k2 * (-u - (1.0 - math.exp(u)))
+
+    lo, hi = -700.0, 0.0
+    if pr(lo) <= level:
+        return 0.0  # not reached above e^-700·D: the robot may come arbitrarily close
     for _ in range(200):
-        mid = math.sqrt(lo * hi)
-        if k2 * (math.log(D / mid) - (D - mid) / D) > level:
+        mid = 0.5 * (lo + hi)
+        if pr(mid) > level:
             lo = mid
         else:
             hi = mid
-        if hi / lo < 1.0 + 1e-12:
+        if hi - lo < 1e-12:
             break
-    return hi
+    return D * math.exp(hi)
 
 
 def _fr(inputs: ConditionInputs) -> tuple[float, float]:
