@@ -53,4 +53,7 @@ def test_time_varying_is_offered_and_its_virtual_goal_moves(tab: Tab):
         lambda: np.linalg.norm(np.asarray(marker.position)[:2] - first[:2]) > 0.05,
         what="the virtual-goal marker to move",
     )
+    # The virtual circle of radius Ds (3.2.12) is drawn about qd.
+    ds = state.setup.robots[0].controller_params.Ds  # type: ignore[attr-defined]
+    assert tab.session.view.tracks.ring_radius[(0, "virtual_goal")] == ds
     tab.click("Pause")

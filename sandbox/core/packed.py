@@ -304,14 +304,8 @@ class PackedObstacles:
             step = max(1, _CHUNK // r.seg[0].size)
             for s in range(0, n, step):
                 qv = q[s : s + step].T[:, :, None, None]
-                value, normal, nearest, hess = _ring_pairs(qv, r.seg[:, None], r.valid, hessian)
-                rows = slice(s, s + step)
-                out.value[rows, r.index] = value
-                out.normal[rows, r.index] = normal
-                out.nearest[rows, r.index] = nearest
-                if hess is not None:
-                    assert out.hessian is not None
-                    out.hessian[rows, r.index] = hess
+                answer = _ring_pairs(qv, r.seg[:, None], r.valid, hessian)
+                _scatter(out, (slice(s, s + step), r.index), answer)
             return
         pi, oi = np.nonzero(close)
         width = r.seg.shape[2]
@@ -319,14 +313,7 @@ class PackedObstacles:
         for s in range(0, pi.size, step):
             a, o = pi[s : s + step], oi[s : s + step]
             qv = q[a].T[:, :, None]
-            value, normal, nearest, hess = _ring_pairs(qv, r.seg[:, o], r.valid[o], hessian)
-            cols = r.index[o]
-            out.value[a, cols] = value
-            out.normal[a, cols] = normal
-            out.nearest[a, cols] = nearest
-            if hess is not None:
-                assert out.hessian is not None
-                out.hessian[a, cols] = hess
+            _scatter(out, (a, r.index[o]), _ring_pairs(qv, r.seg[:, o], r.valid[o], hessian))
 
     def _boxes(
         self, q: Array, b: _Boxes, hessian: bool, out: Distance, close: BoolArray | None
@@ -339,14 +326,20 @@ class PackedObstacles:
             pi, oi = np.nonzero(close)
         if pi.size == 0:
             return
-        value, normal, nearest, hess = _box_pairs(q[pi], b.center[oi], b.half[oi], hessian)
-        cols = b.index[oi]
-        out.value[pi, cols] = value
-        out.normal[pi, cols] = normal
-        out.nearest[pi, cols] = nearest
-        if hess is not None:
-            assert out.hessian is not None
-            out.hessian[pi, cols] = hess
+        _scatter(out, (pi, b.index[oi]), _box_pairs(q[pi], b.center[oi], b.half[oi], hessian))
+
+
+def _scatter(
+    out: Distance, at: tuple[object, object], answer: tuple[Array, Array, Array, Array | None]
+) -> None:
+    """Write a kernel's ``(value, normal, nearest, hessian)`` into ``out[at]``."""
+    value, normal, nearest, hess = answer
+    out.value[at] = value  # type: ignore[index]
+    out.normal[at] = normal  # type: ignore[index]
+    out.nearest[at] = nearest  # type: ignore[index]
+    if hess is not None:
+        assert out.hessian is not None
+        out.hessian[at] = hess  # type: ignore[index]
 
 
 def _ring_pairs(

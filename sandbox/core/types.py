@@ -83,6 +83,8 @@ class Telemetry:
         contours: named ``(N,)`` potential levels the UI should highlight; the key
             names the potential (``"repulsive"``, ``"composite"``, ``"attractive"``).
         events: names of events that happened this step, per robot (``(N,)`` bools).
+        rings: ``(N,)`` radii of circles to draw about the point of the same name in
+            ``points`` (e.g. the virtual circle of radius ``Ds`` about ``virtual_goal``).
     """
 
     stage: npt.NDArray[np.int64]
@@ -92,6 +94,7 @@ class Telemetry:
     scalars: dict[str, Array] = field(default_factory=dict)
     contours: dict[str, Array] = field(default_factory=dict)
     events: dict[str, BoolArray] = field(default_factory=dict)
+    rings: dict[str, Array] = field(default_factory=dict)
 
     def row(self, i: int) -> dict[str, object]:
         """Robot ``i``'s telemetry as JSON-friendly Python values (NaN → ``None``)."""

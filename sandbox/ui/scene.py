@@ -327,11 +327,11 @@ class SceneView:
                 thickness=2.5,
                 thickness_units="screen",
             )
-        rs = float(getattr(robot.model_params, "sensor_range", 0.0) or 0.0)
+        rs = robot.model_params.sensor_range  # a centre distance, as the controllers read it
         self.sensors.append(
             self.scene.add_line_segments(
                 f"{ROOT}/robots/{i}/sensor",
-                circle_ring(body_r + rs, 0.0, 96),
+                circle_ring(rs, 0.0, 96),
                 tint(color, 0.45),
                 thickness=1.2,
                 thickness_units="screen",

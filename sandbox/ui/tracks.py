@@ -12,7 +12,7 @@ import numpy as np
 import viser
 
 from sandbox.ui.history import Trail
-from sandbox.ui.meshes import polyline_segments
+from sandbox.ui.meshes import circle_ring, polyline_segments
 from sandbox.ui.state import SessionState
 from sandbox.ui.style import ROBOT_COLORS, Scale, telemetry_color, tint
 
@@ -36,6 +36,7 @@ class TrackView:
         self.scale = Scale(1.0)
         self.dim = 2
         self.markers: dict[tuple[int, str], viser.IcosphereHandle] = {}
+        self.ring_radius: dict[tuple[int, str], float] = {}
         #: Trail nodes by (robot, chunk size, chunk index) and the point count drawn.
         self.trail_nodes: dict[tuple[int, int, int], viser.LineSegmentsHandle] = {}
         self.trail_drawn: dict[tuple[int, int, int], int] = {}
@@ -46,6 +47,7 @@ class TrackView:
         """Forget every node (the scene root was removed) and set the world size."""
         self.scale, self.dim = scale, dim
         self.markers, self.trail_nodes, self.trail_drawn = {}, {}, {}
+        self.ring_radius = {}
         self._reset_rev = -1
 
     def update(self, state: SessionState) -> None:
@@ -66,6 +68,7 @@ class TrackView:
                 seen.add(key)
                 p = np.asarray(pts[k], dtype=float)
                 node = self.markers.get(key) or self._marker(i, name, slot)
+                self._ring(key, telemetry, k)
                 ok = bool(np.all(np.isfinite(p))) and show
                 node.visible = ok
                 if ok:
@@ -75,6 +78,24 @@ class TrackView:
         for key, node in self.markers.items():
             if key not in seen:
                 node.visible = False
+
+    def _ring(self, key: tuple[int, str], telemetry: object, k: int) -> None:
+        """The circle a controller asks for about its point ``key[1]`` (a child node,
+        so it moves with the marker); redrawn only when its radius changes."""
+        rings = getattr(telemetry, "rings", {})
+        if key[1] not in rings:
+            return
+        radius = float(rings[key[1]][k])
+        if not np.isfinite(radius) or self.ring_radius.get(key) == radius:
+            return
+        self.ring_radius[key] = radius
+        self.scene.add_line_segments(
+            f"{ROOT}/telemetry/{key[0]}/{key[1]}/ring",
+            circle_ring(radius, 0.0, 96),
+            telemetry_color(key[1]),
+            thickness=1.5,
+            thickness_units="screen",
+        )
 
     def _marker(self, i: int, name: str, slot: int) -> viser.IcosphereHandle:
         """A telemetry point marker; ``slot`` picks the label corner (no overlaps)."""

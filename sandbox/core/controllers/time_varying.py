@@ -322,6 +322,7 @@ def step(
             "circle_clearance": clearance,
         },
         events={name: old.event(name).copy() for name in EVENTS},
+        rings={"virtual_goal": np.full(qd.shape[0], params.Ds)},  # the circle of (3.2.12)
     )
     new_memory = TimeVaryingMemory.of(qd_next, vd_next, phase, diag, gg, prepared)
     return Command("accel", u), new_memory, telemetry
