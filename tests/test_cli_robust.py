@@ -206,8 +206,27 @@ def test_tiny_gains_exit_2_naming_the_gains(tmp_path: Path) -> None:
     assert cli("basin", str(path), "--grid", "2", "--out", str(out)) == (2, "", message)
 
 
-def test_when_only_conditions_fail_the_points_are_still_reported(tmp_path: Path) -> None:
-    """k2 = 1e-3: a condition's bisection divides by zero (a core bug, reported)."""
+def test_weak_repulsion_gives_conditions_not_a_crash(tmp_path: Path) -> None:
+    """k2 = 1e-3 once divided by zero in Lemma 2.3.1's barrier inverse; now it holds."""
+    path = write(tmp_path / "weak.json", gains(k2=1e-3))
+    code, out, err = cli("analyze", str(path), "--json")
+    assert code == 0 and "Traceback" not in err
+    doc = strict_loads(out)
+    assert doc["conditions"] and doc.get("conditions_error") is None
+    lemma = next(c for c in doc["conditions"] if c["id"] == "lemma-2.3.1-2")
+    assert lemma["holds"] is False and "Fr = ∞" in lemma["detail"]
+
+
+def test_when_only_conditions_fail_the_points_are_still_reported(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A condition that raises leaves the stationary points reported, with a warning."""
+    import sandbox.cli_analysis as cli_analysis
+
+    def broken(inputs: object) -> list[object]:
+        raise ZeroDivisionError("float division by zero")
+
+    monkeypatch.setattr(cli_analysis, "check_conditions", broken)
     path = write(tmp_path / "weak.json", gains(k2=1e-3))
     code, out, err = cli("analyze", str(path), "--json")
     assert code == 0
