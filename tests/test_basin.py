@@ -16,7 +16,6 @@ from sandbox.sim.batch import (
     LABELS,
     REACHED,
     TRAPPED,
-    BatchSimulation,
     basin_map,
     basin_setup,
     robot_index,
@@ -129,7 +128,7 @@ def test_compaction_changes_nothing_but_time():
 def test_batch_matches_the_single_robot_engine():
     s = trap_setup("pfm", duration=10.0)
     starts = np.array([[2.0, 2.0], [6.0, 2.0], [10.5, 9.5]])
-    batch = BatchSimulation(basin_setup(s, 0, starts), record=False)
+    batch = Simulation(basin_setup(s, 0, starts), record=False)
     while not batch.done():
         batch.step()
     for k, p in enumerate(starts):

@@ -28,15 +28,11 @@ without them).
 **Speed.**  Robots that are done in the engine's sense (collided, or at rest
 within tolerance of a static goal) are dropped from the batch every
 ``compact_every`` steps once they are an eighth of it: the batch is rebuilt from
-the current states with the controller memory sliced row-wise (only for memories
-that are dataclasses of per-robot arrays; otherwise nothing is dropped).  The
-engine's per-robot Python loops (``Simulation.goals()``, the ``static`` list in
-``Simulation.done()``, ``World.view`` building goals per target id) are replaced
-in :class:`BatchSimulation` by per-target vectorised versions with the same
-results.
+the current states with the controller memory sliced row-wise
+(:meth:`~sandbox.sim.engine.Simulation.subset`; only for memories that are
+dataclasses of per-robot arrays; otherwise nothing is dropped).
 
-The batch engine (:class:`BatchSimulation`, compaction) lives in
-:mod:`sandbox.sim.batch_engine` and the labels (:data:`LABELS`, :class:`BasinMap`)
+Compaction and harvesting live in :mod:`sandbox.sim.batch_engine` and the labels (:data:`LABELS`, :class:`BasinMap`)
 in :mod:`sandbox.sim.basin_labels`; both are re-exported here.
 """
 
@@ -66,8 +62,8 @@ from sandbox.sim.basin_labels import (
     IntArray,
     label_outcomes,
 )
-from sandbox.sim.batch_engine import BatchSimulation, compact, harvest
-from sandbox.sim.engine import RobotSetup, Setup
+from sandbox.sim.batch_engine import compact, harvest
+from sandbox.sim.engine import RobotSetup, Setup, Simulation
 
 __all__ = [
     "BLOCKED",
@@ -79,7 +75,6 @@ __all__ = [
     "TIMEOUT",
     "TRAPPED",
     "BasinMap",
-    "BatchSimulation",
     "IntArray",
     "basin_map",
     "basin_setup",
@@ -238,7 +233,7 @@ def basin_map(
     robot_steps = 0
     start_time, start_cpu = time.perf_counter(), time.process_time()
     if n:
-        sim = BatchSimulation(bsetup, record=False)
+        sim = Simulation(bsetup, record=False)
         alive = np.arange(n)  # setup index of each robot of `sim`
         if progress is not None:
             progress(0.0)

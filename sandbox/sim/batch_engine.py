@@ -9,37 +9,15 @@ continues it without its finished robots (:meth:`Simulation.subset`);
 
 from __future__ import annotations
 
-import dataclasses
-from dataclasses import replace
-
 import numpy as np
 import numpy.typing as npt
 
 from sandbox.core.types import Array, BoolArray
-from sandbox.sim.engine import Simulation
+from sandbox.sim.engine import Simulation, slice_memory
 
-__all__ = ["BatchSimulation", "compact", "harvest", "slice_memory"]
+__all__ = ["compact", "harvest", "slice_memory"]
 
 IntArray = npt.NDArray[np.int64]
-
-#: The batch runs use the engine itself: it evaluates each distinct target once.
-BatchSimulation = Simulation
-
-
-def slice_memory(memory: object, keep: BoolArray, n: int) -> object | None:
-    """``memory`` with its per-robot rows ``keep``; ``None`` if it is not sliceable."""
-    if not dataclasses.is_dataclass(memory) or isinstance(memory, type):
-        return None
-    changes = {}
-    for f in dataclasses.fields(memory):
-        value = getattr(memory, f.name)
-        if isinstance(value, np.ndarray) and value.ndim >= 1:
-            if value.shape[0] != n:
-                return None
-            changes[f.name] = value[keep]
-        elif isinstance(value, list | tuple | dict):
-            return None
-    return replace(memory, **changes)  # type: ignore[type-var]
 
 
 def compact(sim: Simulation, keep: BoolArray) -> Simulation | None:

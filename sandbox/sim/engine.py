@@ -27,6 +27,7 @@ changes it only through :meth:`Simulation.edit`, :meth:`Simulation.restore` and
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
@@ -51,6 +52,7 @@ __all__ = [
     "SimSnapshot",
     "Simulation",
     "SimulationError",
+    "slice_memory",
 ]
 
 
@@ -133,6 +135,22 @@ def group_robots(robots: tuple[RobotSetup, ...]) -> tuple[Group, ...]:
             )
         )
     return tuple(groups)
+
+
+def slice_memory(memory: object, keep: BoolArray, n: int) -> object | None:
+    """``memory`` with its per-robot rows ``keep``; ``None`` if it is not sliceable."""
+    if not dataclasses.is_dataclass(memory) or isinstance(memory, type):
+        return None
+    changes = {}
+    for f in dataclasses.fields(memory):
+        value = getattr(memory, f.name)
+        if isinstance(value, np.ndarray) and value.ndim >= 1:
+            if value.shape[0] != n:
+                return None
+            changes[f.name] = value[keep]
+        elif isinstance(value, list | tuple | dict):
+            return None
+    return replace(memory, **changes)  # type: ignore[type-var]
 
 
 @dataclass(frozen=True)
@@ -495,8 +513,6 @@ class Simulation:
 
         For batches of one group whose memory is a dataclass of per-robot arrays.
         """
-        from sandbox.sim.batch_engine import slice_memory
-
         n = len(self.setup.robots)
         if len(self.groups) != 1 or not self._whole[0]:
             return None
