@@ -239,6 +239,9 @@ def test_a_page_whose_server_went_away_says_so(browser):  # noqa: F811
     a = SandboxApp(None, port=free_port()).start()
     t = Tab(browser, a)
     try:
+        # The watchdog runs from an image's onerror: wait until it is armed.
+        t.page.wait_for_function("() => window.__rcsWatch === 1", timeout=30_000)
+        t.page.locator("[data-rcs-beat]").first.wait_for(state="attached", timeout=30_000)
         assert t.page.locator("#rcs-gone").count() == 0
         a.stop()
         t.page.locator("#rcs-gone").wait_for(timeout=int((SILENCE_S + 10) * 1000))
