@@ -17,7 +17,7 @@ import numpy as np
 
 from sandbox.core.constants import TINY
 
-__all__ = ["AVAILABLE", "balls", "boxes", "rings"]
+__all__ = ["AVAILABLE", "balls", "boxes", "kernel", "rings"]
 
 _TINY = TINY  # a global: numba freezes it into the compiled code
 
@@ -32,10 +32,14 @@ except ImportError:  # pragma: no cover - exercised when numba is absent
     AVAILABLE = False
 
 
-def _jit(fn: Any) -> Any:
+def kernel(fn: Any) -> Any:
+    """``fn`` compiled by numba (cached on disk), or ``fn`` itself without numba."""
     if numba is None:
         return fn
     return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
+
+
+_jit = kernel
 
 
 @_jit

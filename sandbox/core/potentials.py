@@ -20,6 +20,8 @@ from typing import Literal
 
 import numpy as np
 
+from sandbox.core import packed_jit
+from sandbox.core.barrier_jit import log_barrier_sum
 from sandbox.core.constants import BARRIER_FLOOR
 from sandbox.core.geometry import Distance
 from sandbox.core.types import Array
@@ -108,13 +110,16 @@ def repulsive(
     ``dist.value`` must already be the robot's clearance (obstacle distance minus
     the robot radius).  ``dist.normal`` is ``∇d`` ``(N, M, dim)``.
     """
+    if barrier == "log" and not hessian and packed_jit.AVAILABLE:
+        total, grad = log_barrier_sum(dist.value, dist.normal, 0.0, D, kr)
+        return Field(total, grad, None)
     if barrier == "log":
         value, d1, d2 = log_barrier_profile(dist.value, D, kr, second=hessian)
     else:
         value, d1, d2 = khatib_profile(dist.value, rho0=D, eta=kr)
     total = value.sum(axis=1)
     n, m, dim = dist.normal.shape
-    grad = np.matmul(d1[:, None, :], dist.normal).reshape(n, dim)
+    grad = np.add.reduce(d1[:, :, None] * dist.normal, axis=1)  # the kernel's order
     hess = None
     if hessian:
         assert d2 is not None

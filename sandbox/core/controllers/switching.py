@@ -70,6 +70,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from sandbox.core import packed_jit
+from sandbox.core.controllers import switching_fast
 from sandbox.core.controllers.common import clip_norm, gains_field, kinetic
 from sandbox.core.controllers.registry import ControllerSpec, MonitorRule
 from sandbox.core.controllers.switching_params import SwitchingParams, delta_bound, vt_floor
@@ -246,6 +248,8 @@ def step(
     state: RobotState, world: WorldView, t: float, params: SwitchingParams, memory: SwitchingMemory
 ) -> tuple[Command, SwitchingMemory, Telemetry]:
     """One call per engine step for a batch (see the module doc)."""
+    if packed_jit.AVAILABLE:
+        return switching_fast.step(state, world, t, params, memory, _stage_a, SPEC.stage_names)
     q, v = state.position, state.velocity
     n, dim = q.shape
     dt = world.dt

@@ -32,6 +32,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from sandbox.core import packed_jit
+from sandbox.core.barrier_jit import log_barrier_sum, newton_rows
 from sandbox.core.constants import TINY
 from sandbox.core.potentials import repulsive
 from sandbox.core.rows import row_dot, row_norm
@@ -116,6 +118,11 @@ def project_to_level(
     the level set round the corner instead of stalling there.  On smooth parts the
     two gradients differ by the drift of one step.
     """
+    if packed_jit.AVAILABLE:
+        return _project_compiled(
+            world, points, level, tangent, D=D, k2=k2, max_step=max_step,
+            iterations=iterations, tol=tol,
+        )  # fmt: skip
     q = points.copy()
     grad = np.zeros_like(q)
     first = True
@@ -143,6 +150,39 @@ def project_to_level(
         scale = np.minimum(1.0, max_step / np.maximum(length, 1e-300))
         q[rows] = q[rows] - step * scale[:, None]
         rows = rows[ok & (e > tol)]
+        if rows.size == 0:
+            break
+    return q, grad, err
+
+
+def _project_compiled(
+    world: WorldView,
+    points: Array,
+    level: Array,
+    tangent: Array | None,
+    *,
+    D: float,
+    k2: float,
+    max_step: float,
+    iterations: int,
+    tol: float,
+) -> tuple[Array, Array, Array]:
+    """:func:`project_to_level` through the kernels of :mod:`sandbox.core.barrier_jit`."""
+    q = np.array(points, dtype=np.float64, copy=True)
+    n = q.shape[0]
+    err = np.zeros(n)
+    rows = np.arange(n)
+    planar = tangent is not None
+    tan = tangent if tangent is not None else np.zeros((n, 3))
+    lev = np.ascontiguousarray(level, dtype=np.float64)
+    radius = world.radius
+    grad = np.zeros_like(q)
+    for it in range(iterations):
+        dist = world.obstacles.distance(q[rows], cutoff=D + radius)
+        pr, g_full = log_barrier_sum(dist.value, dist.normal, radius, D, k2)
+        if it == 0:
+            grad = g_full
+        rows = newton_rows(q, rows, pr, g_full, lev, tan, planar, max_step, tol, err)
         if rows.size == 0:
             break
     return q, grad, err

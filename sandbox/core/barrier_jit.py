@@ -1,0 +1,141 @@
+"""Compiled kernels of the log barrier (2.1.5) and its level-set projection.
+
+Optional like :mod:`sandbox.core.packed_jit` (numba, the ``fast`` extra): callers
+use them only when :data:`~sandbox.core.packed_jit.AVAILABLE`, and the numpy code
+they replace stays the reference in the tests.
+
+- :func:`log_barrier_sum`: ``Pr = Σi Pri`` and ``∇Pr = Σi Pri'(di)∇di`` from the
+  clearances ``(N, M)`` and their normals, as :func:`sandbox.core.potentials.repulsive`
+  computes them, to the last bit (numpy's logarithms, the sum over obstacles in
+  numpy's pairwise order).
+- :func:`newton_rows`: one Newton step of
+  :func:`sandbox.core.controllers.switching_plan.project_to_level` for the rows
+  still iterating.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from sandbox.core.constants import BARRIER_FLOOR, TINY
+from sandbox.core.packed_jit import kernel
+from sandbox.core.types import Array
+
+__all__ = ["log_barrier_sum", "newton_rows"]
+
+_FLOOR = BARRIER_FLOOR
+_TINY = TINY
+
+
+@kernel
+def _pairwise(a):  # type: ignore[no-untyped-def]
+    """``np.add.reduce`` of a short contiguous row, in numpy's order (≤ 128 terms)."""
+    n = a.shape[0]
+    if n < 8:
+        res = 0.0
+        for i in range(n):
+            res += a[i]
+        return res
+    r0, r1, r2, r3 = a[0], a[1], a[2], a[3]
+    r4, r5, r6, r7 = a[4], a[5], a[6], a[7]
+    i = 8
+    while i < n - (n % 8):
+        r0 += a[i]
+        r1 += a[i + 1]
+        r2 += a[i + 2]
+        r3 += a[i + 3]
+        r4 += a[i + 4]
+        r5 += a[i + 5]
+        r6 += a[i + 6]
+        r7 += a[i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[i]
+        i += 1
+    return res
+
+
+def log_barrier_sum(
+    value: Array, normal: Array, shift: float, D: float, kr: float
+) -> tuple[Array, Array]:
+    """``(Pr (N,), ∇Pr (N, dim))`` of (2.1.5) for clearances ``value − shift``.
+
+    The logarithms are numpy's (its vectorised ``log`` and libm's may differ in the
+    last bit); the rest is one kernel.
+    """
+    d = value - shift if shift else value
+    logs = np.log(D / np.maximum(d, _FLOOR * D))
+    return _barrier_sum(value, normal, shift, D, kr, logs)  # type: ignore[no-any-return]
+
+
+@kernel
+def _barrier_sum(value, normal, shift, D, kr, logs):  # type: ignore[no-untyped-def]
+    n, m = value.shape
+    dim = normal.shape[2]
+    total = np.empty(n)
+    grad = np.zeros((n, dim))
+    terms = np.empty(m)
+    floor = _FLOOR * D
+    for i in range(n):
+        for j in range(m):
+            d = value[i, j] - shift
+            if d < D:
+                dd = d if d > floor else floor
+                terms[j] = kr * (logs[i, j] - (D - dd) / D)
+                d1 = kr * (1.0 / D - 1.0 / dd)
+                for k in range(dim):
+                    grad[i, k] += d1 * normal[i, j, k]
+            else:
+                terms[j] = 0.0
+            if d <= 0.0:
+                terms[j] = np.inf
+        total[i] = _pairwise(terms) if m <= 128 else np.sum(terms)
+    return total, grad
+
+
+@kernel
+def newton_rows(q, rows, pr, g_full, level, tangent, planar, max_step, tol, err):  # type: ignore[no-untyped-def]
+    """Move ``q[rows]`` one Newton step towards ``Pr = level``; the rows to go on with.
+
+    ``pr``/``g_full`` are ``Pr``/``∇Pr`` at ``q[rows]``; ``tangent`` ``(N, 3)`` is used
+    when ``planar`` (3-D: the step stays normal to ``T``).  ``err`` ``(N,)`` gets the
+    level-set error in metres (``inf`` inside an obstacle).
+    """
+    dim = q.shape[1]
+    keep = np.zeros(rows.shape[0], dtype=np.bool_)
+    g = np.empty(dim)
+    for a in range(rows.shape[0]):
+        r = rows[a]
+        if planar:
+            s = 0.0
+            for k in range(dim):
+                s += g_full[a, k] * tangent[r, k]
+            for k in range(dim):
+                g[k] = g_full[a, k] - s * tangent[r, k]
+        else:
+            for k in range(dim):
+                g[k] = g_full[a, k]
+        denom = 0.0
+        gn2 = 0.0
+        for k in range(dim):
+            denom += g_full[a, k] * g[k]
+            gn2 += g_full[a, k] * g_full[a, k]
+        gnorm = math.sqrt(gn2)
+        finite = math.isfinite(pr[a])
+        ok = finite and denom > _TINY * _TINY and gnorm > _TINY
+        resid = pr[a] - level[r] if ok else 0.0
+        e = abs(resid) / gnorm if ok else 0.0
+        err[r] = e if finite else np.inf
+        c = resid / denom if ok else 0.0
+        length2 = 0.0
+        for k in range(dim):
+            length2 += (c * g[k]) * (c * g[k])
+        length = math.sqrt(length2)
+        scale = min(1.0, max_step / max(length, 1e-300))
+        for k in range(dim):
+            q[r, k] = q[r, k] - (c * g[k]) * scale
+        keep[a] = ok and e > tol
+    return rows[keep]
