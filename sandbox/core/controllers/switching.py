@@ -22,12 +22,10 @@ Robot ``q̇r = vr``, ``v̇r = u1`` and planned goal ``q̇p = u2`` (2.3.1).
 
 Interpretations (documented choices where the thesis is silent):
 
-- **Time step.**  ``step`` is called once per engine step and receives no ``dt``:
-  it is the difference of successive ``t`` kept in memory (0 on the first call, so
-  ``qp`` does not move then).  ``qp`` is advanced by ``u2`` evaluated at the
-  current state over the interval since the previous call (explicit Euler), then
-  projected back onto its level set by Newton steps along ``∇Pr`` (the digest's
-  interpretation: plain integration drifts off the level set).
+- **Time step.**  ``qp`` is advanced by ``u2`` evaluated at the current state over
+  the engine's step ``world.dt`` (explicit Euler), then projected back onto its
+  level set by Newton steps along ``∇Pr`` (the digest's interpretation: plain
+  integration drifts off the level set).
 - **Arming the return to A.**  ``V < V(t_AB)`` is tested only after (2.3.5) has
   stopped ``qp``, as in the proof of Theorem 2.3.4 (``t_BA > t*``).  Definition 7
   lets the robot still creep at ``‖vr‖ ≤ σ`` when it is declared trapped, so ``V``
@@ -59,7 +57,9 @@ Interpretations (documented choices where the thesis is silent):
   default: double integrators integrate ``u1`` as an acceleration.
 
 Files: gains and the δ bound in ``switching_params``, the planned goal's geometry
-(tangent ``T``, ``n⊥``, Newton projection, level-set kinks) in ``switching_plan``.
+(tangent ``T``, ``n⊥``, Newton projection, level-set kinks) in ``switching_plan``,
+the compiled step (used when numba is installed; this module's numpy step is its
+reference) in ``switching_fast``.
 """
 
 from __future__ import annotations
