@@ -259,8 +259,12 @@ class PackedObstacles:
         return n * self._pair_cost() <= _CULL_FROM
 
     def _pair_cost(self) -> int:
-        cost = sum(r.seg.shape[1] * r.seg.shape[2] for r in self.rings)
-        return cost + (0 if self.boxes is None else 3 * self.boxes.index.size)
+        cost = self.__dict__.get("_cost")
+        if cost is None:  # shapes are fixed once packed: count once
+            cost = sum(r.seg.shape[1] * r.seg.shape[2] for r in self.rings)
+            cost += 0 if self.boxes is None else 3 * self.boxes.index.size
+            object.__setattr__(self, "_cost", cost)
+        return cost  # type: ignore[no-any-return]
 
     def _box_fill(self, q: Array, cutoff: float, hessian: bool, out: Distance) -> BoolArray:
         """Box distances into ``out`` for non-ball columns; ``(N, M)`` pairs within cutoff."""
