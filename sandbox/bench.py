@@ -7,7 +7,9 @@ Never asserted in tests (wall-clock times depend on the machine).  Sections:
   against the plain-numpy loop of :mod:`sandbox.sim.reference` (same law, same
   integrator), with the largest difference of their paths;
 - ``switching``: ``ch2_escape_2d`` under its switching law against the reference
-  loop running pfm on the same scene (the issue's 0.3× goal);
+  loop running pfm on the same scene (the issue's 0.3× goal), from the start
+  (stage A) and ``switching_stage_b`` from the first moment all three robots are
+  in stage B (the planned goals sliding along their level sets);
 - ``batch``: 4096 robots in one batch on ``round_obstacle``, robot-obstacle-steps/s
   and the ratio per robot-step to the single-robot engine;
 - ``stationary``: the stationary points of ``ch2_escape_2d`` (kink search
@@ -60,6 +62,38 @@ def engine_rate(setup: Setup, steps: int, repeats: int = 1) -> float:
             sim.step()
 
     return len(setup.robots) * steps / _best(run, repeats)
+
+
+def _stage_b_section(setup: Setup, steps: int, repeats: int) -> dict[str, Any]:
+    """``steps`` engine steps from the first moment every robot is in stage B."""
+    from sandbox.sim.reference import reference_scene, run_reference
+
+    sim = Simulation(setup, record=False)
+    while sim.steps < 5000:
+        sim.step()
+        tel = sim.telemetry[0]
+        if tel is not None and bool((tel.stage == 1).all()):
+            break
+    snap = sim.snapshot()
+    start_t = sim.t
+
+    def run() -> None:
+        sim.restore(snap)
+        for _ in range(steps):
+            sim.step()
+
+    n = len(setup.robots)
+    rate = n * steps / _best(run, repeats)
+    ref = reference_scene(with_controller(setup, "pfm"))
+    ref_rate = n * steps / _best(lambda: run_reference(ref, steps), repeats)
+    return {
+        "scenario": "ch2_escape_2d",
+        "from_t_s": round(start_t, 2),
+        "robots_in_stage_b": n,
+        "engine_robot_steps_per_s": round(rate),
+        "reference_robot_steps_per_s": round(ref_rate),
+        "ratio": round(rate / ref_rate, 2),
+    }
 
 
 def bench_scene(count: int, shape: str) -> Setup:
@@ -192,6 +226,7 @@ def bench(args: argparse.Namespace) -> int:
         "scenario": "ch2_escape_2d",
         **_against_reference(escape, steps, repeats),
     }
+    results["switching_stage_b"] = _stage_b_section(escape, steps, repeats)
     setup = setup_from_scenario(load_scenario(scenario_dir() / "round_obstacle.json"))
     single = engine_rate(setup, steps, repeats)
     batch = engine_rate(_replicate(setup, 4096), 10 if quick else 50, 1)
