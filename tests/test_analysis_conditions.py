@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -18,6 +19,7 @@ from sandbox.core.analysis.conditions import (
     safety_degree,
     shape_gap,
 )
+from sandbox.core.controllers import CONTROLLERS as CONTROLLERS_BY_KIND
 from sandbox.core.geometry import Box, Circle, Rectangle, Sphere
 
 SWITCHING = {
@@ -303,7 +305,7 @@ def test_shape_gaps():
     assert shape_gap(Rectangle((0, 0), (2, 2)), Circle((4, 0), 1)) == pytest.approx(2.0, abs=1e-3)
 
 
-def test_registry_selects_by_controller_model_and_gains():
+def test_registry_selects_by_controller_model_and_gains(monkeypatch):
     ids_switch = {c.id for c in applicable_conditions(make())}
     assert {
         "lemma-2.3.1-1",
@@ -322,9 +324,14 @@ def test_registry_selects_by_controller_model_and_gains():
     assert ids_pfm == {"lemma-2.3.1-2", "remark-2.3.2-3", "remark-2.2.1", "sensor-range"}
     assert "sensor-range" in ids_switch
 
-    @register("test-only", "x > 1", "tests", applies_to=("pfm",), needs=("x",))
+    @register("test-only", "x > 1", "tests", needs=("x",))
     def _x(inputs):
         return Outcome(inputs.gain("x") > 1, "x")
+
+    # A condition applies where the controller's spec declares it.
+    pfm_spec = CONTROLLERS_BY_KIND["pfm"]
+    declared = replace(pfm_spec, conditions=(*pfm_spec.conditions, "test-only"))
+    monkeypatch.setitem(CONTROLLERS_BY_KIND, "pfm", declared)
 
     try:
         with pytest.raises(ValueError):
@@ -351,3 +358,12 @@ def test_json_entries_have_the_contract_fields():
         for v in j["values"].values():
             assert v is None or math.isfinite(v)
     assert math.inf == cond.INF
+
+
+def test_conditions_are_declared_by_the_controllers_specs():
+    declared = {cid for spec in CONTROLLERS_BY_KIND.values() for cid in spec.conditions}
+    assert declared <= set(CONDITIONS), declared - set(CONDITIONS)
+    # Every condition is some controller's hypothesis or one of a robot model alone.
+    orphans = {c.id for c in CONDITIONS.values() if not c.any_controller} - declared
+    assert orphans == set()
+    assert {c.id for c in CONDITIONS.values() if c.any_controller} == {"eq-5.3.25-1", "eq-5.3.25-2"}

@@ -1,11 +1,14 @@
 """Theorem-condition checker: which of the thesis's sufficient conditions hold here.
 
 Each :class:`Condition` is data: an ``id`` (``lemma-2.3.1-1``), the ``statement``
-as the thesis writes it, the ``source``, which controllers and robot models it
-``applies_to``, which gains it ``needs``, and ``evaluate(inputs) -> Outcome``
-(``holds`` plus a ``detail`` with the numbers).  :data:`CONDITIONS` is the registry;
-:func:`register` adds one (a later controller issue adds its own there), and
-:func:`check_conditions` evaluates every applicable one for one robot.
+as the thesis writes it, the ``source``, which robot ``models`` it concerns, which
+gains it ``needs``, and ``evaluate(inputs) -> Outcome`` (``holds`` plus a
+``detail`` with the numbers).  :data:`CONDITIONS` is the registry of evaluators;
+:func:`register` adds one.  Which conditions apply to a controller is the
+controller's own declaration (``ControllerSpec.conditions``); a condition
+registered with ``any_controller`` is one of the robot model alone (e.g. the
+wheel-speed feasibility (5.3.25)).  :func:`check_conditions` evaluates every
+applicable one for one robot, in registry order.
 
 This module is the mechanism and the shared geometry (:func:`shape_gap`,
 :func:`safety_degree`); the conditions themselves live in
@@ -54,7 +57,7 @@ from typing import Any
 
 import numpy as np
 
-from sandbox.core.analysis.field import PotentialField, field_gains
+from sandbox.core.analysis.field import PotentialField, controller_spec, field_gains
 from sandbox.core.geometry import Box, Circle, Shape, Sphere, stack_distances
 from sandbox.core.types import Array
 
@@ -144,6 +147,12 @@ class ConditionInputs:
         return float(self.model.get("radius") or 0.0)
 
     @cached_property
+    def declared(self) -> frozenset[str]:
+        """The condition ids the controller's spec declares (``ControllerSpec.conditions``)."""
+        spec = controller_spec(self.params, self.controller)
+        return frozenset(spec.conditions) if spec is not None else frozenset()
+
+    @cached_property
     def field(self) -> PotentialField:
         """The Ch. 2 field with this robot's radius and the gains of :func:`field_gains`."""
         gains, _ = field_gains(
@@ -177,8 +186,9 @@ class Condition:
         id: stable id (``lemma-2.3.1-1``), used in the JSON output.
         statement: the inequality as the thesis writes it.
         source: where (``"Ch. 2, Lemma 2.3.1 (1)"``).
-        applies_to: controller kinds it is a condition of; ``None``: any.
         models: robot model kinds it concerns; ``None``: any.
+        any_controller: a condition of the robot model, whatever drives it;
+            otherwise it applies to the controllers whose spec names it.
         needs: gains that must be present (e.g. Lemma 3 needs ``ka`` and ``xi``).
         evaluate: ``(inputs) -> Outcome``.
     """
@@ -187,12 +197,12 @@ class Condition:
     statement: str
     source: str
     evaluate: Callable[[ConditionInputs], Outcome]
-    applies_to: frozenset[str] | None = None
     models: frozenset[str] | None = None
     needs: tuple[str, ...] = ()
+    any_controller: bool = False
 
     def applies(self, inputs: ConditionInputs) -> bool:
-        if self.applies_to is not None and inputs.controller not in self.applies_to:
+        if not (self.any_controller or self.id in inputs.declared):
             return False
         if self.models is not None and inputs.model_kind not in self.models:
             return False
@@ -229,9 +239,9 @@ def register(
     statement: str,
     source: str,
     *,
-    applies_to: Iterable[str] | None = None,
     models: Iterable[str] | None = None,
     needs: Iterable[str] = (),
+    any_controller: bool = False,
 ) -> Callable[[Callable[[ConditionInputs], Outcome]], Callable[[ConditionInputs], Outcome]]:
     """Decorator adding ``evaluate`` to :data:`CONDITIONS` under ``id``."""
 
@@ -243,9 +253,9 @@ def register(
             statement=statement,
             source=source,
             evaluate=fn,
-            applies_to=None if applies_to is None else frozenset(applies_to),
             models=None if models is None else frozenset(models),
             needs=tuple(needs),
+            any_controller=any_controller,
         )
         return fn
 

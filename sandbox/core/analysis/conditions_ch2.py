@@ -95,14 +95,10 @@ def _fr(inputs: ConditionInputs) -> tuple[float, float]:
     return k2 * (1.0 / d_min - 1.0 / D), d_min
 
 
-_CH2 = ("pfm", "switching")
-
-
 @register(
     "lemma-2.3.1-1",
     "(ka+ξ)·v̄ < ā",
     "Ch. 2, Lemma 2.3.1 (1)",
-    applies_to=("switching",),
     needs=("ka", "xi"),
 )
 def _lemma_231_1(inputs: ConditionInputs) -> Outcome:
@@ -122,7 +118,6 @@ def _lemma_231_1(inputs: ConditionInputs) -> Outcome:
     "lemma-2.3.1-2",
     "Fa + Fr ≤ min(ξv̄, ā − ξv̄)",
     "Ch. 2, Lemma 2.3.1 (2)",
-    applies_to=_CH2,
     needs=("k1", "k2", "D", "xi"),
 )
 def _lemma_231_2(inputs: ConditionInputs) -> Outcome:
@@ -145,7 +140,6 @@ def _lemma_231_2(inputs: ConditionInputs) -> Outcome:
     "remark-2.3.2-3",
     "P̄r > P̄a + ½v̄²",
     "Ch. 2, Remark 2.3.2 (3)",
-    applies_to=_CH2,
     needs=("k1",),
 )
 def _remark_232_3(inputs: ConditionInputs) -> Outcome:
@@ -183,7 +177,6 @@ def _delta_bound(inputs: ConditionInputs) -> float:
     "eq-2.3.4",
     "δ < √(λmin(Q)/λmax(Q))·min(ε, v̄), Q = [[1, γ], [γ, ka + γξ]]",
     "Ch. 2, (2.3.4)",
-    applies_to=("switching",),
     needs=("delta", "gamma", "ka", "xi", "epsilon"),
 )
 def _eq_234(inputs: ConditionInputs) -> Outcome:
@@ -204,7 +197,6 @@ def _eq_234(inputs: ConditionInputs) -> Outcome:
     "lemma-2.3.2",
     "D ≤ 0.5τ",
     "Ch. 2, Lemma 2.3.2",
-    applies_to=("switching",),
     needs=("D",),
 )
 def _lemma_232(inputs: ConditionInputs) -> Outcome:
@@ -225,7 +217,6 @@ def _lemma_232(inputs: ConditionInputs) -> Outcome:
     "remark-2.2.1",
     "only disjoint round obstacles (Ω̄oi ∩ Ω̄oj = ∅) ⇒ no local minima",
     "Ch. 2, Remark 2.2.1",
-    applies_to=_CH2,
     needs=("D",),
 )
 def _remark_221(inputs: ConditionInputs) -> Outcome:
@@ -254,7 +245,6 @@ def _remark_221(inputs: ConditionInputs) -> Outcome:
     "sensor-range",
     "D + R ≤ Rs",
     "Ch. 2, §2.1 and §2.4 (Rs = D + R: repulsion switches on at sensor range)",
-    applies_to=_CH2,
     needs=("D",),
 )
 def _sensor_range(inputs: ConditionInputs) -> Outcome:

@@ -31,7 +31,6 @@ __all__: list[str] = []
     "lemma-6.3",
     "ξ = 2√ka (critical damping)",
     "Ch. 6, Lemma 3 (6.3.9)",
-    applies_to=("tracking", "formation"),
     needs=("ka", "xi"),
 )
 def _lemma_6_3(inputs: ConditionInputs) -> Outcome:
@@ -57,6 +56,7 @@ def _lemma_6_3(inputs: ConditionInputs) -> Outcome:
     "v̄r ≥ d·ω̄r/2",
     "Ch. 5, Remark 5.3.2 (5.3.25)",
     models=("differential_drive",),
+    any_controller=True,
 )
 def _eq_5325_1(inputs: ConditionInputs) -> Outcome:
     v, w, d = inputs.bound("max_speed"), inputs.bound("max_turn_rate"), inputs.bound("axle_length")
@@ -74,6 +74,7 @@ def _eq_5325_1(inputs: ConditionInputs) -> Outcome:
     "Ω ≥ (2v̄r + d·ω̄r)/(2r)",
     "Ch. 5, Remark 5.3.2 (5.3.25)",
     models=("differential_drive",),
+    any_controller=True,
 )
 def _eq_5325_2(inputs: ConditionInputs) -> Outcome:
     v, w = inputs.bound("max_speed"), inputs.bound("max_turn_rate")
@@ -96,7 +97,6 @@ def _eq_5325_2(inputs: ConditionInputs) -> Outcome:
     "assumption-10",
     "v̄r ≥ k1·vg and v̄r ≥ k2·voi with k1, k2 > 2",
     "Ch. 5, Assumption 10 (5.2.9)",
-    applies_to=("polar",),
 )
 def _assumption_10(inputs: ConditionInputs) -> Outcome:
     v, vg, vo = inputs.bound("max_speed"), inputs.target_speed, inputs.obstacle_speed
@@ -113,7 +113,6 @@ def _assumption_10(inputs: ConditionInputs) -> Outcome:
     "theorem-5.3.1",
     "D > (v̄r + vg)/ω̄r",
     "Ch. 5, Theorem 5.3.1",
-    applies_to=("polar",),
     needs=("D",),
 )
 def _theorem_531(inputs: ConditionInputs) -> Outcome:
@@ -136,7 +135,6 @@ def _theorem_531(inputs: ConditionInputs) -> Outcome:
     "eq-5.3.5",
     "k ≤ (ω̄r − (v̄r + vg)/D)/π",
     "Ch. 5, (5.3.5)",
-    applies_to=("polar",),
     needs=("k", "D"),
 )
 def _eq_535(inputs: ConditionInputs) -> Outcome:
@@ -155,7 +153,6 @@ def _eq_535(inputs: ConditionInputs) -> Outcome:
     "eq-5.3.20",
     "Do − (ln 3/ko)(v̄r + voi) > 0",
     "Ch. 5, Theorem 5.3.2 (5.3.20)",
-    applies_to=("polar",),
     needs=("ko", "Do"),
 )
 def _eq_5320(inputs: ConditionInputs) -> Outcome:
@@ -171,7 +168,6 @@ def _eq_5320(inputs: ConditionInputs) -> Outcome:
     "eq-5.3.21",
     "ko·π + (v̄r + voi)/(Do − (ln 3/ko)(v̄r + voi)) < ω̄r",
     "Ch. 5, Theorem 5.3.2 (5.3.21)",
-    applies_to=("polar",),
     needs=("ko", "Do"),
 )
 def _eq_5321(inputs: ConditionInputs) -> Outcome:
@@ -205,7 +201,6 @@ def _rounded_shapes(inputs: ConditionInputs) -> tuple[Shape, ...]:
     "assumption-6",
     "h(Ω′oi, Ω′oj) ≥ r + 2R",
     "Ch. 3, Assumption 6",
-    applies_to=("time_varying",),
 )
 def _assumption_6(inputs: ConditionInputs) -> Outcome:
     r = inputs.gain("r", 3.0)
@@ -228,7 +223,6 @@ def _assumption_6(inputs: ConditionInputs) -> Outcome:
     "lemma-3.2.2",
     "Ω*oi ∩ Ω*oj = ∅, i.e. h(Ω′oi, Ω′oj) > 2(Ds + D*)",
     "Ch. 3, Lemma 3.2.2 (proof)",
-    applies_to=("time_varying",),
     needs=("Ds", "D_star"),
 )
 def _lemma_3_2_2(inputs: ConditionInputs) -> Outcome:
@@ -251,7 +245,6 @@ def _lemma_3_2_2(inputs: ConditionInputs) -> Outcome:
     "theorem-3.2.1",
     "d(qr(t0), Ω′o) > Ds > R",
     "Ch. 3, Theorem 3.2.1 (3.2.18), (3.2.24)",
-    applies_to=("time_varying",),
     needs=("Ds",),
 )
 def _theorem_3_2_1(inputs: ConditionInputs) -> Outcome:
@@ -281,7 +274,6 @@ def _theorem_3_2_1(inputs: ConditionInputs) -> Outcome:
     "assumption-7",
     "Ω̄oj ∩ Ω̄ok = ∅ for j ≠ k",
     "Ch. 4, Assumption 7",
-    applies_to=("tracking",),
     needs=("D",),
 )
 def _assumption_7(inputs: ConditionInputs) -> Outcome:

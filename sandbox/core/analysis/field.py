@@ -35,6 +35,7 @@ __all__ = [
     "FieldSample",
     "PotentialField",
     "controller_field",
+    "controller_spec",
     "field_gain_sources",
     "field_gains",
 ]
@@ -51,16 +52,21 @@ def _spec_for(params: object, kind: str | None) -> tuple[ControllerSpec | None, 
     A parameter object names its controller by its type; a mapping of gains needs
     ``kind``.
     """
-    spec = next((c for c in CONTROLLERS.values() if type(params) is c.params), None)
-    if spec is not None:
+    spec = controller_spec(params, kind)
+    if spec is not None and type(params) is spec.params:
         return spec, params
-    spec = CONTROLLERS.get(kind) if kind is not None else None
     if spec is None or not isinstance(params, Mapping):
         return None, params
     try:
         return spec, spec.params(**params)
     except (ValidationError, TypeError):
         return spec, spec.params.model_construct(**params)
+
+
+def controller_spec(params: object, kind: str | None = None) -> ControllerSpec | None:
+    """The spec of the controller ``params`` belong to (by type), else of ``kind``."""
+    spec = next((c for c in CONTROLLERS.values() if type(params) is c.params), None)
+    return spec if spec is not None or kind is None else CONTROLLERS.get(kind)
 
 
 def controller_field(params: object, kind: str | None = None) -> FieldSpec:

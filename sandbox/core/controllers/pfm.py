@@ -82,4 +82,5 @@ SPEC = ControllerSpec(
     field=gains_field,
     lyapunov="V = Pa + Pr + ½‖v‖² (Lemma 2.3.3)",
     monitors=(MonitorRule("lyapunov", "Lemma 2.3.3: V̇ = −ξ‖v‖² ≤ 0"),),
+    conditions=("lemma-2.3.1-2", "remark-2.3.2-3", "remark-2.2.1", "sensor-range"),
 )

@@ -246,4 +246,5 @@ SPEC = ControllerSpec(
     field=field,
     lyapunov="V = ½Φ(θr − φ)², the heading error (Theorem 5.3.1, (5.3.23)): not a distance to the target",
     monitors=(MonitorRule("lyapunov", "(5.3.9)/(5.3.23): the heading error's V is nonincreasing"),),
+    conditions=("assumption-10", "theorem-5.3.1", "eq-5.3.5", "eq-5.3.20", "eq-5.3.21"),
 )

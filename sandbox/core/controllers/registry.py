@@ -101,6 +101,10 @@ class ControllerSpec:
         lyapunov: the Lyapunov function its telemetry's ``lyapunov`` reports, with
             its equation number, for plots and reports.
         monitors: what must not rise along a run (:class:`MonitorRule`).
+        conditions: ids of the thesis's sufficient conditions that are hypotheses of
+            its theorems (``"lemma-2.3.1-2"`` …), evaluated by
+            :mod:`sandbox.core.analysis.conditions`; the analysis, the browser and
+            ``analyze`` list exactly these (plus the robot model's own conditions).
         needs_peers: the controller reads ``world.peers`` (the other robots).
         per_robot_params: robots of this controller with different gains are still
             batched; ``step`` then receives a tuple of parameter objects, one a member.
@@ -119,6 +123,7 @@ class ControllerSpec:
     field: FieldFn = no_field
     lyapunov: str = "V"
     monitors: tuple[MonitorRule, ...] = DEFAULT_MONITORS
+    conditions: tuple[str, ...] = ()
     needs_peers: bool = False
     per_robot_params: bool = False
 

@@ -390,4 +390,13 @@ SPEC = ControllerSpec(
             floor=vt_floor,
         ),
     ),
+    conditions=(
+        "lemma-2.3.1-1",
+        "lemma-2.3.1-2",
+        "remark-2.3.2-3",
+        "eq-2.3.4",
+        "lemma-2.3.2",
+        "remark-2.2.1",
+        "sensor-range",
+    ),
 )

@@ -359,4 +359,5 @@ SPEC = ControllerSpec(
     field=field,
     lyapunov="V1 = Pa(qr − qd) + Pr(qr − qo) + ½‖vr − vd‖² (3.2.16)",
     monitors=(MonitorRule("lyapunov", "(3.2.17): V̇1 = −k‖vr − vd‖² ≤ 0"),),
+    conditions=("assumption-6", "lemma-3.2.2", "theorem-3.2.1"),
 )

@@ -291,4 +291,5 @@ SPEC = ControllerSpec(
     field=field,
     lyapunov="V1 = ½‖vr − v'g‖² + Pa + Pr (4.3.18)",
     monitors=(MonitorRule("lyapunov", "(4.3.18): V̇1 = −ξ‖vr − v'g‖² ≤ 0 between switches"),),
+    conditions=("lemma-6.3", "assumption-7"),
 )
