@@ -28,19 +28,13 @@ from sandbox.cli_io import Progress, check_out, describe, memory_ceiling, strict
 from sandbox.cli_io import UsageError as _Usage
 from sandbox.core.analysis.stationary import find_stationary_points
 from sandbox.core.types import Array
+from sandbox.palette import BASIN_COLORS
 from sandbox.sim.trace import atomic_output
 
 __all__ = ["COLOURS", "MAX_GRID", "basin", "write_basin_png"]
 
-#: RGB per basin label (same order as :data:`sandbox.sim.batch.LABELS`).
-COLOURS = {
-    "reached": (46, 160, 67),
-    "trapped": (214, 39, 40),
-    "stalled": (255, 127, 14),
-    "collided": (148, 103, 189),
-    "timeout": (31, 119, 180),
-    "blocked": (60, 60, 60),
-}
+#: RGB per basin label (:data:`sandbox.palette.BASIN_COLORS`, shared with the browser).
+COLOURS = BASIN_COLORS
 MAX_GRID = 1024
 
 

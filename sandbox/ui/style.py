@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sandbox.core.types import Array
+from sandbox.palette import BASIN_COLORS, RGB
 
 __all__ = [
     "BASIN_COLORS",
@@ -22,8 +23,6 @@ __all__ = [
     "telemetry_color",
     "tint",
 ]
-
-RGB = tuple[int, int, int]
 
 COLORS: dict[str, RGB] = {
     "floor": (246, 247, 250),
@@ -44,16 +43,6 @@ COLORS: dict[str, RGB] = {
     "stationary_max": (120, 60, 200),
     "attraction": (40, 170, 90),
     "scale_bar": (30, 30, 30),
-}
-
-#: Basin-map label colours (those of ``reactive-sandbox basin``).
-BASIN_COLORS: dict[str, RGB] = {
-    "reached": (46, 160, 67),
-    "trapped": (214, 39, 40),
-    "stalled": (255, 127, 14),
-    "collided": (148, 103, 189),
-    "timeout": (31, 119, 180),
-    "blocked": (60, 60, 60),
 }
 
 ROBOT_COLORS: tuple[RGB, ...] = (
