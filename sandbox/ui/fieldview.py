@@ -293,13 +293,13 @@ class FieldView:
         anchor = np.zeros(2)
         if tel is not None and state.overlays.get("telemetry", True) and self.grid is not None:
             telemetry, k = tel
-            for name, levels in telemetry.contours.items():  # type: ignore[attr-defined]
+            for name, levels in telemetry.contours.items():
                 level = float(levels[k])
                 if name in POTENTIALS and np.isfinite(level):
                     wanted[name] = level
             assert state.sim is not None
             anchor = state.sim.positions()[state.robot]
-            points = telemetry.points  # type: ignore[attr-defined]
+            points = telemetry.points
             for key in ("planned_goal", "virtual_goal", *points):
                 if key in points and np.all(np.isfinite(points[key][k])):
                     anchor = np.asarray(points[key][k], dtype=float)

@@ -55,9 +55,9 @@ def status_text(state: SessionState) -> str:
     tel = state.telemetry_of(state.robot)
     if tel is not None:
         telemetry, k = tel
-        names = telemetry.stage_names  # type: ignore[attr-defined]
+        names = telemetry.stage_names
         if names:
-            parts.append(f"stage **{names[int(telemetry.stage[k])]}**")  # type: ignore[attr-defined]
+            parts.append(f"stage **{names[int(telemetry.stage[k])]}**")
     n_col = int(np.count_nonzero(sim.collided))
     n_goal = int(np.count_nonzero(np.isfinite(sim.time_to_goal)))
     n = len(setup.robots)

@@ -407,9 +407,9 @@ class SceneView:
         tel = state.telemetry_of(i)
         if tel is not None:
             telemetry, k = tel
-            names = telemetry.stage_names  # type: ignore[attr-defined]
+            names = telemetry.stage_names
             if len(names) > 1:
-                text = f"{text} · {names[int(telemetry.stage[k])]}"  # type: ignore[attr-defined]
+                text = f"{text} · {names[int(telemetry.stage[k])]}"
         if state.sim is not None and state.sim.collided[i]:
             text += " · collided"
         if self._label_text[i] != text:

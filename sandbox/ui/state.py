@@ -24,6 +24,7 @@ import numpy as np
 
 from sandbox.core.controllers import CONTROLLERS
 from sandbox.core.geometry import stack_distances
+from sandbox.core.types import Telemetry
 from sandbox.core.world import World
 from sandbox.sim.engine import Setup, Simulation, SimulationError
 from sandbox.ui import commands as c
@@ -131,9 +132,9 @@ class SessionState:
 
     def robot_radius(self, i: int) -> float:
         assert self.setup is not None
-        return float(getattr(self.setup.robots[i].model_params, "radius", 0.0))
+        return float(self.setup.robots[i].model_params.radius)
 
-    def telemetry_of(self, i: int) -> tuple[object, int] | None:
+    def telemetry_of(self, i: int) -> tuple[Telemetry, int] | None:
         """``(Telemetry, row)`` of robot ``i`` from the last step, if any."""
         if self.sim is None:
             return None
@@ -414,9 +415,9 @@ class SessionState:
             clear = np.full(len(pos), np.nan)
         for i, r in enumerate(setup.robots):
             tel = self.telemetry_of(i)
-            v = float(tel[0].lyapunov[tel[1]]) if tel is not None else np.nan  # type: ignore[attr-defined]
-            stage = float(tel[0].stage[tel[1]]) if tel is not None else np.nan  # type: ignore[attr-defined]
-            bound = getattr(r.model_params, "max_speed", None)
+            v = float(tel[0].lyapunov[tel[1]]) if tel is not None else np.nan
+            stage = float(tel[0].stage[tel[1]]) if tel is not None else np.nan
+            bound = r.model_params.limits.max_speed
             row = [sim.t, v, clear[i], speed[i], np.nan if bound is None else bound, stage, dist[i]]
             self.plots[i].append(np.array(row, dtype=float))
             self.trails[i].append(pos[i])

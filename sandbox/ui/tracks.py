@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import viser
 
+from sandbox.core.types import Telemetry
 from sandbox.ui.history import Trail
 from sandbox.ui.meshes import circle_ring, polyline_segments
 from sandbox.ui.state import SessionState
@@ -62,7 +63,7 @@ class TrackView:
             if tel is None:
                 continue
             telemetry, k = tel
-            points = telemetry.points  # type: ignore[attr-defined]
+            points = telemetry.points
             for slot, (name, pts) in enumerate(points.items()):
                 key = (i, name)
                 seen.add(key)
@@ -79,10 +80,10 @@ class TrackView:
             if key not in seen:
                 node.visible = False
 
-    def _ring(self, key: tuple[int, str], telemetry: object, k: int) -> None:
+    def _ring(self, key: tuple[int, str], telemetry: Telemetry, k: int) -> None:
         """The circle a controller asks for about its point ``key[1]`` (a child node,
         so it moves with the marker); redrawn only when its radius changes."""
-        rings = getattr(telemetry, "rings", {})
+        rings = telemetry.rings
         if key[1] not in rings:
             return
         radius = float(rings[key[1]][k])
