@@ -40,6 +40,7 @@ __all__ = [
     "SetOverlay",
     "SetSpeed",
     "Step",
+    "TheoremGains",
     "TogglePlay",
 ]
 
@@ -157,6 +158,11 @@ class SetGain(Command):
 @dataclass(frozen=True)
 class ResetGains(Command):
     """Restore the current controller's gains to the scenario's values."""
+
+
+@dataclass(frozen=True)
+class TheoremGains(Command):
+    """Apply the thesis's gain design of the current controller (``spec.theorem_gains``)."""
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,7 @@ import numpy as np
 from pydantic import BaseModel
 
 from sandbox.core.controllers import CONTROLLERS
+from sandbox.core.controllers.registry import DesignInputs
 from sandbox.core.world import Obstacle, Target, World
 from sandbox.sim.engine import Setup, Simulation
 
@@ -142,3 +143,35 @@ def rebuild(old: Simulation, setup: Setup, *, keep_memory: bool) -> Simulation:
     """``old`` continued with ``setup``: same states, clock and stats (:meth:`Simulation.edit`)."""
     old.edit(setup, keep_memory=keep_memory)
     return old
+
+
+def theorem_gains(setup: Setup, index: int) -> tuple[Setup, str]:
+    """Robot ``index``'s peers with its controller's gain design, and a report.
+
+    The report names the gains set and every condition of the controller as
+    ✓/✗ under the new gains.  ``ValueError`` when the controller has no design,
+    the model gives it nothing to design from, or the designed gains leave
+    their bounds.
+    """
+    from sandbox.cli_analysis import condition_inputs
+    from sandbox.core.analysis.conditions import check_conditions
+
+    robot = setup.robots[index]
+    design = robot.controller.theorem_gains
+    if design is None:
+        raise ValueError(f"{robot.controller.title} has no gain design in the thesis")
+    inputs = condition_inputs(setup, index)
+    ctx = DesignInputs(robot.model_params.limits, inputs.target_speed, inputs.obstacle_speed)
+    params = design.apply(robot.controller_params, ctx)
+    if params is None:
+        raise ValueError(f"{design.source} needs the model's speed and turn-rate bounds")
+    old = robot.controller_params.model_dump()
+    changed = [f"{k} = {v:.4g}" for k, v in params.model_dump().items() if v != old[k]]
+    robots = list(setup.robots)
+    for i in peers(setup, index):
+        robots[i] = replace(robots[i], controller_params=params)
+    new = replace(setup, robots=tuple(robots))
+    results = check_conditions(condition_inputs(new, index))
+    marks = ", ".join(f"{'✓' if r.holds else '✗'} {r.source}" for r in results)
+    gains = ", ".join(changed) or "the gains already follow it"
+    return new, f"{design.source}: {gains}. Conditions: {marks or 'none apply'}."

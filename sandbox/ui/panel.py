@@ -206,3 +206,11 @@ class Panel:
                     hint="Back to the scenario's gains (or the thesis defaults).",
                 )
                 reset.on_click(lambda e: self.enqueue(c.ResetGains()) if e.client else None)
+                if spec.theorem_gains is not None:
+                    design = self.gui.add_button(
+                        "Theorem gains",
+                        icon=viser.Icon.MATH_FUNCTION,
+                        hint=f"Apply the thesis's gain design {spec.theorem_gains.source} "
+                        "and list which conditions then hold.",
+                    )
+                    design.on_click(lambda e: self.enqueue(c.TheoremGains()) if e.client else None)

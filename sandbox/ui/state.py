@@ -257,6 +257,10 @@ class SessionState:
             self._set_gain(command.name, command.value)
         elif isinstance(command, c.ResetGains):
             self._reset_gains()
+        elif isinstance(command, c.TheoremGains):
+            new, report = editing.theorem_gains(self.setup, self.robot)
+            self._swap(setup=new, keep=True)
+            self.notify(Notice("Theorem gains", report, "green"))
         elif isinstance(command, c.MoveObstacle):
             world = editing.move_obstacle(
                 self.setup.world, command.index, self._clamp(command.position), self.sim.t

@@ -61,7 +61,13 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from sandbox.core.controllers.common import default_field
-from sandbox.core.controllers.registry import ControllerSpec, FieldSpec, MonitorRule
+from sandbox.core.controllers.registry import (
+    ControllerSpec,
+    DesignInputs,
+    FieldSpec,
+    GainDesign,
+    MonitorRule,
+)
 from sandbox.core.models import wrap_angle
 from sandbox.core.rows import row_norm
 from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
@@ -227,6 +233,20 @@ def field(params: PolarParams) -> FieldSpec:
     return default_field(params.Do, "Do")
 
 
+def design_5322(params: PolarParams, inputs: DesignInputs) -> PolarParams | None:
+    """Theorem 5.3.2's example (5.3.22): ``ko = ω̄r/(2π)``, ``Do = (2 + 2π ln 3)(v̄r + voi)/ω̄r``.
+
+    It makes (5.3.20) hold (``Do − (ln 3/ko)(v̄r + voi) = 2(v̄r + voi)/ω̄r > 0``) and
+    puts (5.3.21) on its boundary: ``koπ + (v̄r + voi)/(…) = ω̄r/2 + ω̄r/2 = ω̄r``.
+    """
+    v, w = inputs.limits.max_speed, inputs.limits.max_turn_rate
+    if v is None or w is None:
+        return None
+    s = v + inputs.obstacle_speed
+    ko, do = w / (2.0 * math.pi), (2.0 + 2.0 * math.pi * math.log(3.0)) * s / w
+    return PolarParams(**{**params.model_dump(), "ko": ko, "Do": do})
+
+
 SPEC = ControllerSpec(
     kind="polar",
     title="Polar-coordinate unicycle law with saturation (5.3.1/5.3.16)",
@@ -246,5 +266,6 @@ SPEC = ControllerSpec(
     field=field,
     lyapunov="V = ½Φ(θr − φ)², the heading error (Theorem 5.3.1, (5.3.23)): not a distance to the target",
     monitors=(MonitorRule("lyapunov", "(5.3.9)/(5.3.23): the heading error's V is nonincreasing"),),
+    theorem_gains=GainDesign("(5.3.22)", design_5322),
     conditions=("assumption-10", "theorem-5.3.1", "eq-5.3.5", "eq-5.3.20", "eq-5.3.21"),
 )

@@ -19,13 +19,15 @@ from typing import Any
 from pydantic import BaseModel
 
 from sandbox.core.types import Command, CommandKind, RobotState, Telemetry
-from sandbox.core.world import WorldView
+from sandbox.core.world import Limits, WorldView
 
 __all__ = [
     "DEFAULT_MONITORS",
     "ControllerSpec",
+    "DesignInputs",
     "FieldFn",
     "FieldSpec",
+    "GainDesign",
     "InitFn",
     "MonitorRule",
     "StepFn",
@@ -76,6 +78,28 @@ class MonitorRule:
 DEFAULT_MONITORS = (MonitorRule("lyapunov", "the controller's Lyapunov function is nonincreasing"),)
 
 
+@dataclass(frozen=True)
+class DesignInputs:
+    """What a gain design may read: the robot model's bounds and the run's speeds."""
+
+    limits: Limits
+    target_speed: float = 0.0
+    obstacle_speed: float = 0.0
+
+
+@dataclass(frozen=True)
+class GainDesign:
+    """A gain choice the thesis gives (e.g. (5.3.22)): ``apply(params, inputs)``.
+
+    ``apply`` returns the parameters with the designed gains (validated by the
+    params model, so ``ValueError`` when the design leaves the gains' bounds), or
+    ``None`` when the inputs give it nothing to design from (an unbounded model).
+    """
+
+    source: str
+    apply: Callable[[Any, DesignInputs], Any]
+
+
 def no_field(params: Any) -> FieldSpec | None:
     """For controllers that descend no potential."""
     return None
@@ -105,6 +129,8 @@ class ControllerSpec:
             its theorems (``"lemma-2.3.1-2"`` …), evaluated by
             :mod:`sandbox.core.analysis.conditions`; the analysis, the browser and
             ``analyze`` list exactly these (plus the robot model's own conditions).
+        theorem_gains: the thesis's gain design for it, if it gives one; the browser
+            offers it as a button.
         needs_peers: the controller reads ``world.peers`` (the other robots).
         per_robot_params: robots of this controller with different gains are still
             batched; ``step`` then receives a tuple of parameter objects, one a member.
@@ -124,6 +150,7 @@ class ControllerSpec:
     lyapunov: str = "V"
     monitors: tuple[MonitorRule, ...] = DEFAULT_MONITORS
     conditions: tuple[str, ...] = ()
+    theorem_gains: GainDesign | None = None
     needs_peers: bool = False
     per_robot_params: bool = False
 

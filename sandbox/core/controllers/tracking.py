@@ -46,6 +46,7 @@ Interpretations (documented choices where the thesis is silent):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -53,7 +54,13 @@ import numpy.typing as npt
 from pydantic import BaseModel, ConfigDict, Field
 
 from sandbox.core.controllers.common import clip_norm
-from sandbox.core.controllers.registry import ControllerSpec, FieldSpec, MonitorRule
+from sandbox.core.controllers.registry import (
+    ControllerSpec,
+    DesignInputs,
+    FieldSpec,
+    GainDesign,
+    MonitorRule,
+)
 from sandbox.core.potentials import attractive, repulsive
 from sandbox.core.rows import row_dot, row_norm
 from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
@@ -270,6 +277,11 @@ def field(params: TrackingParams) -> FieldSpec:
     return FieldSpec(0.5 * params.ka, params.kr, params.D, {"k1": "ka/2", "k2": "kr", "D": "D"})
 
 
+def critical_damping(params: TrackingParams, inputs: DesignInputs) -> TrackingParams:
+    """``ξ = 2√ka``: ``Pa = (ka/2)‖s‖²`` critically damped (Lemma 3 of Ch. 6, (6.3.9))."""
+    return TrackingParams(**{**params.model_dump(), "xi": 2.0 * math.sqrt(params.ka)})
+
+
 SPEC = ControllerSpec(
     kind="tracking",
     title="Target tracking among moving obstacles (Ch. 4)",
@@ -291,5 +303,6 @@ SPEC = ControllerSpec(
     field=field,
     lyapunov="V1 = ½‖vr − v'g‖² + Pa + Pr (4.3.18)",
     monitors=(MonitorRule("lyapunov", "(4.3.18): V̇1 = −ξ‖vr − v'g‖² ≤ 0 between switches"),),
+    theorem_gains=GainDesign("ξ = 2√ka (Lemma 3 of Ch. 6)", critical_damping),
     conditions=("lemma-6.3", "assumption-7"),
 )
