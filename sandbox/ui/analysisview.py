@@ -27,6 +27,7 @@ import viser
 from sandbox.sim.engine import Setup
 from sandbox.ui import commands as c
 from sandbox.ui.fieldview import LatestWorker
+from sandbox.ui.labels import LabelLayout
 from sandbox.ui.overlays import nearest_curve
 from sandbox.ui.state import SessionState
 from sandbox.ui.style import BASIN_COLORS, COLORS, Scale
@@ -90,8 +91,11 @@ class AnalysisView:
         scene: viser.SceneApi,
         worker: LatestWorker | None,
         enqueue: Callable[[c.Command], None],
+        layout: LabelLayout | None = None,
     ) -> None:
         self.scene = scene
+        #: The scene's label layout: point labels avoid the robots' and targets'.
+        self.layout = layout if layout is not None else LabelLayout()
         self.worker = worker
         self.enqueue = enqueue
         self.result: AnalysisResult | None = None
@@ -169,6 +173,7 @@ class AnalysisView:
         if key != self._drawn:  # glyphs and M: only for a new result or selection
             self._drawn = key
             self.scene.remove_by_name(f"{ROOT}/points")
+            self.layout.clear("points")
             if self.result is not None and show:
                 names = point_names(self.points)
                 for j, (p, name) in enumerate(zip(self.points, names, strict=True)):
@@ -210,8 +215,9 @@ class AnalysisView:
                 f"{base}/kink", circle_ring(1.8 * r), COLORS["stationary_min"], thickness=2.0,
                 thickness_units="screen",
             )  # fmt: skip
+        at = self.layout.place("points", j, (xyz[0], xyz[1]), name, r * 1.2, 0.7)
         self.scene.add_label(
-            f"{base}/label", name, position=(r * 1.2, r * 1.2, 0.0), anchor="bottom-left",
+            f"{base}/label", name, position=(*at.offset, 0.0), anchor=at.anchor,
             font_screen_scale=0.7,
         )  # fmt: skip
 

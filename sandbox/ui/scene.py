@@ -24,6 +24,7 @@ import viser
 
 from sandbox.core.geometry import Box, Circle, Shape, Sphere
 from sandbox.ui import commands as c
+from sandbox.ui.labels import LabelLayout
 from sandbox.ui.meshes import (
     box_edges,
     circle_ring,
@@ -44,6 +45,10 @@ ObstacleNode = viser.MeshHandle | viser.IcosphereHandle | viser.BoxHandle
 def _xyz(p: np.ndarray, z: float = 0.0) -> np.ndarray:
     p = np.asarray(p, dtype=float)
     return np.array([p[0], p[1], z]) if p.shape[0] == 2 else p[:3].copy()
+
+
+def _xy(p: np.ndarray) -> tuple[float, float]:
+    return float(p[0]), float(p[1])
 
 
 _PHASES: dict[str, type[c.DragCommand]] = {
@@ -94,6 +99,8 @@ class SceneView:
         self.sensors: list[viser.LineSegmentsHandle] = []
         self.starts: list[viser.LineSegmentsHandle] = []
         self.tracks = TrackView(scene)
+        #: Where the labels go (shared with the analysis glyphs' labels).
+        self.layout = LabelLayout()
         #: Targets whose gizmo is being dragged (the browser moves it; :meth:`update`
         #: leaves it alone).
         self.dragging: set[str] = set()
@@ -125,6 +132,7 @@ class SceneView:
         self.dim = world.dim
         lo, hi = (np.asarray(b, dtype=float) for b in world.bounds)
         self.scale = Scale(float(np.max(hi - lo)))
+        self.layout.reset(self.scale.label_em)
         self.tracks.clear(self.scale, self.dim)
         self._floor(lo, hi)
         shapes, _, _ = world.shapes_at(state.sim.t if state.sim else 0.0)
@@ -173,6 +181,10 @@ class SceneView:
                 f"{ROOT}/scale", bar, COLORS["scale_bar"], thickness=2.5, thickness_units="screen"
             )
             mid = bar[0].mean(axis=0)
+            w, h = self.layout.size(f"{length:g} m", 0.9)
+            self.layout.reserve(
+                "scene", "scale", (mid[0] - w / 2, mid[1] - h, mid[0] + w / 2, mid[1])
+            )
             self.scene.add_label(
                 f"{ROOT}/scale/label", f"{length:g} m", position=(mid[0], mid[1], 0.0),
                 anchor="top-center", font_screen_scale=0.9,
@@ -278,11 +290,12 @@ class SceneView:
         dot = self.scene.add_icosphere(
             f"{name}/dot", radius=s.marker * 0.8, color=COLORS["goal"], cast_shadow=False
         )
+        at = self.layout.place("scene", ("target", tid), _xy(position), tid, s.marker * 1.8, 0.9)
         self.scene.add_label(
             f"{name}/label",
             tid,
-            position=(s.marker * 1.8, s.marker * 1.8, 0.0),
-            anchor="bottom-left",
+            position=(*at.offset, 0.0),
+            anchor=at.anchor,
             font_screen_scale=0.9,
         )
 
@@ -337,12 +350,15 @@ class SceneView:
                 thickness_units="screen",
             )
         )
+        longest = max(robot.controller.stage_names, key=len, default="")
+        text = f"{rid} · {longest}" if len(robot.controller.stage_names) > 1 else rid
+        at = self.layout.place("scene", ("robot", i), _xy(pos), text, body_r * 0.8, 0.9)
         self.labels.append(
             self.scene.add_label(
                 f"{ROOT}/robots/{i}/label",
                 rid,
-                position=(body_r * 0.8, -body_r * 0.8, 0.0),
-                anchor="top-left",
+                position=(*at.offset, 0.0),
+                anchor=at.anchor,
                 font_screen_scale=0.9,
             )
         )

@@ -223,7 +223,7 @@ class Session:
             self.plots = Plots(client.gui)
             self.view = SceneView(client.scene, self.put)
             self.field = FieldView(client.scene, self._field_worker)
-            self.analysis = AnalysisView(client.scene, self._worker, self.put)
+            self.analysis = AnalysisView(client.scene, self._worker, self.put, self.view.layout)
             self.analysis_panel = AnalysisPanel(client.gui, self.put)
             add_shortcuts(client.gui, self.put)
             self._heartbeat = Heartbeat(client.gui)

@@ -114,6 +114,11 @@ class Scale:
         return 0.012 * self.span
 
     @property
+    def label_em(self) -> float:
+        """World size of a label's em at font scale 1 when the bounds fill the view."""
+        return 0.018 * self.span
+
+    @property
     def gizmo(self) -> float:
         return 0.06 * self.span
 
