@@ -141,6 +141,7 @@ class FieldView:
         self._motion_key: object = None
         self._last = 0.0
         self._curves: dict[str, dict[int, viser.LineSegmentsHandle]] = {}
+        self._slice_key: object = None
         self._shown: dict[str, tuple[bool, int | None]] = {}
         #: Field recomputations so far (each one a new grid).
         self.generation = 0
@@ -153,6 +154,7 @@ class FieldView:
         self._asked, self._sets = None, {}
         self._scene_seq = self._seq + 1  # results asked before the rebuild are void
         self._curves, self._shown, self._highlight = {}, {}, {}
+        self._slice_key = None
         self.grid = None
 
     def _params(self, state: SessionState) -> tuple[FieldParams, float | None]:
@@ -207,6 +209,7 @@ class FieldView:
         if self.grid is None:
             return False
         self._draw_curves(state)
+        self._draw_slice(state)
         self._draw_highlight(state)
         self._draw_regions(state, params)
         return fresh
@@ -285,6 +288,31 @@ class FieldView:
             for k, extra in nodes.items():
                 if k >= len(per_level):
                     extra.visible = False
+
+    def _draw_slice(self, state: SessionState) -> None:
+        """In 3-D, the plane the level curves lie on (translucent), labelled with its height."""
+        assert self.grid is not None
+        g = self.grid
+        on = g.z is not None and any(state.overlays.get(p, False) for p in POTENTIALS)
+        key = (on, g.z, float(g.x[0]), float(g.x[-1]), float(g.y[0]), float(g.y[-1]))
+        if key == self._slice_key:
+            return
+        self._slice_key = key
+        name = f"{ROOT}/field/slice"
+        if not on or g.z is None:
+            self.scene.remove_by_name(name)
+            return
+        x0, x1, y0, y1, z = float(g.x[0]), float(g.x[-1]), float(g.y[0]), float(g.y[-1]), g.z
+        verts = np.array([[x0, y0, z], [x1, y0, z], [x1, y1, z], [x0, y1, z]], dtype=np.float32)
+        faces = np.array([[0, 1, 2], [0, 2, 3]], dtype=np.uint32)
+        self.scene.add_mesh_simple(
+            name, verts, faces, color=COLORS["slice"], opacity=0.3, side="double",
+            cast_shadow=False, receive_shadow=False,
+        )  # fmt: skip
+        self.scene.add_label(
+            f"{name}/label", f"level-curve slice z = {z:.3g} m", position=(x1, y1, z),
+            anchor="bottom-right", font_screen_scale=0.85,
+        )  # fmt: skip
 
     def _draw_highlight(self, state: SessionState) -> None:
         """Telemetry ``contours``: the named potential's level, for the selected robot."""

@@ -43,6 +43,7 @@ COLORS: dict[str, RGB] = {
     "stationary_max": (120, 60, 200),
     "attraction": (40, 170, 90),
     "scale_bar": (30, 30, 30),
+    "slice": (90, 150, 220),
 }
 
 ROBOT_COLORS: tuple[RGB, ...] = (
