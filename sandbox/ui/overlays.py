@@ -47,6 +47,10 @@ __all__ = [
 Potential = Literal["attractive", "repulsive", "composite"]
 #: The composite's level curves stop at clearance ``STEEP·D`` (see FieldGrid.mask).
 STEEP = 0.2
+#: The drawn composite overlay stops at clearance ``DRAWN_STEEP·D``: closer in, the
+#: barrier's gradient bends the curves within a grid cell and they come out jagged
+#: (the repulsive overlay's rings show the barrier there).
+DRAWN_STEEP = 0.5
 POTENTIALS: tuple[Potential, ...] = ("attractive", "repulsive", "composite")
 
 
@@ -106,7 +110,7 @@ class FieldGrid:
     def blocked(self) -> np.ndarray:
         return self.clearance <= 0.0
 
-    def mask(self, potential: Potential) -> np.ndarray | None:
+    def mask(self, potential: Potential, steep: float = STEEP) -> np.ndarray | None:
         """Nodes left out of the level curves of ``potential``.
 
         The composite's curves stop at clearance ``STEEP·D``: inside that thin shell
@@ -115,7 +119,7 @@ class FieldGrid:
         if potential == "attractive":
             return None
         if potential == "composite":
-            return self.clearance < STEEP * self.params.D
+            return self.clearance < steep * self.params.D
         return self.blocked
 
     @property
@@ -125,18 +129,18 @@ class FieldGrid:
     def values(self, potential: Potential) -> Array:
         return {"attractive": self.pa, "repulsive": self.pr, "composite": self.composite}[potential]
 
-    def generator(self, potential: Potential) -> contourpy.ContourGenerator:
-        """A cached contourpy generator for ``potential`` (blocked nodes masked)."""
-        gen = self._gens.get(potential)
+    def generator(self, potential: Potential, steep: float = STEEP) -> contourpy.ContourGenerator:
+        """A cached contourpy generator for ``potential`` (masked by :meth:`mask`)."""
+        gen = self._gens.get(f"{potential}@{steep}")
         if gen is None:
             z = self.values(potential)
-            mask = self.mask(potential)
+            mask = self.mask(potential, steep)
             if mask is not None and mask.any():
                 z = np.ma.masked_array(z, mask=mask)
             gen = contourpy.contour_generator(
                 self.x, self.y, z, name="serial", line_type="Separate", corner_mask=True
             )
-            self._gens[potential] = gen
+            self._gens[f"{potential}@{steep}"] = gen
         return gen
 
 
@@ -280,12 +284,13 @@ def level_sets(
 ) -> tuple[Array, list[Array]]:
     """``(levels, segments per level)``: each level set as one ``(S, 2, 2)`` array.
 
-    One array per level is what the browser draws as one line-segment node.
+    One array per level is what the browser draws as one line-segment node.  The
+    composite's stop at clearance :data:`DRAWN_STEEP`·D.
     """
     if levels is None:
         levels = choose_levels(grid, potential)
     levels = np.asarray(levels, dtype=float)
-    gen = grid.generator(potential)
+    gen = grid.generator(potential, DRAWN_STEEP)
     out = [simplify_lines(gen.lines(float(v)), tolerance) for v in levels]  # type: ignore[arg-type]
     return levels, out
 
