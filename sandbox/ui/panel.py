@@ -27,7 +27,7 @@ from sandbox.ui.plots import set_text
 from sandbox.ui.state import SPEEDS, SessionState
 from sandbox.ui.teach import help_text, legend
 
-__all__ = ["Panel", "escape", "symbol"]
+__all__ = ["Panel", "controller_options", "escape", "symbol"]
 
 _OVERLAY_LABELS = {
     "composite": "Composite potential P",
@@ -46,6 +46,11 @@ _OVERLAY_LABELS = {
 def escape(text: str) -> str:
     """Scenario text as inert Markdown (viser renders raw HTML)."""
     return html.escape(text, quote=False)
+
+
+def controller_options() -> list[str]:
+    """The Controller dropdown's options: every registered controller kind."""
+    return list(CONTROLLERS)
 
 
 class Panel:
@@ -97,8 +102,8 @@ class Panel:
             self.controller_folder = folder
             self.controller = gui.add_dropdown(
                 "Controller",
-                list(CONTROLLERS),
-                initial_value=state.controller_kind() or next(iter(CONTROLLERS)),
+                controller_options(),
+                initial_value=state.controller_kind() or controller_options()[0],
                 hint="Every registered controller; one that cannot drive the robot is refused.",
             )
             self.controller_about = gui.add_markdown("")

@@ -1,0 +1,97 @@
+"""Adding a controller is its own module plus one registry entry (issue #8's "done when").
+
+A small controller is defined here (its params model, init and step) and
+registered in a fresh interpreter by adding one entry to the registry, before
+anything else is imported — exactly what one line in
+``sandbox/core/controllers/__init__.py`` does.  With no other edit it is in the
+scenario schema's union, in the controller options the browser's dropdown lists,
+in ``analyze`` (its declared conditions and field), and it runs.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+SCRIPT = textwrap.dedent(
+    '''
+    import json
+    import numpy as np
+    from pydantic import BaseModel, ConfigDict, Field
+
+    from sandbox.core import controllers
+    from sandbox.core.controllers.registry import ControllerSpec, FieldSpec
+    from sandbox.core.types import Command, Telemetry
+
+
+    class SpringParams(BaseModel):
+        """u = −2k1(q − qg) − ξv: a spring to the goal, no obstacles."""
+
+        model_config = ConfigDict(frozen=True, extra="forbid")
+        k1: float = Field(0.5, gt=0, le=100, description="Spring gain k1.")
+        xi: float = Field(2.0, gt=0, le=100, description="Damping ξ.")
+
+
+    def init(state, world, params):
+        return None
+
+
+    def step(state, world, t, params, memory):
+        e = state.position - world.goal
+        u = -2.0 * params.k1 * e - params.xi * state.velocity
+        v = params.k1 * np.sum(e * e, axis=1) + 0.5 * np.sum(state.velocity**2, axis=1)
+        tel = Telemetry(stage=np.zeros(state.n, dtype=np.int64), stage_names=("spring",),
+                        lyapunov=v)
+        return Command("accel", u), None, tel
+
+
+    SPEC = ControllerSpec(
+        kind="spring", title="Test spring", chapter="tests", params=SpringParams,
+        output="accel", dims=frozenset({2, 3}), stage_names=("spring",), init=init,
+        step=step, field=lambda p: FieldSpec(p.k1, 1e-9, 1e-3, {"k1": "k1"}),
+        conditions=("remark-2.3.2-3",),
+    )
+    controllers.CONTROLLERS[SPEC.kind] = SPEC  # the one registry line
+
+    from sandbox.cli_analysis import analyze_setup
+    from sandbox.scenario.load import load_scenario, parse_scenario, scenario_schema
+    from sandbox.sim.setup import setup_from_scenario
+    from sandbox.ui.panel import controller_options
+
+    schema = json.dumps(scenario_schema())
+    doc = json.loads(open("scenarios/open_field.json").read())
+    for r in doc["robots"]:
+        r["controller"] = {"kind": "spring", "k1": 0.25}
+    setup = setup_from_scenario(parse_scenario(json.dumps(doc)), duration=20.0)
+    analysis = analyze_setup(setup)
+    from sandbox.sim.engine import Simulation
+    sim = Simulation(setup)
+    for _ in range(200):
+        sim.step()
+    print(json.dumps({
+        "in_schema": '"spring"' in schema and "SpringController" in schema,
+        "options": controller_options(),
+        "conditions": [c["id"] for c in analysis["conditions"]],
+        "field_k1": analysis["field"]["k1"],
+        "steps": sim.steps,
+    }))
+    '''
+)
+
+
+def test_a_controller_defined_here_reaches_schema_ui_and_analysis():
+    out = subprocess.run(
+        [sys.executable, "-c", SCRIPT], cwd=ROOT, capture_output=True, text=True, timeout=600
+    )
+    assert out.returncode == 0, out.stderr[-2000:]
+    got = json.loads(out.stdout.strip().splitlines()[-1])
+    assert got["in_schema"]
+    assert "spring" in got["options"]
+    assert got["conditions"] == ["remark-2.3.2-3"]  # declared by its spec only
+    assert got["field_k1"] == 0.25
+    assert got["steps"] == 200
