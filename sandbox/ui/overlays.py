@@ -1,7 +1,7 @@
 """Potential fields on a grid and their level curves (contourpy), for the overlays.
 
-The field a robot sees is ``Pa = ka‖q − qg‖²`` (2.1.3) and the log barrier ``Pr``
-(2.1.5) summed over obstacles, with the robot's radius subtracted from every
+The field a robot sees is ``Pa = k1‖q − qg‖²`` (2.1.3) and the log barrier ``Pr``
+(2.1.5) of gain ``k2`` summed over obstacles, with the robot's radius subtracted from every
 distance.  It is sampled on a regular grid over the scene bounds (a horizontal
 slice in 3-D).  Repulsion vanishes beyond ``D``, so each obstacle is evaluated only
 on the grid window of its bounding box grown by ``D + R`` (index slicing of the
@@ -59,8 +59,8 @@ class FieldParams:
     """What the drawn field depends on (besides the obstacles).
 
     Attributes:
-        k_att: attractive gain in ``Pa = k_att‖q − qg‖²``.
-        k_rep: repulsive gain of the log barrier.
+        k_att: ``k1``, the attractive gain in ``Pa = k1‖q − qg‖²`` (2.1.3).
+        k_rep: ``k2``, the gain of the log barrier (2.1.5).
         D: repelling range (m).
         radius: robot radius subtracted from every distance (m).
         goal: ``(dim,)`` the robot's target.
@@ -74,12 +74,12 @@ class FieldParams:
 
 
 def field_params(controller_params: object, radius: float, goal: Array) -> FieldParams:
-    """The standard field a controller's gains describe.
+    """The field a controller's spec declares (``ControllerSpec.field``).
 
-    The gains are :func:`sandbox.core.analysis.field.field_gains`: attractive ``k1``
-    (Ch. 2), else ``ka/2`` (``Pa = (ka/2)‖·‖²``, 4.3.5), else 1; repulsive ``k2``,
-    ``kr`` or ``ko``, else 100; range ``D`` or ``Di``, else 1.5 m (the §2.4 values)
-    — the same rule as ``analyze`` and the basin maps.
+    Through :func:`sandbox.core.analysis.field.field_gains`, the same rule as
+    ``analyze`` and the basin maps: ``k_att``/``k_rep``/``D`` are the spec's
+    ``k1``/``k2``/``D`` (e.g. ``ka/2`` and ``kr`` for Ch. 4, (4.3.5)), the §2.4
+    values 1 / 100 / 1.5 m for a controller that declares none.
     """
     gains, _ = field_gains(controller_params)
     return FieldParams(
