@@ -80,6 +80,17 @@ def _oriented_rings(geom: shapely.Geometry) -> list[Array]:
     return rings
 
 
+def init_ball(shape: object, dim: int) -> None:
+    """Check and cache a disc's or a ball's ``center`` and ``radius`` (frozen dataclass)."""
+    center = check_vector("center", shape.center, dim)  # type: ignore[attr-defined]
+    radius = check_positive("radius", shape.radius)  # type: ignore[attr-defined]
+    c = np.array(center)
+    for name, value in (("center", center), ("radius", radius), ("_c", c)):
+        object.__setattr__(shape, name, value)
+    object.__setattr__(shape, "_lo", c - radius)
+    object.__setattr__(shape, "_hi", c + radius)
+
+
 @dataclass(frozen=True)
 class Circle(BaseShape):
     """Disc of ``radius`` about ``center``; ``to_shapely`` is a 256-gon."""
@@ -89,12 +100,7 @@ class Circle(BaseShape):
     _c: Array = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "center", check_vector("center", self.center, 2))
-        object.__setattr__(self, "radius", check_positive("radius", self.radius))
-        c = np.array(self.center)
-        object.__setattr__(self, "_c", c)
-        object.__setattr__(self, "_lo", c - self.radius)
-        object.__setattr__(self, "_hi", c + self.radius)
+        init_ball(self, 2)
 
     @property
     def reference(self) -> Array:

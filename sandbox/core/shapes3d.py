@@ -12,7 +12,7 @@ from typing import ClassVar
 import numpy as np
 import shapely
 
-from sandbox.core.shapes2d import BaseShape, check_positive, check_vector
+from sandbox.core.shapes2d import BaseShape, check_positive, check_vector, init_ball
 from sandbox.core.types import Array
 
 __all__ = ["Box", "Sphere"]
@@ -34,12 +34,7 @@ class Sphere(_Shape3D):
     _c: Array = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "center", check_vector("center", self.center, 3))
-        object.__setattr__(self, "radius", check_positive("radius", self.radius))
-        c = np.array(self.center)
-        object.__setattr__(self, "_c", c)
-        object.__setattr__(self, "_lo", c - self.radius)
-        object.__setattr__(self, "_hi", c + self.radius)
+        init_ball(self, 3)
 
     @property
     def reference(self) -> Array:
