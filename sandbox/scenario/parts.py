@@ -302,6 +302,18 @@ class Sim(_Model):
         le=MAX_COORD,
         description="A robot within this distance of its target has reached it (m).",
     )
+    dwell_time: float | None = Field(
+        default=None,
+        ge=0,
+        le=MAX_COORD,
+        description=(
+            "How long (s) a robot must stay within goal_tolerance of its target, after "
+            "entering it after the start, to have reached it; time_to_goal is when that "
+            "stay began and a robot that starts within tolerance must leave first. "
+            "null: 2 s for a moving target, 0 for a static one (0: the first instant "
+            "within tolerance counts, the start included)."
+        ),
+    )
     seed: int = Field(
         default=0, ge=0, le=2**63 - 1, description="Random seed (for anything random, e.g. noise)."
     )

@@ -41,16 +41,21 @@ def label_outcomes(
     goal_tolerance: float,
     minima: Array,
     trap_tolerance: float,
+    reached: BoolArray | None = None,
 ) -> tuple[IntArray, IntArray]:
     """Label codes ``(n,)`` of ``n`` simulated starts, and the trapping minimum (or -1).
 
     ``final`` ``(n, dim)`` end positions, ``speed_end`` their speeds, ``collided``
     the engine's collision flags, ``minima`` ``(K, dim)`` the field's local minima.
+    ``reached``: the engine's success flags for a target with a dwell time (then
+    they, not the final distance, decide ``reached``).
     """
     n = final.shape[0]
     lab = np.full(n, TIMEOUT, dtype=np.int64)
     trap = np.full(n, -1, dtype=np.int64)
     at_goal = np.linalg.norm(final - goal, axis=1) <= goal_tolerance
+    if reached is not None:
+        at_goal = reached & ~collided
     resting = speed_end <= 0.1 * goal_tolerance
     if minima.shape[0]:
         dmin = np.linalg.norm(final[:, None, :] - minima[None, :, :], axis=2)
@@ -77,7 +82,8 @@ class BasinMap:
     Attributes:
         labels: codes into :data:`LABELS`.
         trap: index into ``minima`` for ``trapped`` cells, else -1.
-        time_to_goal: first time within tolerance of the goal (NaN if never).
+        time_to_goal: when the goal was reached (NaN if never; see
+            :class:`~sandbox.sim.stats.RunStats`).
         final: ``(ny, nx, dim)`` final positions (NaN for blocked cells).
         minima: ``(K, dim)`` local minima used for the ``trapped`` label.
         plane: ``z`` of the start plane in 3-D, else ``None``.

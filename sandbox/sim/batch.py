@@ -9,7 +9,9 @@ only in ``x0``, so the engine steps them as one numpy batch (``record=False``).
 Every start gets a label (:data:`LABELS`):
 
 - ``blocked``: the start is inside (or touching) an obstacle; not simulated;
-- ``reached``: within ``goal_tolerance`` of the goal at the end;
+- ``reached``: within ``goal_tolerance`` of the goal at the end (for a target with
+  a dwell time, ``sim.dwell_time``: reached by the engine's rule, see
+  :class:`~sandbox.sim.stats.RunStats`);
 - ``collided``: the engine recorded a collision;
 - ``trapped``: off the goal, within ``trap_tolerance`` of a local minimum of the
   field (which one: ``trap``), at rest or not: robots chattering around a kink
@@ -64,6 +66,7 @@ from sandbox.sim.basin_labels import (
 )
 from sandbox.sim.batch_engine import compact, harvest
 from sandbox.sim.engine import RobotSetup, Setup, Simulation
+from sandbox.sim.stats import dwell_times
 
 __all__ = [
     "BLOCKED",
@@ -176,7 +179,8 @@ def basin_map(
 
     Args:
         setup: the scenario's setup; the robot's target must be static for the
-            labels to mean what they say (a moving target is labelled at the end).
+            field's minima to mean what they say (a moving target is ``reached``
+            by the dwell rule).
         robot: robot id or index (default: the first).
         controller: controller kind replacing the robot's (default gains).
         grid: cells per axis (``grid²`` starts).
@@ -263,9 +267,12 @@ def basin_map(
         progress(1.0)
 
     goal = np.asarray(world.targets[base.target].at(steps * cfg.dt).position, dtype=float)
+    static = np.array([world.targets[base.target].motion.is_static])
+    dwelled = np.isfinite(ttg) if dwell_times(cfg.dwell_time, static)[0] > 0 else None
     lab, trap = label_outcomes(
-        final, speed_end, collided, goal, cfg.goal_tolerance, minima, float(trap_tolerance)
-    )
+        final, speed_end, collided, goal, cfg.goal_tolerance, minima, float(trap_tolerance),
+        dwelled,
+    )  # fmt: skip
     labels = np.full(grid * grid, BLOCKED, dtype=np.int64)
     labels[free] = lab
     traps = np.full(grid * grid, -1, dtype=np.int64)

@@ -10,7 +10,10 @@ engine checks events:
   before the step and the collision is recorded;
 - **non-finite**: a NaN or infinite command or state never enters the state; the
   run stops with :class:`SimulationError` naming the robot and time;
-- **goal reached**: first time within ``goal_tolerance`` of its target;
+- **goal reached**: first time within ``goal_tolerance`` of its target, or, with a
+  dwell time (``sim.dwell_time``; 2 s for a moving target by default), the start
+  of the first stay within tolerance that began after the start and lasted the
+  dwell (:class:`~sandbox.sim.stats.RunStats`);
 - **time limit**: the run ends at ``duration`` (or when every robot is done:
   collided, or at rest within tolerance of a static target).
 
@@ -42,7 +45,7 @@ from sandbox.core.packed import PackedObstacles
 from sandbox.core.rows import row_norm
 from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import KnownClearance, Limits, Peers, World, WorldView
-from sandbox.sim.stats import RunStats
+from sandbox.sim.stats import RunStats, dwell_times
 
 __all__ = [
     "Group",
@@ -79,6 +82,7 @@ class SimConfig:
     duration: float = 300.0
     goal_tolerance: float = 0.1
     seed: int = 0
+    dwell_time: float | None = None
 
 
 @dataclass(frozen=True)
@@ -186,7 +190,7 @@ class Simulation:
         self.x = [
             np.stack([setup.robots[i].x0 for i in g.members]).astype(float) for g in self.groups
         ]
-        self.stats = RunStats.empty(n)
+        self.stats = RunStats.empty(n, dwell_times(setup.config.dwell_time, self._static_target))
         self._pos = np.zeros((n, dim))
         self._vel = np.zeros((n, dim))
         self._observe_all()
@@ -294,6 +298,10 @@ class Simulation:
 
     def distances_to_goal(self) -> Array:
         return row_norm(self._pos - self._goal)
+
+    def reached(self) -> BoolArray:
+        """``(n,)`` robots that have reached their target (:meth:`RunStats.reached`)."""
+        return self.stats.reached(self.distances_to_goal() <= self._tol)
 
     def finished(self) -> BoolArray:
         """``(n,)`` robots that have collided or rest within tolerance of a static goal."""

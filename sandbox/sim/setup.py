@@ -39,6 +39,7 @@ def setup_from_scenario(scenario: Scenario, *, duration: float | None = None) ->
         dt=sim.dt,
         duration=sim.duration if duration is None else duration,
         goal_tolerance=sim.goal_tolerance,
+        dwell_time=sim.dwell_time,
         seed=sim.seed,
     )
     return Setup(scenario.name, world, tuple(robots), config)

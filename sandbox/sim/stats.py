@@ -10,7 +10,17 @@ import numpy.typing as npt
 from sandbox.core.rows import row_norm
 from sandbox.core.types import Array, BoolArray, RobotState
 
-__all__ = ["RunStats"]
+__all__ = ["MOVING_TARGET_DWELL", "RunStats", "dwell_times"]
+
+#: Default dwell (s) for a moving target when ``sim.dwell_time`` is null.
+MOVING_TARGET_DWELL = 2.0
+
+
+def dwell_times(dwell_time: float | None, static_target: BoolArray) -> Array:
+    """Per-robot dwell: ``dwell_time``, or 0 for a static and 2 s for a moving target."""
+    if dwell_time is not None:
+        return np.full(static_target.shape, float(dwell_time))
+    return np.where(static_target, 0.0, MOVING_TARGET_DWELL)
 
 
 @dataclass
@@ -19,7 +29,13 @@ class RunStats:
 
     Attributes:
         collided, collision_time, collision_obstacle: the first collision, if any.
-        time_to_goal: first time within ``goal_tolerance`` of the target (NaN before).
+        time_to_goal: when the robot reached its target (NaN before).  With a dwell of
+            0, the first time within ``goal_tolerance`` (the start included); with a
+            dwell ``T > 0``, the start of the first stay within tolerance that began
+            after ``t = 0`` and lasted ``T`` (set once the stay has lasted ``T``).
+        dwell: per-robot dwell time ``T`` (s), see :func:`dwell_times`.
+        inside_since: start of the current stay within tolerance (NaN outside, and
+            while a robot that started within tolerance has not yet left it).
         min_clearance: the smallest clearance seen (exact).
         path_length, max_speed, max_accel: along the path (the applied acceleration).
         trapped_events: how often the controller reported entering a trap.
@@ -34,9 +50,12 @@ class RunStats:
     max_speed: Array
     max_accel: Array
     trapped_events: npt.NDArray[np.int64]
+    dwell: Array
+    inside_since: Array
+    armed: BoolArray
 
     @classmethod
-    def empty(cls, n: int) -> RunStats:
+    def empty(cls, n: int, dwell: Array | None = None) -> RunStats:
         return cls(
             np.zeros(n, dtype=bool),
             np.full(n, np.nan),
@@ -47,6 +66,9 @@ class RunStats:
             np.zeros(n),
             np.zeros(n),
             np.zeros(n, dtype=np.int64),
+            np.zeros(n) if dwell is None else np.asarray(dwell, dtype=float).copy(),
+            np.full(n, np.nan),
+            np.zeros(n, dtype=bool),
         )
 
     def copy(self) -> RunStats:
@@ -65,6 +87,9 @@ class RunStats:
             self.max_speed[rows],
             self.max_accel[rows],
             self.trapped_events[rows],
+            self.dwell[rows],
+            self.inside_since[rows],
+            self.armed[rows],
         )
 
     def collide(self, robot: int, t: float, obstacle: str) -> None:
@@ -73,10 +98,29 @@ class RunStats:
         self.collision_obstacle[robot] = obstacle
 
     def reach(self, within: BoolArray, t: float) -> None:
-        """Record ``t`` as the time to goal of robots ``within`` tolerance for the first time."""
-        newly = within & np.isnan(self.time_to_goal)
+        """Update the times to goal with the robots ``within`` tolerance at ``t``."""
+        instant = self.dwell <= 0.0
+        newly = within & np.isnan(self.time_to_goal) & instant
         if newly.any():
             self.time_to_goal[newly] = t
+        if instant.all():
+            return
+        stay = ~instant
+        self.inside_since[stay & ~within] = np.nan
+        self.armed |= stay & ~within
+        start = stay & within & self.armed & np.isnan(self.inside_since)
+        self.inside_since[start] = t
+        done = stay & within & np.isnan(self.time_to_goal)
+        done &= t - self.inside_since >= self.dwell - 1e-9
+        if done.any():
+            self.time_to_goal[done] = self.inside_since[done]
+
+    def reached(self, within: BoolArray) -> BoolArray:
+        """Success: with a dwell, the target was reached (see ``time_to_goal``); with
+        none, the robot is ``within`` tolerance now.  Never after a collision."""
+        ok = np.where(self.dwell > 0.0, np.isfinite(self.time_to_goal), within)
+        out: BoolArray = ok & ~self.collided
+        return out
 
     def after_step(
         self,

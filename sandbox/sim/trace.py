@@ -44,15 +44,15 @@ def _f(x: float) -> float | None:
 
 def summary(sim: Simulation, wall_time_s: float, controller: str | None = None) -> dict[str, Any]:
     """The ``run --json`` summary (the README's command-line contract)."""
-    tol = sim.setup.config.goal_tolerance
     dist = sim.distances_to_goal()
+    reached = sim.reached()
     robots = []
     for i, r in enumerate(sim.setup.robots):
         robots.append(
             {
                 "id": r.id,
                 "controller": r.controller.kind,
-                "reached_goal": bool(dist[i] <= tol and not sim.collided[i]),
+                "reached_goal": bool(reached[i]),
                 "time_to_goal": _f(sim.time_to_goal[i]),
                 "final_distance": float(dist[i]),
                 "collided": bool(sim.collided[i]),
@@ -63,6 +63,7 @@ def summary(sim: Simulation, wall_time_s: float, controller: str | None = None) 
                 "max_speed": float(sim.max_speed[i]),
                 "max_accel": float(sim.max_accel[i]),
                 "trapped_events": int(sim.trapped_events[i]),
+                "dwell_time": float(sim.stats.dwell[i]),
             }
         )
     kinds = sorted({r.controller.kind for r in sim.setup.robots})
