@@ -7,9 +7,19 @@ State vectors are batched ``(N, nx)``:
 - ``unicycle`` (kinematic): ``[x, y, θ, v]``; ``ẋ = v cos θ``, ``ẏ = v sin θ``,
   ``θ̇ = ω``, ``|v| ≤ v̄``, ``|ω| ≤ ω̄`` (Ch. 5).
 - ``dynamic_unicycle``: ``[x, y, θ, V]``; ``V̇ = F/M`` (4.4.1), driven by an
-  acceleration through the compensator (4.4.2) with the guard ``V ≥ δ``.
+  acceleration through the compensator (4.4.2) with the guard ``V ≥ δ``, and
+  optional wheels (``wheel_radius``, ``axle_length``, ``max_wheel_speed``, §4.4.2).
 - ``differential_drive``: a kinematic unicycle whose ``(v, ω)`` is realised by
   wheel speeds (5.3.25) saturated at ``max_wheel_speed``.
+
+Every model enforces its own limits at every step; :attr:`ModelSpec.usage`
+measures what a step used of them (:mod:`sandbox.core.model_limits`).  The
+compensator saturates in this order: ``u`` to ``‖u‖ ≤ ā``; then ``u`` is scaled as
+a whole (its direction kept) until the turn rate ``ω = u⊥/V`` meets ``ω̄`` and the
+turn rate the wheels allow at the current speed, ``2(rΩ − V)/L``; the speed change
+is bounded so that ``δ ≤ V ≤ min(v̄, rΩ)``; a last clip of ``ω`` accounts for the
+speed gained during the step.  The kinematic models with ``max_accel`` bound
+``|Δv| ≤ ā·dt``; the differential drive then clips ``ω`` to its wheels.
 
 Integration holds the command constant over a step (zero-order hold).  The double
 integrator is integrated exactly (``q += v·dt + ½u·dt²``) and then projected onto
@@ -30,6 +40,7 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from sandbox.core.model_limits import StepUsage, point_usage, usage, wheel_speeds
 from sandbox.core.rows import clip_norm
 from sandbox.core.types import Array, Command, CommandKind, RobotState
 from sandbox.core.world import Limits
@@ -96,7 +107,9 @@ class UnicycleParams(_Steered):
 
     max_speed: float = Field(2.0, gt=0, description="Forward speed bound v̄r (m/s).")
     max_turn_rate: float = Field(6.0, gt=0, description="Turn-rate bound ω̄r (rad/s).")
-    max_accel: PositiveOrNone = Field(None, description="Not used by kinematic models.")
+    max_accel: PositiveOrNone = Field(
+        None, description="Bound on the forward acceleration |dv/dt| (m/s²); null: none."
+    )
     accel_adapter: Literal["integrate", "heading"] = Field(
         "integrate",
         description=(
@@ -117,6 +130,17 @@ class DynamicUnicycleParams(_Steered):
     min_speed: float = Field(
         0.1, gt=0, description="δ: the compensator is singular at V = 0, keep V ≥ δ (m/s)."
     )
+    wheel_radius: PositiveOrNone = Field(None, description="Wheel radius r (m); null: no wheels.")
+    axle_length: PositiveOrNone = Field(None, description="Axle length L (m); null: no wheels.")
+    max_wheel_speed: PositiveOrNone = Field(
+        None, description="Wheel speed bound Ω (rad/s): (V ± Lω/2)/r ≤ Ω; null: no wheels."
+    )
+
+    @property
+    def wheels(self) -> tuple[float, float, float] | None:
+        """``(r, L, Ω)`` when all three are given."""
+        r, d, big = self.wheel_radius, self.axle_length, self.max_wheel_speed
+        return None if r is None or d is None or big is None else (r, d, big)
 
 
 class DifferentialDriveParams(UnicycleParams):
@@ -218,6 +242,14 @@ def _unicycle_step(p: ModelParams, x: Array, cmd: Command, dt: float) -> tuple[A
         wr, wl = (2 * v + d * w) / (2 * r), (2 * v - d * w) / (2 * r)
         scale = np.minimum(1.0, big / np.maximum(np.maximum(abs(wr), abs(wl)), 1e-300))
         v, w = v * scale, w * scale
+    if p.max_accel is not None:
+        step = p.max_accel * dt
+        v = np.clip(v, x[:, 3] - step, x[:, 3] + step)
+        if isinstance(p, DifferentialDriveParams):
+            r, d, big = p.wheel_radius, p.axle_length, p.max_wheel_speed
+            v = np.clip(v, -r * big, r * big)
+            room = 2.0 * (r * big - np.abs(v)) / d
+            w = np.clip(w, -room, room)
     accel = (v - x[:, 3]) / dt
     x0 = x.copy()
     x0[:, 3] = v
@@ -228,18 +260,61 @@ def _unicycle_step(p: ModelParams, x: Array, cmd: Command, dt: float) -> tuple[A
 
 
 def _dyn_step(p: ModelParams, x: Array, cmd: Command, dt: float) -> tuple[Array, Array]:
+    """(4.4.1) under the compensator (4.4.2), saturated as the module doc says."""
     assert isinstance(p, DynamicUnicycleParams)
     u = clip_norm(cmd.value, p.max_accel)
     th, V = x[:, 2], np.maximum(x[:, 3], p.min_speed)
     c, s = np.cos(th), np.sin(th)
     w = (u[:, 1] * c - u[:, 0] * s) / V  # (4.4.2)
     a = u[:, 0] * c + u[:, 1] * s  # F/M
-    if p.max_turn_rate is not None:
-        w = np.clip(w, -p.max_turn_rate, p.max_turn_rate)
-    out = _rk4(x, V, w, a, dt)
-    out[:, 3] = np.clip(out[:, 3], p.min_speed, p.max_speed)
+    wheels = p.wheels
+    v_cap = p.max_speed if wheels is None else min(p.max_speed, wheels[0] * wheels[2])
+    w_cap = np.full(V.shape, np.inf if p.max_turn_rate is None else p.max_turn_rate)
+    if wheels is not None:
+        r, d, big = wheels
+        w_cap = np.minimum(w_cap, 2.0 * np.maximum(r * big - V, 0.0) / d)
+    scale = np.minimum(1.0, w_cap / np.maximum(np.abs(w), 1e-300))
+    w, a = w * scale, a * scale
+    a = np.clip(a, (p.min_speed - V) / dt, (v_cap - V) / dt)
+    if wheels is not None:
+        room = 2.0 * np.maximum(r * big - np.maximum(V, V + a * dt), 0.0) / d
+        w = np.clip(w, -room, room)
+    x0 = x.copy()
+    x0[:, 3] = V
+    out = _rk4(x0, V, w, a, dt)
+    out[:, 3] = np.clip(out[:, 3], p.min_speed, v_cap)
     out[:, 2] = wrap_angle(out[:, 2])
-    return out, u
+    applied = np.stack([a * c - V * w * s, a * s + V * w * c], axis=1)
+    return out, applied
+
+
+def _turn_rate(x: Array, x_next: Array, dt: float) -> Array:
+    out: Array = np.abs(wrap_angle(x_next[:, 2] - x[:, 2])) / dt
+    return out
+
+
+def _di_usage(p: ModelParams, x: Array, x_next: Array, applied: Array, dt: float) -> StepUsage:
+    assert isinstance(p, DoubleIntegratorParams)
+    dim = x.shape[1] // 2
+    return point_usage(x_next[:, dim:], applied, (p.max_speed, p.max_accel))
+
+
+def _steered_usage(p: ModelParams, x: Array, x_next: Array, applied: Array, dt: float) -> StepUsage:
+    assert isinstance(p, _Steered)
+    w = _turn_rate(x, x_next, dt)
+    speed = np.maximum(np.abs(x[:, 3]), np.abs(x_next[:, 3]))
+    if isinstance(p, DynamicUnicycleParams):
+        wheels = p.wheels
+        accel = np.linalg.norm(applied, axis=1)
+    else:
+        wheels = None
+        if isinstance(p, DifferentialDriveParams):
+            wheels = (p.wheel_radius, p.axle_length, p.max_wheel_speed)
+        speed = np.abs(x_next[:, 3])
+        accel = np.abs(x_next[:, 3] - x[:, 3]) / dt
+    wheel = np.full(w.shape, np.nan) if wheels is None else wheel_speeds(speed, w, *wheels[:2])
+    big = None if wheels is None else wheels[2]
+    return usage(speed, accel, w, wheel, (p.max_speed, p.max_accel, p.max_turn_rate, big))
 
 
 def _di_observe(p: ModelParams, x: Array) -> RobotState:
@@ -284,6 +359,8 @@ class ModelSpec:
         initial_state: ``(params, start, dim) -> (nx,)``.
         observe: ``(params, x (N, nx)) -> RobotState``.
         step: ``(params, x, command, dt) -> (x_next, applied_accel (N, dim))``.
+        usage: ``(params, x, x_next, applied, dt) -> StepUsage``: what the step used
+            of the model's limits.
     """
 
     kind: str
@@ -295,6 +372,7 @@ class ModelSpec:
     initial_state: Callable[[ModelParams, BaseModel, int], Array]
     observe: Callable[[ModelParams, Array], RobotState]
     step: Callable[[ModelParams, Array, Command, float], tuple[Array, Array]]
+    usage: Callable[[ModelParams, Array, Array, Array, float], StepUsage]
 
 
 _BOTH: frozenset[CommandKind] = frozenset({"accel", "twist"})
@@ -313,6 +391,7 @@ MODELS: Mapping[str, ModelSpec] = {
             _di_init,
             _di_observe,
             _di_step,
+            _di_usage,
         ),
         ModelSpec(
             "unicycle",
@@ -324,6 +403,7 @@ MODELS: Mapping[str, ModelSpec] = {
             _uni_init,
             _uni_observe,
             _unicycle_step,
+            _steered_usage,
         ),
         ModelSpec(
             "dynamic_unicycle",
@@ -335,6 +415,7 @@ MODELS: Mapping[str, ModelSpec] = {
             _dyn_init,
             _uni_observe,
             _dyn_step,
+            _steered_usage,
         ),
         ModelSpec(
             "differential_drive",
@@ -346,6 +427,7 @@ MODELS: Mapping[str, ModelSpec] = {
             _uni_init,
             _uni_observe,
             _unicycle_step,
+            _steered_usage,
         ),
     )
 }

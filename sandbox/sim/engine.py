@@ -45,7 +45,7 @@ from sandbox.core.packed import PackedObstacles
 from sandbox.core.rows import row_norm
 from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import KnownClearance, Limits, Peers, World, WorldView
-from sandbox.sim.stats import RunStats, dwell_times
+from sandbox.sim.stats import RunStats, dwell_times, with_usage
 
 __all__ = [
     "Group",
@@ -385,7 +385,10 @@ class Simulation:
                     new_state = g.model.observe(g.model_params, x_new)
                     known = None
             self._known[gi] = known
+            used = g.model.usage(g.model_params, x, x_new, applied, dt)
+            tel = with_usage(tel, used)
             stats.after_step(idx, state, new_state, applied, frozen, tel.events.get("trapped"))
+            stats.after_usage(idx, used)
             self._pos[idx] = new_state.position
             self._vel[idx] = new_state.velocity
             self.x[gi] = x_new

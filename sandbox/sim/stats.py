@@ -2,15 +2,16 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import numpy.typing as npt
 
+from sandbox.core.model_limits import LIMIT_NAMES, StepUsage
 from sandbox.core.rows import row_norm
-from sandbox.core.types import Array, BoolArray, RobotState
+from sandbox.core.types import Array, BoolArray, RobotState, Telemetry
 
-__all__ = ["MOVING_TARGET_DWELL", "RunStats", "dwell_times"]
+__all__ = ["MOVING_TARGET_DWELL", "RunStats", "dwell_times", "with_usage"]
 
 #: Default dwell (s) for a moving target when ``sim.dwell_time`` is null.
 MOVING_TARGET_DWELL = 2.0
@@ -36,6 +37,10 @@ class RunStats:
         dwell: per-robot dwell time ``T`` (s), see :func:`dwell_times`.
         inside_since: start of the current stay within tolerance (NaN outside, and
             while a robot that started within tolerance has not yet left it).
+        max_turn_rate, max_wheel_speed: peak ``|ω|`` and wheel speed (NaN for a model
+            without a heading or wheels; :mod:`sandbox.core.model_limits`).
+        limit_steps: ``(n, 4)`` steps at which each limit of
+            :data:`~sandbox.core.model_limits.LIMIT_NAMES` was active.
         min_clearance: the smallest clearance seen (exact).
         path_length, max_speed, max_accel: along the path (the applied acceleration).
         trapped_events: how often the controller reported entering a trap.
@@ -53,6 +58,9 @@ class RunStats:
     dwell: Array
     inside_since: Array
     armed: BoolArray
+    max_turn_rate: Array
+    max_wheel_speed: Array
+    limit_steps: npt.NDArray[np.int64]
 
     @classmethod
     def empty(cls, n: int, dwell: Array | None = None) -> RunStats:
@@ -69,6 +77,9 @@ class RunStats:
             np.zeros(n) if dwell is None else np.asarray(dwell, dtype=float).copy(),
             np.full(n, np.nan),
             np.zeros(n, dtype=bool),
+            np.full(n, np.nan),
+            np.full(n, np.nan),
+            np.zeros((n, len(LIMIT_NAMES)), dtype=np.int64),
         )
 
     def copy(self) -> RunStats:
@@ -90,6 +101,9 @@ class RunStats:
             self.dwell[rows],
             self.inside_since[rows],
             self.armed[rows],
+            self.max_turn_rate[rows],
+            self.max_wheel_speed[rows],
+            self.limit_steps[rows],
         )
 
     def collide(self, robot: int, t: float, obstacle: str) -> None:
@@ -142,3 +156,22 @@ class RunStats:
         self.max_accel[idx] = np.maximum(self.max_accel[idx], accel)
         if trapped is not None and trapped.any():
             self.trapped_events[idx] += trapped
+
+    def after_usage(self, idx: npt.NDArray[np.intp], used: StepUsage) -> None:
+        """Peak turn rate and wheel speed, and the steps at a limit, of the batch ``idx``."""
+        self.max_turn_rate[idx] = np.fmax(self.max_turn_rate[idx], used.turn_rate)
+        self.max_wheel_speed[idx] = np.fmax(self.max_wheel_speed[idx], used.wheel_speed)
+        self.limit_steps[idx] += used.active
+
+
+def with_usage(tel: Telemetry, used: StepUsage) -> Telemetry:
+    """``tel`` plus the model's ``turn_rate`` and ``wheel_speed`` (where it has them)
+    and one ``limit_<name>`` event per active limit (the trace records them)."""
+    scalars = dict(tel.scalars)
+    for name, value in (("turn_rate", used.turn_rate), ("wheel_speed", used.wheel_speed)):
+        if np.isfinite(value).any():
+            scalars[name] = value
+    events = dict(tel.events)
+    for k, name in enumerate(LIMIT_NAMES):
+        events[f"limit_{name}"] = used.active[:, k]
+    return replace(tel, scalars=scalars, events=events)

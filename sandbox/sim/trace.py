@@ -24,6 +24,7 @@ from typing import IO, Any, cast
 
 import numpy as np
 
+from sandbox.core.model_limits import LIMIT_NAMES
 from sandbox.sim.engine import Simulation
 
 __all__ = [
@@ -64,6 +65,11 @@ def summary(sim: Simulation, wall_time_s: float, controller: str | None = None) 
                 "max_accel": float(sim.max_accel[i]),
                 "trapped_events": int(sim.trapped_events[i]),
                 "dwell_time": float(sim.stats.dwell[i]),
+                "max_turn_rate": _f(sim.stats.max_turn_rate[i]),
+                "max_wheel_speed": _f(sim.stats.max_wheel_speed[i]),
+                "limit_steps": {
+                    name: int(sim.stats.limit_steps[i, k]) for k, name in enumerate(LIMIT_NAMES)
+                },
             }
         )
     kinds = sorted({r.controller.kind for r in sim.setup.robots})
