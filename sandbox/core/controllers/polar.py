@@ -38,6 +38,11 @@ Interpretations (documented choices where the thesis is silent or garbled):
   this is exactly (5.2.7) with ``ρoir`` the centre distance; along a flat edge it
   is 0 and at a vertex ``ρ`` is the distance to the vertex.  Obstacle motion is a
   translation with velocity ``voi``.
+- **Hysteresis** (gain ``hysteresis`` = h, default 0 = the thesis's rule): once
+  avoiding, the robot keeps avoiding until its clearance exceeds ``Do + h``; the
+  obstacle it avoids stays known in that band even beyond the sensor range (with
+  §5.4's numbers the sensor reaches exactly ``Do``).  Telemetry ``switches`` counts
+  the switches.
 - **Sensing.**  An obstacle triggers avoidance only if the robot senses it:
   ``d ≤ Rs`` (sensor range, measured from the robot's centre).  With the §5.4
   values (``Rs = 2``, ``Rr = 1``, ``Do = 1``) both tests coincide.
@@ -103,13 +108,21 @@ class PolarParams(BaseModel):
         description="Avoidance range Do (m): avoidance (5.3.16) is active while "
         "ρoir ≤ Do + Rio + Rr, i.e. the robot's clearance is at most Do (§5.3.3).",
     )
+    hysteresis: float = Field(
+        0.0,
+        ge=0,
+        le=1e4,
+        description="Hysteresis band h (m) of the track/avoid switch: avoidance starts at "
+        "clearance Do and ends only beyond Do + h (0: the thesis's literal rule).",
+    )
 
 
 @dataclass(frozen=True)
 class PolarMemory:
-    """The law is memoryless; this remembers the last stage, to report switches."""
+    """The law is memoryless but for the hysteresis: the last stage, the switch count."""
 
     stage: np.ndarray
+    switches: np.ndarray
 
 
 def saturate(u: Array, bound: float | None) -> Array:
@@ -127,11 +140,11 @@ def _heading(state: RobotState) -> Array:
 
 
 def init(state: RobotState, world: WorldView, params: PolarParams) -> PolarMemory:
-    return PolarMemory(np.full(state.n, -1, dtype=np.int64))
+    return PolarMemory(np.full(state.n, -1, dtype=np.int64), np.zeros(state.n, dtype=np.int64))
 
 
 def _nearest_obstacle(
-    q: Array, world: WorldView, params: PolarParams, vr: Array, heading: Array
+    q: Array, world: WorldView, params: PolarParams, vr: Array, heading: Array, avoiding: BoolArray
 ) -> tuple[BoolArray, Array, Array, Array, Array]:
     """Avoidance mask, clearance, ``φoir``, ``φ̇oir`` and the nearest point, per robot."""
     n = q.shape[0]
@@ -139,7 +152,7 @@ def _nearest_obstacle(
     if world.obstacles.m == 0:
         inf = np.full(n, np.inf)
         return np.zeros(n, dtype=bool), inf, np.zeros(n), np.zeros(n), nan2
-    reach = max(params.Do, world.sensor_range - world.radius)
+    reach = max(params.Do + params.hysteresis, world.sensor_range - world.radius)
     dist = world.clearance(q, hessian=True, cutoff=reach)
     j = np.argmin(dist.value, axis=1)
     rows = np.arange(n)
@@ -147,7 +160,9 @@ def _nearest_obstacle(
     normal = dist.normal[rows, j]
     assert dist.hessian is not None
     hess = dist.hessian[rows, j]
-    active = (clear <= params.Do) & (clear + world.radius <= world.sensor_range)
+    band = np.where(avoiding, params.Do + params.hysteresis, params.Do)
+    sensed = clear + world.radius <= world.sensor_range
+    active = (clear <= band) & (sensed | (avoiding & (clear > params.Do)))
     nx, ny = normal[:, 0], normal[:, 1]
     phi = np.arctan2(ny, nx)
     vx, vy = vr * np.cos(heading), vr * np.sin(heading)
@@ -182,7 +197,7 @@ def step(
     # Obstacles: avoidance drives at v̄r (5.3.16); φ̇oir uses that speed.
     v_avoid = np.full(n, v_bar)
     avoid, clear, phi_oir, phi_oir_dot, nearest = _nearest_obstacle(
-        q, world, params, v_avoid, theta
+        q, world, params, v_avoid, theta, memory.stage == AVOIDANCE
     )
     vr = np.where(avoid, v_avoid, v_track)
 
@@ -200,6 +215,7 @@ def step(
     stage = np.where(avoid, AVOIDANCE, TRACKING).astype(np.int64)
     phi_error = np.where(avoid, err_oir, err_rg)
     prev = memory.stage
+    switches = memory.switches + ((prev >= 0) & (stage != prev))
     telemetry = Telemetry(
         stage=stage,
         stage_names=SPEC.stage_names,
@@ -210,6 +226,7 @@ def step(
             "phi_error": phi_error,
             "clearance": clear,
             "phi_dot": np.where(avoid, phi_oir_dot, phi_rg_dot),
+            "switches": switches.astype(float),
         },
         events={
             "avoidance_entered": avoid & (prev == TRACKING),
@@ -218,7 +235,7 @@ def step(
     )
     twist = np.empty((n, 2))
     twist[:, 0], twist[:, 1] = vr, wr
-    return Command("twist", twist), PolarMemory(stage), telemetry
+    return Command("twist", twist), PolarMemory(stage, switches), telemetry
 
 
 def field(params: PolarParams) -> FieldSpec:

@@ -36,6 +36,14 @@ Interpretations (documented choices where the thesis is silent):
   centroid) and ``q*`` the first point of the ray where the clearance reaches ``D``
   (bracketed by doubling, then bisection; exact for convex shapes).  If the target
   sits on the reference point the ray points from ``qoi`` to the robot instead.
+- **Hysteresis** (gain ``hysteresis`` = h, default 0 = the thesis's rule): the robot
+  leaves the ride stage only when its clearance reaches ``D + h``.  In the band
+  ``D ≤ d < D + h`` ``Pr = 0`` and ``q'g`` still rides, so (4.3.18) holds there too;
+  the band stops the enter/leave chattering of a robot skirting the boundary.  The
+  entry rule then uses the outer boundary ``D + h``: "target inside" means its
+  clearance is below ``D + h`` and ``q*`` lies at clearance ``D + h``, so that
+  ``q'g`` lies beyond the band and the robot does leave it.
+  Telemetry ``switches`` counts entries and exits.
 - **Several regions** (Assumption 7 violated): the robot rides with the obstacle
   of least clearance and keeps it until it leaves that region.
 - **Initial configuration** (§4.3, "in the same logic"): ``init`` applies the entry
@@ -88,6 +96,14 @@ class TrackingParams(BaseModel):
         description="ε of Fig. 4.3: q'g = q* + ε(qg − qoi) lies just outside the repelling "
         "region when the target is inside it.",
     )
+    hysteresis: float = Field(
+        0.0,
+        ge=0,
+        le=1e4,
+        description="Hysteresis band h (m) of the desired-point switch: the robot starts "
+        "riding when its clearance falls below D and stops when it reaches D + h "
+        "(0: the thesis's literal rule, exit at D).",
+    )
 
 
 @dataclass(frozen=True)
@@ -99,12 +115,14 @@ class TrackingMemory:
         target_inside: the entry decision: the target was inside ``Ω̄oi`` at ``t'``.
         offset: ``q'g − qoi`` while riding (NaN while tracking).
         t_enter: time of the latest entry (NaN before any).
+        switches: how many times the robot has entered or left a region.
     """
 
     obstacle: npt.NDArray[np.int64]
     target_inside: BoolArray
     offset: Array
     t_enter: Array
+    switches: npt.NDArray[np.int64]
 
 
 def _clearance_to(world: WorldView, i: int, points: Array) -> Array:
@@ -160,10 +178,11 @@ def _enter(
         rows = np.flatnonzero(entering & (np.argmin(d, axis=1) == i))
         qg = goal[rows]
         ref = world.obstacles.reference[i]
-        inside = _clearance_to(world, int(i), qg) < params.D
+        exit_at = params.D + params.hysteresis
+        inside = _clearance_to(world, int(i), qg) < exit_at
         desired = qg.copy()
         if np.any(inside):
-            qstar = boundary_point(world, int(i), qg[inside], q[rows][inside], params.D)
+            qstar = boundary_point(world, int(i), qg[inside], q[rows][inside], exit_at)
             desired[inside] = qstar + params.epsilon * (qg[inside] - ref)
         obstacle[rows] = i
         target_inside[rows] = inside
@@ -199,7 +218,8 @@ def init(state: RobotState, world: WorldView, params: TrackingParams) -> Trackin
             world, state.position, world.goal, d, np.ones(n, bool), params,
             obstacle, target_inside, offset,
         )  # fmt: skip
-    return TrackingMemory(obstacle, target_inside, offset, np.where(entered, world.t, np.nan))
+    t_enter = np.where(entered, world.t, np.nan)
+    return TrackingMemory(obstacle, target_inside, offset, t_enter, np.zeros(n, dtype=np.int64))
 
 
 def step(
@@ -221,7 +241,7 @@ def step(
     entered = np.zeros(n, dtype=bool)
     if d.shape[1]:
         own = np.take_along_axis(d, np.maximum(obstacle, 0)[:, None], axis=1)[:, 0]
-        exited = was_riding & (own >= params.D)
+        exited = was_riding & (own >= params.D + params.hysteresis)
         obstacle[exited] = -1
         offset[exited] = np.nan
         entered = _enter(
@@ -232,6 +252,7 @@ def step(
         obstacle[:] = -1
     riding = obstacle >= 0
     target_inside[~riding] = False
+    switches = memory.switches + exited + entered
 
     qd, vd, ad = _desired(world, obstacle, offset)
     qd = np.where(riding[:, None], qd, world.goal)
@@ -255,6 +276,7 @@ def step(
             "tracking_error": row_norm(q - world.goal),
             "desired_error": row_norm(q - qd),
             "obstacle": np.where(riding, obstacle, -1).astype(float),
+            "switches": switches.astype(float),
         },
         events={
             "enter_region": entered,
@@ -262,7 +284,8 @@ def step(
             "target_in_region": entered & target_inside,
         },
     )
-    return Command("accel", u), TrackingMemory(obstacle, target_inside, offset, t_enter), telemetry
+    memory = TrackingMemory(obstacle, target_inside, offset, t_enter, switches)
+    return Command("accel", u), memory, telemetry
 
 
 def field(params: TrackingParams) -> FieldSpec:
