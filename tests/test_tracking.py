@@ -46,15 +46,36 @@ def test_registered_with_thesis_defaults() -> None:
     assert (p.ka, p.kr, p.D, p.xi, p.epsilon) == (100.0, 20.0, 1.0, 80.0, 0.1)
 
 
-@pytest.mark.parametrize("which", ["fig47", "fig48"])
-def test_figures_collision_free_and_tracking_at_the_end(which: str, request) -> None:
+@pytest.mark.parametrize(("which", "clearance"), [("fig47", 0.9), ("fig48", 0.1)])
+def test_figures_collision_free_and_tracking_at_the_end(
+    which: str, clearance: float, request: pytest.FixtureRequest
+) -> None:
     sim: Simulation = request.getfixturevalue(which)
     assert sim.t == pytest.approx(69.83, abs=0.011)
     assert not sim.collided[0]
-    assert sim.min_clearance[0] > 0.01  # ≈ 0.02 m, at the pass behind (10, 10)
+    # measured ≈ 0.97 m (4.7) and ≈ 0.15 m (4.8, a moving obstacle's pass)
+    assert sim.min_clearance[0] >= clearance >= 0.1
     tol = sim.setup.config.goal_tolerance
     assert tol == 0.5
-    assert sim.distances_to_goal()[0] < 0.1 < tol  # ≈ 2e-6 m (4.7), ≈ 0.05 m (4.8)
+    assert sim.distances_to_goal()[0] < tol  # ≈ 0.007 m (4.7), ≈ 0.19 m (4.8)
+    assert sim.reached()[0]  # stayed 2 s within 0.5 m (from t ≈ 14 s / 20 s)
+
+
+@pytest.mark.parametrize(("which", "passed"), [("fig47", 3), ("fig48", 6)])
+def test_figures_within_the_wheel_limits_without_chattering(
+    which: str, passed: int, request: pytest.FixtureRequest
+) -> None:
+    sim: Simulation = request.getfixturevalue(which)
+    p = sim.setup.robots[0].model_params
+    big, r, L = p.max_wheel_speed, p.wheel_radius, p.axle_length  # type: ignore[attr-defined]
+    assert (big, r, L) == (50 / 3, 0.6, 1.821)  # §4.4.2
+    # every step: the peaks over the run (the engine measures each step)
+    assert sim.stats.max_wheel_speed[0] <= big * (1 + 1e-9)
+    assert sim.stats.max_turn_rate[0] <= 2 * r * big / L * (1 + 1e-9)  # ≈ 10.98 rad/s
+    assert sim.max_speed[0] <= 3.0 + 1e-9
+    # hysteresis h = 0.3 m: measured 15 (4.7) / 20 (4.8) entries; h = 0 gave 82 / 106
+    entries = sim.telemetry[0].scalars["switches"][0] / 2  # type: ignore[union-attr]
+    assert entries <= 6 * passed
 
 
 def _point_mass_world(obstacles: tuple[Obstacle, ...]) -> World:
