@@ -209,7 +209,8 @@ def test_scenarios_load() -> None:
         s = load_scenario(path)
         assert s.robots[0].controller.kind == "polar"
     s = load_scenario(SCENARIOS / "ch5_fig5_7_moving_obstacles.json")
-    assert len(s.obstacles) == 3
+    assert len(s.obstacles) == 6  # Fig. 5.6's three static ones and three movers
+    assert s.sim.duration == 400.0
 
 
 def test_wrap_is_phi() -> None:

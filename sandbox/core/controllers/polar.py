@@ -28,6 +28,14 @@ Interpretations (documented choices where the thesis is silent or garbled):
   Theorem 5.3.1 drives at ``v̄r`` while ``ρrg > D`` and stops inside, which is what
   is implemented (the digest's interpretation).  With a moving target the robot
   therefore alternates between driving and waiting at ``ρrg ≈ D``.
+- **Regulation** (5.3.15, Remark 5.3.1) for a static goal: ``vr = sat(min(ρrg, 1)·kv,
+  v̄r)`` with the same ``ωr``; the speed vanishes with ``ρrg`` so the robot comes to
+  rest at the goal instead of stopping at ``ρrg = D``.  Gain ``regulation``: ``on``,
+  ``auto`` (while the target's velocity is zero) or ``off`` (default, (5.3.1)).
+- **Inside D** (gain ``inside_D``): the garbled speed rule of (5.3.1) has two
+  readings; ``stop`` (default, above) or ``constant`` (``vr = v̄r`` always, D being
+  the bound of Theorem 5.3.1 on the turning radius; the robot then circles the
+  target at a radius below D instead of stop-and-go).
 - **General obstacle shapes.**  The thesis's obstacles are circles (Assumption 9).
   Here ``φoir`` is the direction of the outward normal of the nearest obstacle at
   the robot (from its nearest boundary point to the robot; for a circle, from its
@@ -61,6 +69,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -114,6 +123,24 @@ class PolarParams(BaseModel):
         le=1e4,
         description="Hysteresis band h (m) of the track/avoid switch: avoidance starts at "
         "clearance Do and ends only beyond Do + h (0: the thesis's literal rule).",
+    )
+    regulation: Literal["off", "auto", "on"] = Field(
+        "off",
+        description="The regulation variant (5.3.15), vr = sat(min(ρrg, 1)·kv, v̄r), for a "
+        "static goal: 'on' always, 'auto' while the target does not move, 'off' never "
+        "(the tracking speed rule of (5.3.1)).",
+    )
+    kv: float = Field(
+        1.0,
+        gt=0,
+        le=1e3,
+        description="Regulation speed gain kv (1/s) of (5.3.15); the thesis asks kv < ω̄r.",
+    )
+    inside_D: Literal["stop", "constant"] = Field(
+        "stop",
+        description="Speed of (5.3.1) within ρrg ≤ D: 'stop' (vr = 0, the reading of "
+        "Theorem 5.3.1's proof) or 'constant' (vr = v̄r throughout; D only bounds the "
+        "turning radius (v̄r + vg)/ω̄r < D and the robot circles the target).",
     )
 
 
@@ -192,7 +219,13 @@ def step(
     rel = world.goal - q
     rho = row_norm(rel)
     phi_rg = np.arctan2(rel[:, 1], rel[:, 0])
-    v_track = np.where(rho > params.D, v_bar, 0.0)  # (5.3.1), interpreted
+    inside = v_bar if params.inside_D == "constant" else 0.0
+    v_track = np.where(rho > params.D, v_bar, inside)  # (5.3.1), interpreted
+    regulate = np.full(n, params.regulation == "on")
+    if params.regulation == "auto":
+        regulate = ~np.any(world.goal_velocity != 0.0, axis=1)
+    v_reg = np.minimum(np.minimum(rho, 1.0) * params.kv, v_bar)  # (5.3.15)
+    v_track = np.where(regulate, v_reg, v_track)
 
     # Obstacles: avoidance drives at v̄r (5.3.16); φ̇oir uses that speed.
     v_avoid = np.full(n, v_bar)
