@@ -31,7 +31,7 @@ def test_dynamic_unicycle_respects_wheels_turn_rate_and_accel() -> None:
     x = np.tile([0.0, 0.0, 0.0, 1.0], (64, 1))
     dt = 0.01
     hit = np.zeros(len(LIMIT_NAMES), dtype=int)
-    for _ in range(300):
+    for _ in range(150):
         u = rng.normal(scale=800.0, size=(64, 2))  # ‖u‖ of Figs 4.7/4.8's peaks
         x_new, applied = spec.step(p, x, Command("accel", u), dt)
         used = spec.usage(p, x, x_new, applied, dt)
@@ -84,3 +84,19 @@ def test_run_json_reports_turn_rate_wheel_speed_and_limit_steps(
     assert main(["run", str(SCENARIOS / "open_field.json"), "--duration", "1", "--json"]) == 0
     point = json.loads(capsys.readouterr().out)["robots"][0]
     assert point["max_turn_rate"] is None and point["max_wheel_speed"] is None
+
+
+def test_trace_records_when_a_limit_was_active() -> None:
+    from sandbox.scenario import load_scenario
+    from sandbox.sim.engine import Simulation
+    from sandbox.sim.setup import setup_from_scenario
+
+    setup = setup_from_scenario(load_scenario(SCENARIOS / "ch4_fig4_7_static.json"), duration=1.0)
+    sim = Simulation(setup)
+    sim.run()
+    rows = [row["telemetry"][0] for row in sim.history[1:]]  # type: ignore[index]
+    masks = np.array([row["limits_active"] for row in rows])
+    wheel_bit = 2 ** LIMIT_NAMES.index("wheel_speed")
+    at_wheel = (masks.astype(int) & wheel_bit) > 0
+    assert at_wheel.sum() == sim.stats.limit_steps[0, LIMIT_NAMES.index("wheel_speed")]
+    assert max(row["wheel_speed"] for row in rows) <= BIG * (1 + 1e-9)

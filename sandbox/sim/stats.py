@@ -166,12 +166,13 @@ class RunStats:
 
 def with_usage(tel: Telemetry, used: StepUsage) -> Telemetry:
     """``tel`` plus the model's ``turn_rate`` and ``wheel_speed`` (where it has them)
-    and one ``limit_<name>`` event per active limit (the trace records them)."""
+    and ``limits_active``, a bit mask of the limits active this step (bit ``k`` for
+    ``LIMIT_NAMES[k]``: 1 speed, 2 accel, 4 turn rate, 8 wheel speed), so the trace
+    records them (a scalar, not an event: the browser's log stays readable)."""
     scalars = dict(tel.scalars)
     for name, value in (("turn_rate", used.turn_rate), ("wheel_speed", used.wheel_speed)):
         if np.isfinite(value).any():
             scalars[name] = value
-    events = dict(tel.events)
-    for k, name in enumerate(LIMIT_NAMES):
-        events[f"limit_{name}"] = used.active[:, k]
-    return replace(tel, scalars=scalars, events=events)
+    bits = 2 ** np.arange(len(LIMIT_NAMES))
+    scalars["limits_active"] = (used.active * bits).sum(axis=1).astype(float)
+    return replace(tel, scalars=scalars)
