@@ -119,7 +119,9 @@ def test_single_step_matches_the_formulas() -> None:
     assert w[2] == pytest.approx(np.clip(-params.ko * (0.0 - phi) + phidot_o, -W_BAR, W_BAR))
     assert tel.scalars["clearance"][2] == pytest.approx(0.5)
     assert tel.events["avoidance_entered"].tolist() == [False, False, False]  # first call
-    _, _, tel2 = step(state, view, 0.01, params, PolarMemory(np.array([0, 0, 0]), np.zeros(3, dtype=np.int64)))
+    _, _, tel2 = step(
+        state, view, 0.01, params, PolarMemory(np.array([0, 0, 0]), np.zeros(3, dtype=np.int64))
+    )
     assert tel2.events["avoidance_entered"].tolist() == [False, False, True]
     assert np.allclose(tel.lyapunov, 0.5 * tel.scalars["phi_error"] ** 2)
 
