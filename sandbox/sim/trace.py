@@ -24,6 +24,7 @@ from typing import IO, Any, cast
 
 import numpy as np
 
+from sandbox.core.model_limits import LIMIT_NAMES
 from sandbox.sim.engine import Simulation
 
 __all__ = [
@@ -44,15 +45,15 @@ def _f(x: float) -> float | None:
 
 def summary(sim: Simulation, wall_time_s: float, controller: str | None = None) -> dict[str, Any]:
     """The ``run --json`` summary (the README's command-line contract)."""
-    tol = sim.setup.config.goal_tolerance
     dist = sim.distances_to_goal()
+    reached = sim.reached()
     robots = []
     for i, r in enumerate(sim.setup.robots):
         robots.append(
             {
                 "id": r.id,
                 "controller": r.controller.kind,
-                "reached_goal": bool(dist[i] <= tol and not sim.collided[i]),
+                "reached_goal": bool(reached[i]),
                 "time_to_goal": _f(sim.time_to_goal[i]),
                 "final_distance": float(dist[i]),
                 "collided": bool(sim.collided[i]),
@@ -63,6 +64,12 @@ def summary(sim: Simulation, wall_time_s: float, controller: str | None = None) 
                 "max_speed": float(sim.max_speed[i]),
                 "max_accel": float(sim.max_accel[i]),
                 "trapped_events": int(sim.trapped_events[i]),
+                "dwell_time": float(sim.stats.dwell[i]),
+                "max_turn_rate": _f(sim.stats.max_turn_rate[i]),
+                "max_wheel_speed": _f(sim.stats.max_wheel_speed[i]),
+                "limit_steps": {
+                    name: int(sim.stats.limit_steps[i, k]) for k, name in enumerate(LIMIT_NAMES)
+                },
             }
         )
     kinds = sorted({r.controller.kind for r in sim.setup.robots})
