@@ -85,6 +85,8 @@ class Telemetry:
         events: names of events that happened this step, per robot (``(N,)`` bools).
         rings: ``(N,)`` radii of circles to draw about the point of the same name in
             ``points`` (e.g. the virtual circle of radius ``Ds`` about ``virtual_goal``).
+        segments: named ``(N, K, 2, dim)`` line segments (start, end) to draw, NaN for
+            absent ones (e.g. the links of the communication graph S(t), Ch. 6).
     """
 
     stage: npt.NDArray[np.int64]
@@ -95,6 +97,7 @@ class Telemetry:
     contours: dict[str, Array] = field(default_factory=dict)
     events: dict[str, BoolArray] = field(default_factory=dict)
     rings: dict[str, Array] = field(default_factory=dict)
+    segments: dict[str, Array] = field(default_factory=dict)
 
     def row(self, i: int) -> dict[str, object]:
         """Robot ``i``'s telemetry as JSON-friendly Python values (NaN → ``None``)."""
@@ -113,6 +116,10 @@ class Telemetry:
             out[name] = clean(float(val[i]))
         for name, val in self.contours.items():
             out[f"contour_{name}"] = clean(float(val[i]))
+        for name, segs in self.segments.items():
+            s = segs[i]
+            keep = np.all(np.isfinite(s.reshape(s.shape[0], -1)), axis=1)
+            out[f"segments_{name}"] = [[[float(c) for c in p] for p in seg] for seg in s[keep]]
         for name, flags in self.events.items():
             if bool(flags[i]):
                 out.setdefault("events", [])

@@ -4,14 +4,21 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from sandbox.core.controllers import pfm, polar, switching, time_varying, tracking
+from sandbox.core.controllers import formation, pfm, polar, switching, time_varying, tracking
 from sandbox.core.controllers.registry import ControllerSpec
 
 __all__ = ["CONTROLLERS", "ControllerSpec", "get_controller"]
 
 CONTROLLERS: Mapping[str, ControllerSpec] = {
     spec.kind: spec
-    for spec in (pfm.SPEC, switching.SPEC, polar.SPEC, tracking.SPEC, time_varying.SPEC)
+    for spec in (
+        pfm.SPEC,
+        switching.SPEC,
+        polar.SPEC,
+        tracking.SPEC,
+        time_varying.SPEC,
+        formation.SPEC,
+    )
 }
 
 
