@@ -27,6 +27,7 @@ from sandbox.core.controllers import CONTROLLERS
 from sandbox.core.models import MODELS
 from sandbox.scenario.build import build_obstacle
 from sandbox.scenario.faults import Fault, Loc
+from sandbox.scenario.formation import check_formation
 from sandbox.scenario.limits import MAX_TOTAL_VERTICES
 from sandbox.scenario.parts import SHAPE_DIMS
 
@@ -336,4 +337,5 @@ def check_scenario(scenario: Scenario) -> list[Fault]:
                 f"(clearance {clearance:.3g} m)"
             )
             faults.append(Fault(loc, message))
+    faults.extend(check_formation(scenario))
     return faults

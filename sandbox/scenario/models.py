@@ -25,6 +25,7 @@ from pydantic import (
 )
 from pydantic_core.core_schema import ValidationInfo
 
+from sandbox.core.controllers.formation_params import FormationTeam
 from sandbox.scenario.checks import TOO_MANY_VERTICES, as_tuples, check_document, check_scenario
 from sandbox.scenario.faults import (
     Fault,
@@ -174,6 +175,12 @@ class Scenario(BaseModel):
         description=f"Robots (at most {MAX_ROBOTS}); ids unique among them.",
     )
     sim: Sim = Field(default_factory=_default_sim, description="Simulation settings.")
+    formation: FormationTeam | None = Field(
+        default=None,
+        description="Optional (Ch. 6): a team of robots running the formation controller "
+        "behind a leader target, with slot offsets in the leader's frame and the "
+        "communication schedule S(t).",
+    )
 
     @model_validator(mode="wrap")  # type: ignore[arg-type]  # pydantic's stub: ValidationInfo
     @classmethod
@@ -213,7 +220,7 @@ class Scenario(BaseModel):
     def to_json_data(self) -> dict[str, Any]:
         """The scenario as JSON-ready data that parses back to an equal scenario."""
         data: dict[str, Any] = self.model_dump(mode="json", by_alias=True)
-        for key in ("$schema", "title", "description"):
+        for key in ("$schema", "title", "description", "formation"):
             if data.get(key) is None:
                 data.pop(key, None)
         return data

@@ -9,6 +9,7 @@ import numpy as np
 from sandbox.core.controllers import get_controller
 from sandbox.core.models import get_model
 from sandbox.scenario import Scenario, build_world
+from sandbox.scenario.formation import bound_params
 from sandbox.sim.engine import RobotSetup, Setup, SimConfig
 
 __all__ = ["setup_from_scenario", "with_controller"]
@@ -29,7 +30,7 @@ def setup_from_scenario(scenario: Scenario, *, duration: float | None = None) ->
                 model=model,
                 model_params=params,
                 controller=get_controller(r.controller.kind),
-                controller_params=r.controller_params(),
+                controller_params=bound_params(scenario, r, r.controller_params()),
                 x0=x0,
                 target=r.target,
             )
