@@ -223,7 +223,21 @@ def step(
         spacing = team.rho_s - peers.radius[None, :] - world.radius
         peer_range = np.where(both, np.broadcast_to(spacing, (n, len(peers.ids))), p.D)
     pr = pairs(world, q, p.D, peer_range)
-    terms = law(q, v, qg, vg, ag, pr, memory.side, ka=p.ka, xi=p.xi, kr=p.kr, kd=p.kd, keta=p.keta)
+    terms = law(
+        q,
+        v,
+        qg,
+        vg,
+        ag,
+        pr,
+        memory.side,
+        ka=p.ka,
+        e_max=p.e_max,
+        xi=p.xi,
+        kr=p.kr,
+        kd=p.kd,
+        keta=p.keta,
+    )
     new_memory = replace(new_memory, side=terms.side)
     u = clip_norm(terms.u, world.limits.max_accel)
     points["virtual_leader"] = qg.copy()

@@ -7,7 +7,11 @@ minus both radii for an agent), outward normal ``n = ∇d`` and velocity ``vo``:
     u = −∇Pa(qr − qg) − ξ(vr − vg) + v̇g
         + Σ_pairs [ −∇Pr + fd T − η̇‖vg − vo‖² − 2η (vg − vo)ᵀ(v̇g − v̇o) ]
 
-- ``Pa = (ka/2)‖s‖²`` (Ch. 4's (4.3.5)); ``ξ = 2ζ√ka`` (Lemma 3: with this Pa,
+- ``Pa = (ka/2)‖s‖²`` (Ch. 4's (4.3.5)) up to ``‖s‖ = e_max``, linear beyond
+  (``∇Pa = ka·e_max·s/‖s‖``; **Interpretation:** (6.3.2) asks only for a finite
+  ``∇Pa``, and an unbounded pull of a leader kilometres away, e.g. through a block in
+  scenario A, would press the agent against the barrier until a step of ``dt`` can
+  no longer resolve it); ``ξ = 2ζ√ka`` (Lemma 3: with this Pa,
   ``β(s) = (ξ/2)s`` gives ``βᵀβ``-free algebra ``∇Pa = (ξ/2)β`` iff ``ξ² = 4ka``, and
   then ``ż2 = −(ξ/2)z2``; the text drops the minus).
 - ``Pr`` is (4.3.7)'s log barrier ``kr(ln(D/d) − (D − d)/D)`` of range ``D``
@@ -118,8 +122,8 @@ def pairs(world: WorldView, q: Array, D: float, peer_range: Array | None) -> Pai
 def _profile(d: Array, D: Array, kr: float) -> tuple[Array, Array, Array]:
     """Log barrier (4.3.7) of per-pair range ``D``: value, Pr'(d), Pr''(d)."""
     active = d < D
-    dd = np.maximum(d, BARRIER_FLOOR * D)
     safe_D = np.where(np.isfinite(D), D, 1.0)
+    dd = np.clip(d, BARRIER_FLOOR * safe_D, safe_D)  # beyond D the pair is inactive
     value, d1, d2 = log_barrier_profile(dd / safe_D, 1.0, kr)
     # Pr(d; D) = kr(ln(D/d) − (D − d)/D) depends on d/D only: rescale the derivatives.
     value = np.where(active, value, 0.0)
@@ -138,6 +142,7 @@ def law(
     side: Array,
     *,
     ka: float,
+    e_max: float,
     xi: float,
     kr: float,
     kd: float,
@@ -149,8 +154,11 @@ def law(
     the agent was outside the pair's range); the updated ones are returned.
     """
     e1, e2 = q - qg, v - vg
-    u = -ka * e1 - xi * e2 + ag
-    Pa = 0.5 * ka * np.add.reduce(e1 * e1, axis=1)
+    err = np.sqrt(np.add.reduce(e1 * e1, axis=1))
+    far = err > e_max
+    scale = np.where(far, e_max / np.maximum(err, 1e-300), 1.0)
+    u = -ka * scale[:, None] * e1 - xi * e2 + ag
+    Pa = np.where(far, ka * e_max * (err - 0.5 * e_max), 0.5 * ka * err * err)
     pr, d1, d2 = _profile(p.d, p.D, kr)
     active = p.d < p.D
     grad = d1[..., None] * p.n  # ∇Pr (N, K, dim)
@@ -159,7 +167,7 @@ def law(
     tangent = np.stack([-p.n[..., 1], p.n[..., 0]], axis=-1)  # left of n
     goalward = np.einsum("nkd,nd->nk", tangent, qg - q)
     here = np.einsum("nkd,nkd->nk", tangent, q[:, None, :] - p.ref[None, :, :])
-    ahead = np.abs(goalward) < 0.1 * np.sqrt(np.add.reduce(e1 * e1, axis=1))[:, None]
+    ahead = np.abs(goalward) < 0.1 * err[:, None]
     decide = np.where(ahead, np.where(here < 0.0, -1.0, 1.0), np.where(goalward < 0, -1.0, 1.0))
     if side.shape != active.shape:
         side = np.zeros(active.shape)

@@ -4,7 +4,7 @@
 :class:`FormationParams` holds the single-agent gains of (6.3.5); the thesis gives
 no numbers for them, so the defaults are the sandbox's, chosen for the kilometre
 scenes of §6.5 (leader at ≈ 10 m/s): ``ka = 0.04`` (a natural frequency of
-0.2 rad/s), critical damping ``ξ = 2√ka`` (Lemma 3, ``zeta = 1``), the log barrier
+0.2 rad/s) with the pull saturated beyond ``e_max = 50`` m, critical damping ``ξ = 2√ka`` (Lemma 3, ``zeta = 1``), the log barrier
 of (4.3.7) with ``kr = 100`` and range ``D = 20`` m, detour gain ``kd = 4`` and
 ``keta = 0.002``.  :class:`FormationTeam` is the cooperative layer (6.4.2)–(6.4.15):
 it is not written in a robot's controller but filled in from the scenario's
@@ -146,6 +146,13 @@ class FormationParams(BaseModel):
         gt=0,
         le=1e4,
         description="Attractive gain ka of Pa = (ka/2)‖qrµ − qgµ‖² (Ch. 4's (4.3.5)), in 1/s².",
+    )
+    e_max: float = Field(
+        50.0,
+        gt=0,
+        le=1e6,
+        description="Tracking error (m) beyond which Pa grows linearly: the pull is at "
+        "most ka·e_max (a leader kilometres away does not crush the agent on a wall).",
     )
     zeta: float = Field(
         1.0,
