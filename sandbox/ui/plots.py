@@ -2,7 +2,9 @@
 
 Three plots of the selected robot against simulated time (a numeric x axis, not
 dates): the controller's Lyapunov function ``V(t)``, the clearance to the nearest
-obstacle with the repelling range ``D``, and the speed with its bound ``v̄``.  The
+obstacle with the repelling range ``D``, and the speed with its bound ``v̄``; for
+tracking laws the distance to the target, or the telemetry scalar the controller's
+spec names ``tracked`` (Ch. 6: the formation error ``‖Oµ − Odµ‖``).  The
 status line shows time, play state, achieved speed, stage and the latest events.
 """
 
@@ -134,7 +136,7 @@ class Plots:
                     (np.zeros(1), np.zeros(1)),
                     ({"label": "distance", "stroke": "#7b3fa0", "width": 2},),
                 ),
-                "Distance to the target (m)",
+                "Distance to the target, or the spec's tracked error (m)",
             )
             self.clearance = plot(
                 (
@@ -193,8 +195,9 @@ class Plots:
             self.lyapunov_note,
             f"<small>V: {lyapunov_name(kind, robot.controller)}.{stages}</small>",
         )
-        self.distance.visible = kind in _TRACKING
-        if kind in _TRACKING:
+        tracked = robot.controller.tracked
+        self.distance.visible = kind in _TRACKING or tracked is not None
+        if self.distance.visible:
             self._set(self.distance, t, [data[_COL["distance"]]])
         D = field_params(robot.controller_params, 0.0, np.zeros(state.dim)).D
         clear = data[_COL["clearance"]]

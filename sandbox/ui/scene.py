@@ -124,7 +124,8 @@ class SceneView:
         world = setup.world
         self.dim = world.dim
         lo, hi = (np.asarray(b, dtype=float) for b in world.bounds)
-        self.scale = Scale(float(np.max(hi - lo)))
+        radii = [state.robot_radius(i) for i in range(len(setup.robots))]
+        self.scale = Scale(float(np.max(hi - lo)), min(radii, default=float("inf")))
         self.tracks.clear(self.scale, self.dim)
         self._floor(lo, hi)
         shapes, _, _ = world.shapes_at(state.sim.t if state.sim else 0.0)
@@ -265,23 +266,23 @@ class SceneView:
             active_axes=(True, True, not planar),
             disable_rotations=True,
             depth_test=False,
-            position=_xyz(position, 3.0 * s.height if planar else 0.0),
+            position=_xyz(position, 3.0 * s.lift if planar else 0.0),
         )
         if planar:
             self.scene.add_line_segments(
                 f"{name}/ring",
-                np.concatenate([circle_ring(s.marker * 1.6), circle_ring(s.marker * 0.9)]),
+                np.concatenate([circle_ring(s.detail * 1.6), circle_ring(s.detail * 0.9)]),
                 COLORS["goal"],
                 thickness=2.5,
                 thickness_units="screen",
             )
         dot = self.scene.add_icosphere(
-            f"{name}/dot", radius=s.marker * 0.8, color=COLORS["goal"], cast_shadow=False
+            f"{name}/dot", radius=s.detail * 0.8, color=COLORS["goal"], cast_shadow=False
         )
         self.scene.add_label(
             f"{name}/label",
             tid,
-            position=(s.marker * 1.8, s.marker * 1.8, 0.0),
+            position=(s.detail * 1.8, s.detail * 1.8, 0.0),
             anchor="bottom-left",
             font_screen_scale=0.9,
         )
@@ -303,12 +304,12 @@ class SceneView:
         robot = state.setup.robots[i]
         radius = state.robot_radius(i)
         body_r = radius if radius > 0 else s.marker * 0.6
-        z = 1.5 * s.height if self.dim == 2 else 0.0
+        z = 1.5 * s.lift if self.dim == 2 else 0.0
         pos = state.sim.positions()[i]
         frame = self.scene.add_frame(f"{ROOT}/robots/{i}", show_axes=False, position=_xyz(pos, z))
         body: viser.MeshHandle | viser.IcosphereHandle
         if self.dim == 2:
-            verts, faces = obstacle_mesh(Circle((0.0, 0.0), body_r), s.height * 0.5, body_r / 100)
+            verts, faces = obstacle_mesh(Circle((0.0, 0.0), body_r), s.lift * 0.5, body_r / 100)
             body = self.scene.add_mesh_simple(
                 f"{ROOT}/robots/{i}/body", verts, faces, color=color, cast_shadow=False
             )
@@ -317,9 +318,7 @@ class SceneView:
                 f"{ROOT}/robots/{i}/body", radius=body_r, color=color, cast_shadow=False
             )
         if robot.model.kind != "double_integrator":
-            nose = np.array(
-                [[[0.0, 0.0, s.height], [max(body_r * 1.7, s.marker * 2), 0.0, s.height]]]
-            )
+            nose = np.array([[[0.0, 0.0, s.lift], [max(body_r * 1.7, s.detail * 2), 0.0, s.lift]]])
             self.scene.add_line_segments(
                 f"{ROOT}/robots/{i}/heading",
                 nose,
@@ -383,13 +382,13 @@ class SceneView:
             for tid, ctrl in self.targets.items():
                 if tid not in self.dragging:
                     p = world.targets[tid].at(t).position
-                    _place(ctrl, _xyz(p, 3.0 * self.scale.height if self.dim == 2 else 0.0))
-            z = 1.5 * self.scale.height if self.dim == 2 else 0.0
+                    _place(ctrl, _xyz(p, 3.0 * self.scale.lift if self.dim == 2 else 0.0))
+            z = 1.5 * self.scale.lift if self.dim == 2 else 0.0
             for i, start in enumerate(self.starts):
                 _place(start, _xyz(setup.robots[i].x0[: self.dim], z * 0.9))
         pos = sim.positions()
         headings = _headings(sim)
-        z = 1.5 * self.scale.height if self.dim == 2 else 0.0
+        z = 1.5 * self.scale.lift if self.dim == 2 else 0.0
         sensors = state.overlays["sensors"]
         for i, frame in enumerate(self.robots):
             _place(frame, _xyz(pos[i], z))

@@ -417,6 +417,11 @@ class SessionState:
             v = float(tel[0].lyapunov[tel[1]]) if tel is not None else np.nan  # type: ignore[attr-defined]
             stage = float(tel[0].stage[tel[1]]) if tel is not None else np.nan  # type: ignore[attr-defined]
             bound = getattr(r.model_params, "max_speed", None)
-            row = [sim.t, v, clear[i], speed[i], np.nan if bound is None else bound, stage, dist[i]]
+            near = dist[i]
+            if r.controller.tracked is not None and tel is not None:
+                scalars = tel[0].scalars  # type: ignore[attr-defined]
+                if r.controller.tracked in scalars:
+                    near = float(scalars[r.controller.tracked][tel[1]])
+            row = [sim.t, v, clear[i], speed[i], np.nan if bound is None else bound, stage, near]
             self.plots[i].append(np.array(row, dtype=float))
             self.trails[i].append(pos[i])

@@ -114,15 +114,29 @@ class Scale:
     """World-derived sizes (metres) for a scene whose largest side is ``span``."""
 
     span: float
+    #: The smallest robot radius (m); telemetry markers are kept within a few of it
+    #: so that a formation tens of metres wide in a kilometres-wide world stays legible.
+    robot: float = float("inf")
 
     @property
     def marker(self) -> float:
         return 0.012 * self.span
 
     @property
+    def detail(self) -> float:
+        """Size of the markers drawn at robots' scale (telemetry points)."""
+        return min(self.marker, 3.0 * self.robot) if self.robot > 0 else self.marker
+
+    @property
     def height(self) -> float:
         """Extrusion height of 2-D obstacles."""
         return 0.012 * self.span
+
+    @property
+    def lift(self) -> float:
+        """Height unit of what is drawn above a 2-D floor at robots' scale (robots,
+        targets, trails, telemetry): ``height``, or less when the robots are tiny."""
+        return min(self.height, 2.0 * self.detail)
 
     @property
     def gizmo(self) -> float:

@@ -1,7 +1,8 @@
 """Things that follow the robots: trails and telemetry markers.
 
 Telemetry is drawn generically: every ``points`` entry of a controller's
-telemetry (``planned_goal``, ``virtual_goal``, ...) becomes a labelled marker.
+telemetry (``planned_goal``, ``virtual_goal``, ...) becomes a labelled marker, and
+every ``segments`` entry (the links of S(t), Ch. 6) a set of line segments.
 Trails are drawn in chunks of 256 points, each sent once when finished; the open
 chunk is drawn as 32-point pieces, so a frame re-sends at most 32 segments.
 """
@@ -37,6 +38,8 @@ class TrackView:
         self.dim = 2
         self.markers: dict[tuple[int, str], viser.IcosphereHandle] = {}
         self.ring_radius: dict[tuple[int, str], float] = {}
+        self.segment_nodes: dict[tuple[int, str], viser.LineSegmentsHandle] = {}
+        self.segment_drawn: dict[tuple[int, str], bytes] = {}
         #: Trail nodes by (robot, chunk size, chunk index) and the point count drawn.
         self.trail_nodes: dict[tuple[int, int, int], viser.LineSegmentsHandle] = {}
         self.trail_drawn: dict[tuple[int, int, int], int] = {}
@@ -48,6 +51,7 @@ class TrackView:
         self.scale, self.dim = scale, dim
         self.markers, self.trail_nodes, self.trail_drawn = {}, {}, {}
         self.ring_radius = {}
+        self.segment_nodes, self.segment_drawn = {}, {}
         self._reset_rev = -1
 
     def update(self, state: SessionState) -> None:
@@ -72,12 +76,48 @@ class TrackView:
                 ok = bool(np.all(np.isfinite(p))) and show
                 node.visible = ok
                 if ok:
-                    xyz = _xyz(p, 2.5 * self.scale.height if self.dim == 2 else 0.0)
+                    xyz = _xyz(p, 2.5 * self.scale.lift if self.dim == 2 else 0.0)
                     if tuple(node.position) != tuple(xyz):
                         node.position = xyz
+            self._segments(i, telemetry, k, show, seen)
         for key, node in self.markers.items():
             if key not in seen:
                 node.visible = False
+        for key, seg_node in self.segment_nodes.items():
+            if key not in seen:
+                seg_node.visible = False
+
+    def _segments(
+        self, i: int, telemetry: object, k: int, show: bool, seen: set[tuple[int, str]]
+    ) -> None:
+        """Robot ``i``'s telemetry segments; absent ones (NaN) are drawn as points."""
+        z = 2.0 * self.scale.lift if self.dim == 2 else 0.0
+        for name, segs in getattr(telemetry, "segments", {}).items():
+            key = (i, f"segments/{name}")
+            seen.add(key)
+            s = np.asarray(segs[k], dtype=float)
+            ok = np.all(np.isfinite(s.reshape(len(s), -1)), axis=1)
+            pts = np.zeros((len(s), 2, 3), dtype=np.float32)
+            for j in np.flatnonzero(ok):
+                pts[j, 0], pts[j, 1] = _xyz(s[j, 0], z), _xyz(s[j, 1], z)
+            if np.any(ok):
+                first = pts[int(np.flatnonzero(ok)[0]), 0]
+                pts[~ok] = first  # a degenerate segment keeps the array's shape
+            node = self.segment_nodes.get(key)
+            if node is None:
+                node = self.scene.add_line_segments(
+                    f"{ROOT}/telemetry/{i}/{name}",
+                    pts,
+                    telemetry_color(name),
+                    thickness=2.0,
+                    thickness_units="screen",
+                )
+                self.segment_nodes[key] = node
+                self.segment_drawn[key] = pts.tobytes()
+            elif self.segment_drawn.get(key) != pts.tobytes():
+                node.points = pts
+                self.segment_drawn[key] = pts.tobytes()
+            node.visible = show and bool(np.any(ok))
 
     def _ring(self, key: tuple[int, str], telemetry: object, k: int) -> None:
         """The circle a controller asks for about its point ``key[1]`` (a child node,
@@ -105,7 +145,7 @@ class TrackView:
         base = f"{ROOT}/telemetry/{i}/{name}"
         node = self.scene.add_icosphere(
             base,
-            radius=s.marker * 0.55,
+            radius=s.detail * 0.55,
             color=telemetry_color(name),
             subdivisions=1,
             flat_shading=True,
@@ -114,7 +154,7 @@ class TrackView:
         self.scene.add_label(
             f"{base}/label",
             name.replace("_", " "),
-            position=(sx * s.marker * 0.8, sy * s.marker * 0.8, 0.0),
+            position=(sx * s.detail * 0.8, sy * s.detail * 0.8, 0.0),
             anchor=anchor,  # type: ignore[arg-type]
             font_screen_scale=0.75,
         )
@@ -130,7 +170,7 @@ class TrackView:
                 node.remove()
             self.trail_nodes, self.trail_drawn = {}, {}
         show = state.overlays["trails"]
-        self._z = 0.5 * self.scale.height if self.dim == 2 else 0.0
+        self._z = 0.5 * self.scale.lift if self.dim == 2 else 0.0
         wanted: set[tuple[int, int, int]] = set()
         for i, trail in enumerate(state.trails):
             if trail.total < 2:

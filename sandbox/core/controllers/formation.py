@@ -291,4 +291,5 @@ SPEC = ControllerSpec(
     lyapunov="V1 = ½‖vr − vg + Σ η‖vg − vo‖²‖² + Pa + Σ Pr (Lemma 2)",
     monitors=(),
     needs_peers=True,
+    tracked="formation_error",
 )

@@ -104,6 +104,8 @@ class ControllerSpec:
         needs_peers: the controller reads ``world.peers`` (the other robots).
         per_robot_params: robots of this controller with different gains are still
             batched; ``step`` then receives a tuple of parameter objects, one a member.
+        tracked: a telemetry scalar the UI plots as the tracking error instead of
+            the distance to the target (e.g. ``formation_error``), or ``None``.
     """
 
     kind: str
@@ -121,6 +123,7 @@ class ControllerSpec:
     monitors: tuple[MonitorRule, ...] = DEFAULT_MONITORS
     needs_peers: bool = False
     per_robot_params: bool = False
+    tracked: str | None = None
 
     def incompatibility(self, model_kind: str, accepts: frozenset[str], dim: int) -> str | None:
         """Why this controller cannot drive that model, or ``None`` if it can."""
