@@ -159,4 +159,8 @@ def test_scenario_a_unicycle_reaches_the_end_of_the_leader_path(scenario_a: Run)
     assert run.obstacle_clearance["south_block"] < 20.0  # it went round the block
     end = np.array([-2000.0, 10000.0])
     np.testing.assert_allclose(run.leader[-1], end)
-    assert np.linalg.norm(run.q[-1, 0] - end) < 10.0
+    d = np.linalg.norm(run.q[:, 0] - end, axis=1)
+    assert d.min() < 1.0  # it drives through the leader's final point (0.04 m)
+    # A dynamic unicycle cannot stop (V ≥ δ = 1 m/s): it swings about the end point,
+    # within 35 m once it first came within 10 m.
+    assert d[np.argmax(d < 10.0) :].max() < 50.0
