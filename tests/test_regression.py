@@ -5,6 +5,7 @@ The fixtures in ``tests/data/regression`` were written by the previous engine
 (commit 847f4e4): ``traces.npz`` holds every robot's position every 10th step
 over the first 3,000 steps of each shipped scenario, ``run_*.json`` the full
 ``run --json`` summaries and ``analyze_*.json`` the ``analyze --json`` reports.
+Each scenario is simulated once for its trace and its summary (tests/runs.py).
 """
 
 from __future__ import annotations
@@ -18,15 +19,12 @@ import numpy as np
 import pytest
 
 from sandbox.cli import main
-from sandbox.scenario import load_scenario
-from sandbox.sim.engine import Simulation
-from sandbox.sim.setup import setup_from_scenario
+from tests.runs import ScenarioRuns
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = Path(__file__).resolve().parent / "data" / "regression"
 TRACES = np.load(DATA / "traces.npz")
 NAMES = sorted(TRACES.files)
-STEPS, EVERY = 3000, 10
 #: Full runs longer than this many steps are compared through their traces only.
 FULL_RUN_STEPS = 8000
 
@@ -62,16 +60,8 @@ def test_every_shipped_scenario_has_a_trace_fixture() -> None:
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_trajectories_are_unchanged(name: str) -> None:
-    sim = Simulation(
-        setup_from_scenario(load_scenario(ROOT / "scenarios" / f"{name}.json")), record=False
-    )
-    rows = [sim.positions()]
-    while sim.steps < STEPS and not sim.done():
-        sim.step()
-        if sim.steps % EVERY == 0:
-            rows.append(sim.positions())
-    got, want = np.array(rows), TRACES[name]
+def test_trajectories_are_unchanged(name: str, runs: ScenarioRuns) -> None:
+    got, want = np.array(runs[name].rows), TRACES[name]
     assert got.shape == want.shape
     np.testing.assert_allclose(got, want, rtol=0.0, atol=1e-9)
 
@@ -86,11 +76,20 @@ def _short_runs() -> list[str]:
 
 
 @pytest.mark.parametrize("name", _short_runs())
-def test_run_summaries_are_unchanged(name: str, capsys: pytest.CaptureFixture[str]) -> None:
+def test_run_summaries_are_unchanged(name: str, runs: ScenarioRuns) -> None:
+    old = json.loads((DATA / f"run_{name}.json").read_text())
+    _close(old, runs[name].summary(), name)
+
+
+def test_the_run_command_prints_the_summary(
+    runs: ScenarioRuns, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``run --json`` prints what :func:`summary` gives (the rest compare the latter)."""
+    name = "round_obstacle"
     assert main(["run", str(ROOT / "scenarios" / f"{name}.json"), "--json"]) == 0
     new = json.loads(capsys.readouterr().out)
-    old = json.loads((DATA / f"run_{name}.json").read_text())
-    _close(old, new, name)
+    _close(json.loads((DATA / f"run_{name}.json").read_text()), new, name)
+    _close(runs[name].summary(), new, name)
 
 
 @pytest.mark.parametrize("name", NAMES)

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -15,27 +13,18 @@ from sandbox.core.potentials import repulsive
 from sandbox.core.shapes2d import Circle, Rectangle
 from sandbox.core.types import RobotState
 from sandbox.core.world import Limits, Obstacle, Target, World, WorldView
-from sandbox.scenario import load_scenario
 from sandbox.sim.engine import RobotSetup, Setup, SimConfig, Simulation
-from sandbox.sim.setup import setup_from_scenario
-
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
-
-
-def run(name: str) -> Simulation:
-    sim = Simulation(setup_from_scenario(load_scenario(SCENARIOS / name)), record=False)
-    sim.run()
-    return sim
+from tests.runs import ScenarioRuns
 
 
 @pytest.fixture(scope="module")
-def fig47() -> Simulation:
-    return run("ch4_fig4_7_static.json")
+def fig47(runs: ScenarioRuns) -> Simulation:
+    return runs["ch4_fig4_7_static"].finish()
 
 
 @pytest.fixture(scope="module")
-def fig48() -> Simulation:
-    return run("ch4_fig4_8_moving.json")
+def fig48(runs: ScenarioRuns) -> Simulation:
+    return runs["ch4_fig4_8_moving"].finish()
 
 
 def test_registered_with_thesis_defaults() -> None:

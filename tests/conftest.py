@@ -1,0 +1,11 @@
+"""Fixtures shared by the test modules."""
+
+import pytest
+
+from tests.runs import ScenarioRuns
+
+
+@pytest.fixture(scope="session")
+def runs() -> ScenarioRuns:
+    """The shipped scenarios' runs, each simulated once per session (tests/runs.py)."""
+    return ScenarioRuns()
