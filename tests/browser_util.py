@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from sandbox.ui import commands as c
 from sandbox.ui.app import SandboxApp
 from sandbox.ui.bench import CHROMIUM, CHROMIUM_ARGS
 from sandbox.ui.session import Session
@@ -51,8 +52,9 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def wait_for(pred: Callable[[], Any], timeout: float = 15.0, what: str = "condition") -> Any:
-    """Poll ``pred`` until truthy; its value, or an assertion error after ``timeout``."""
+def wait_for(pred: Callable[[], Any], timeout: float = 60.0, what: str = "condition") -> Any:
+    """Poll ``pred`` until truthy; its value, or an assertion error after ``timeout``
+    (generous: it returns as soon as ``pred`` holds, and a busy 2-core machine is slow)."""
     deadline = time.time() + timeout
     while True:
         value = pred()
@@ -82,6 +84,21 @@ def app() -> Iterator[SandboxApp]:
     a.stop()
 
 
+@pytest.fixture(scope="module")
+def shared_tab(browser: Any, app: SandboxApp) -> Iterator[Tab]:
+    """One page on the module's ``app`` for all of the module's ``tab`` tests."""
+    t = Tab(browser, app)
+    yield t
+    t.close()
+
+
+@pytest.fixture
+def tab(shared_tab: Tab) -> Tab:
+    """The module's page, restored to how it opened (see :meth:`Tab.restore`)."""
+    shared_tab.restore()
+    return shared_tab
+
+
 class Tab:
     """One browser context + page and the server session it created."""
 
@@ -103,6 +120,47 @@ class Tab:
         self.page.get_by_text("Play", exact=True).wait_for(timeout=LOAD_MS)
         self.page.wait_for_timeout(800)  # camera framing and first render
         self.dismiss_notifications()
+        loaded = self.session.state.loaded
+        #: The scenario the page opened with (``restore`` goes back to it).
+        self.label = next(
+            (ch.label for ch in self.session.state.choices if loaded and ch.path == loaded.path),
+            None,
+        )
+        self._clean = self._revs()
+
+    def _revs(self) -> tuple[int, ...]:
+        st = self.session.state
+        return (st.scene_rev, st.world_rev, st.controller_rev, st.reset_rev, st.view_rev)
+
+    def restore(self) -> None:
+        """Back to the page as it opened: the scenario reloaded (world, robots, controller,
+        gains, camera framing), paused at t = 0, no notifications.
+
+        Lets tests that only edit the scenario share one page: a new browser context
+        costs 10-40 s of a busy 2-core machine (viser's client loading in software GL).
+        """
+        s = self.session
+        st = s.state
+        if (
+            self._revs() == self._clean
+            and not st.playing
+            and st.sim is not None
+            and (st.sim.t == 0.0)
+        ):
+            self.dismiss_notifications()
+            return
+        assert self.label is not None, "restore needs a page opened on a scenario file"
+        s.put(c.Pause())
+        rev = st.scene_rev
+        s.put(c.LoadScenario(self.label))
+        wait_for(lambda: st.scene_rev > rev and s._scene_rev == st.scene_rev, what="the reload")
+        frames = s.frames
+        wait_for(lambda: s.frames > frames + 2 and s.view.robots, what="the reloaded scene")
+        wait_for(lambda: s.field is not None and s.field.grid is not None, what="the field")
+        self.page.get_by_text("Play", exact=True).wait_for(timeout=LOAD_MS)
+        self.page.wait_for_timeout(800)  # camera framing and first render, as on opening
+        self.dismiss_notifications()
+        self._clean = self._revs()
 
     def dismiss_notifications(self) -> None:
         for b in self.page.locator(".mantine-Notification-closeButton").all():

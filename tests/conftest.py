@@ -2,6 +2,7 @@
 
 import pytest
 
+from tests.browser_util import shared_tab, tab  # noqa: F401
 from tests.runs import ScenarioRuns
 
 

@@ -24,13 +24,6 @@ pytestmark = [pytest.mark.browser, pytest.mark.filterwarnings("ignore:Queued a")
 ROOT = Path(__file__).resolve().parents[1]
 
 
-@pytest.fixture
-def tab(browser, app):  # noqa: F811
-    t = Tab(browser, app)
-    yield t
-    t.close()
-
-
 def curves_signature(tab: Tab) -> tuple[int, float]:
     field = tab.session.field
     assert field is not None and field.grid is not None
@@ -65,7 +58,7 @@ def test_choosing_a_controller_reaches_the_session(tab: Tab):
     wait_for(lambda: tab.session.state.controller_kind() == other, what="controller change")
     assert all(r.controller.kind == other for r in tab.session.state.setup.robots)
     # The gain controls now belong to the new controller.
-    tab.page.get_by_text(f"Gains ({other})").wait_for(timeout=5000)
+    tab.page.get_by_text(f"Gains ({other})").wait_for()  # the context default: a busy machine
 
 
 def test_unfit_controller_is_shown_but_refused(browser, monkeypatch):  # noqa: F811
@@ -77,7 +70,7 @@ def test_unfit_controller_is_shown_but_refused(browser, monkeypatch):  # noqa: F
         assert "only3d" in t.options("Controller")
         before = t.session.state.controller_kind()
         t.choose("Controller", "only3d")
-        t.page.get_by_text("Cannot use Only 3-D").wait_for(timeout=5000)
+        t.page.get_by_text("Cannot use Only 3-D").wait_for()  # the context default: a busy machine
         assert "3-D only" in t.page.inner_text("body")
         assert t.session.state.controller_kind() == before
         wait_for(
@@ -167,42 +160,53 @@ def test_dragging_with_the_real_mouse(tab: Tab):
     assert tab.session.latencies  # each drag frame was timed (figures: sandbox.ui.bench)
 
 
-def test_two_tabs_do_not_share_state(browser, app):  # noqa: F811
-    a, b = Tab(browser, app), Tab(browser, app)
+def test_two_tabs_do_not_share_state_and_closing_one_ends_its_session(
+    tab: Tab,
+    browser,  # noqa: F811
+    app,  # noqa: F811
+):
+    b = tab  # the module's page, as it opened
+    a = Tab(browser, app)
+    closed = False
     try:
         assert a.session is not b.session
         assert a.session.state is not b.session.state
         assert a.session.client.client_id != b.session.client.client_id
         other = next(k for k in CONTROLLERS if k != a.session.state.controller_kind())
         kind_b = b.session.state.controller_kind()
+        rev_a, rev_b = a.session.state.world_rev, b.session.state.world_rev
         a.choose("Controller", other)
         a.click("Play")
         wait_for(lambda: a.session.state.sim.t > 0.3, what="tab A running")
         goal_id = a.session.state.setup.robots[0].target
         g = np.asarray(a.session.state.setup.world.targets[goal_id].position) + 1.0
         a.session.put(c.MoveTarget(goal_id, tuple(g)))
-        wait_for(lambda: a.session.state.world_rev > b.session.state.world_rev, what="edit")
+        wait_for(lambda: a.session.state.world_rev > rev_a, what="edit")
         b.page.wait_for_timeout(400)
+        assert b.session.state.world_rev == rev_b
         assert b.session.state.sim.t == 0.0 and not b.session.state.playing
         assert b.session.state.controller_kind() == kind_b
         assert not np.allclose(b.session.state.setup.world.targets[goal_id].position, g)
         assert b.page.get_by_label("Controller", exact=True).input_value() == kind_b
         assert "paused" in b.page.inner_text("body")
-    finally:
+        # Closing tab A (playing) ends its session; B's goes on.
+        session = a.session
+        assert session.state.playing
         a.close()
-        b.close()
+        closed = True
+        wait_for(lambda: not session.alive, what="the session thread to end")
+        assert session not in app.session_list()
+        assert b.session.alive and b.session in app.session_list()
+    finally:
+        if not closed:
+            a.close()
 
 
-def test_closing_a_tab_stops_its_session(browser, app):  # noqa: F811
-    t = Tab(browser, app)
-    session = t.session
-    t.click("Play")
-    t.close()
-    wait_for(lambda: not session.alive, what="the session thread to end")
-    assert session not in app.session_list()
-
-
-def test_bad_scenario_file_shows_an_error(browser, tmp_path, monkeypatch):  # noqa: F811
+def test_bad_scenario_file_shows_an_error_and_the_dropdown_stays_on_the_scenario_shown(
+    browser,  # noqa: F811
+    tmp_path,
+    monkeypatch,
+):
     good = ROOT / "scenarios" / "round_obstacle.json"
     shutil.copy(good, tmp_path / "good.json")
     (tmp_path / "broken.json").write_text(
@@ -215,9 +219,13 @@ def test_bad_scenario_file_shows_an_error(browser, tmp_path, monkeypatch):  # no
         t = Tab(browser, a)
         assert t.options("Scenario") == ["broken.json", "good.json", "not_json.json"]
         t.choose("Scenario", "broken.json")
-        t.page.get_by_text("Cannot load").first.wait_for(timeout=5000)
+        t.page.get_by_text("Cannot load").first.wait_for()  # the context default: a busy machine
         body = t.page.inner_text("body")
         assert "broken.json" in body
+        wait_for(
+            lambda: t.page.get_by_label("Scenario", exact=True).input_value() == "good.json",
+            what="the dropdown back on the scenario shown",
+        )
         assert t.session.state.loaded.path.name == "good.json"  # still running
         t.choose("Scenario", "not_json.json")
         wait_for(lambda: "not_json.json" in (t.session.state.error or ""), what="second error")

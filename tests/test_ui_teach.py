@@ -2,36 +2,25 @@
 
 The default scenario (``ch2_escape_2d``): the analysis panel against
 ``reactive-sandbox analyze --json``, a drag changing it, a gain flipping a
-condition, refused gain values, the top-down 2-D view, the Space key, the legend,
-and a broken scenario leaving the dropdown on the scenario shown.
+condition, refused gain values, the top-down 2-D view, the Space key and the legend
+(a broken scenario leaving the dropdown on the scenario shown: tests/test_ui_browser.py).
 """
 
 from __future__ import annotations
 
 import json
 import re
-import shutil
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from sandbox.cli import main
 from sandbox.ui.app import SandboxApp
 from sandbox.ui.loader import default_path
 from sandbox.ui.panel import _OVERLAY_LABELS
 from tests.browser_util import GAP_MS, Tab, app, browser, free_port, wait_for  # noqa: F401
 
 pytestmark = [pytest.mark.browser, pytest.mark.filterwarnings("ignore:Queued a")]
-ROOT = Path(__file__).resolve().parents[1]
-
-
-@pytest.fixture
-def tab(browser, app):  # noqa: F811
-    t = Tab(browser, app)
-    yield t
-    t.close()
 
 
 def analysed(tab: Tab, timeout: float = 120.0) -> None:
@@ -54,18 +43,11 @@ def sig4(x: float) -> str:
     return f"{x:.4g}"
 
 
-def test_analysis_panel_matches_analyze_json(tab: Tab):
+def test_analysis_panel_matches_analyze_json(tab: Tab, capsys):
     path = default_path()
     assert path is not None
-    out = subprocess.run(
-        [sys.executable, "-m", "sandbox", "analyze", str(path), "--json"],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert out.returncode == 0, out.stderr
-    doc = json.loads(out.stdout)
+    assert main(["analyze", str(path), "--json"]) == 0  # the command, in this process
+    doc = json.loads(capsys.readouterr().out)
     analysed(tab)
     rows = table_rows(tab)
     points = doc["stationary_points"]
@@ -86,12 +68,13 @@ def test_analysis_panel_matches_analyze_json(tab: Tab):
 def test_dragging_an_obstacle_changes_the_stationary_points(tab: Tab):
     analysed(tab)
     before = table_rows(tab)
+    rev = tab.session.state.world_rev
     world = tab.session.state.setup.world
     shape = world.obstacles[0].shape
     rep = shape.to_shapely().representative_point()
     tab.drag(tab.to_page(np.array([rep.x, rep.y])), (60.0, -30.0))
     wait_for(
-        lambda: tab.session.state.world_rev > 1 and tab.session.analysis.result is not None,
+        lambda: tab.session.state.world_rev > rev and tab.session.analysis.result is not None,
         what="an edit",
     )
     analysed(tab)
@@ -125,13 +108,13 @@ def shown(box: object) -> float | None:
         return None
 
 
-def test_out_of_bounds_gains_are_refused_and_never_clamped(tab: Tab):
+def test_out_of_bounds_gains_are_refused_and_never_clamped(tab: Tab, monkeypatch):
     params = lambda: tab.session.state.setup.robots[0].controller_params  # noqa: E731
     assert params().k1 == 1.0
     box = tab.number_box("k1")
     refused = []
     real = tab.session.state.notify
-    tab.session.state.notify = lambda n: (refused.append(n.body), real(n))  # type: ignore[method-assign]
+    monkeypatch.setattr(tab.session.state, "notify", lambda n: (refused.append(n.body), real(n)))
     for k, typed in enumerate(("-5", "500")):
         box.fill(typed)
         box.press("Enter")
@@ -208,29 +191,6 @@ def test_the_legend_names_every_overlay(tab: Tab):
         "basin map",
     ):
         assert meaning in body, meaning
-
-
-def test_an_invalid_scenario_leaves_the_dropdown_on_the_scenario_shown(
-    browser,  # noqa: F811
-    tmp_path,
-    monkeypatch,
-):
-    shutil.copy(ROOT / "scenarios" / "round_obstacle.json", tmp_path / "good.json")
-    (tmp_path / "broken.json").write_text('{"version": 1, "name": "broken", "nonsense": true}')
-    monkeypatch.setenv("REACTIVE_SANDBOX_SCENARIOS", str(tmp_path))
-    a = SandboxApp(str(tmp_path / "good.json"), port=free_port()).start()
-    try:
-        t = Tab(browser, a)
-        t.choose("Scenario", "broken.json")
-        t.page.get_by_text("Cannot load").first.wait_for()
-        wait_for(
-            lambda: t.page.get_by_label("Scenario", exact=True).input_value() == "good.json",
-            what="the dropdown back on the scenario shown",
-        )
-        assert t.session.state.loaded.path.name == "good.json"
-        t.close()
-    finally:
-        a.stop()
 
 
 def test_a_page_whose_server_went_away_says_so(browser):  # noqa: F811

@@ -12,13 +12,6 @@ from tests.browser_util import Tab, app, browser, wait_for  # noqa: F401
 pytestmark = [pytest.mark.browser, pytest.mark.filterwarnings("ignore:Queued a")]
 
 
-@pytest.fixture
-def tab(browser, app):  # noqa: F811
-    t = Tab(browser, app)
-    yield t
-    t.close()
-
-
 def _virtual_goal(tab: Tab) -> np.ndarray | None:
     tel = tab.session.state.telemetry_of(0)
     if tel is None:
