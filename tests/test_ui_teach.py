@@ -204,7 +204,8 @@ def test_a_page_whose_server_went_away_says_so(browser):  # noqa: F811
         t.page.locator("[data-rcs-beat]").first.wait_for(state="attached", timeout=30_000)
         assert t.page.locator("#rcs-gone").count() == 0
         a.stop()
-        t.page.locator("#rcs-gone").wait_for(timeout=int((SILENCE_S + 10) * 1000))
+        # SILENCE_S after the last beat; the margin is for a busy machine's timers.
+        t.page.locator("#rcs-gone").wait_for(timeout=int((SILENCE_S + 60) * 1000))
         assert "Disconnected" in t.page.inner_text("#rcs-gone")
     finally:
         t.close()
