@@ -18,7 +18,7 @@ from sandbox.cli import main
 from sandbox.ui.app import SandboxApp
 from sandbox.ui.loader import default_path
 from sandbox.ui.panel import _OVERLAY_LABELS
-from tests.browser_util import GAP_MS, Tab, app, browser, free_port, wait_for  # noqa: F401
+from tests.browser_util import GAP_MS, LOAD_MS, Tab, app, browser, free_port, wait_for  # noqa: F401
 
 pytestmark = [pytest.mark.browser, pytest.mark.filterwarnings("ignore:Queued a")]
 
@@ -200,8 +200,8 @@ def test_a_page_whose_server_went_away_says_so(browser):  # noqa: F811
     t = Tab(browser, a)
     try:
         # The watchdog runs from an image's onerror: wait until it is armed.
-        t.page.wait_for_function("() => window.__rcsWatch === 1", timeout=30_000)
-        t.page.locator("[data-rcs-beat]").first.wait_for(state="attached", timeout=30_000)
+        t.page.wait_for_function("() => window.__rcsWatch === 1", timeout=LOAD_MS)
+        t.page.locator("[data-rcs-beat]").first.wait_for(state="attached", timeout=LOAD_MS)
         assert t.page.locator("#rcs-gone").count() == 0
         a.stop()
         # SILENCE_S after the last beat; the margin is for a busy machine's timers.
