@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import gc
 import io
 import json
 import math
@@ -33,6 +34,7 @@ import socket
 import sys
 import threading
 import time
+import weakref
 from typing import Any
 
 import numpy as np
@@ -103,7 +105,8 @@ class Slot(threading.Thread):
         self.kind, self.app, self.stop_ = kind, app, stop
         self.rng = np.random.default_rng(seed)
         self.close_mode: str | None = None  #: set by the driver: "drag" or "run"
-        self.closed: list[tuple[Session, float]] = []  #: sessions of closed tabs, when
+        #: Closed tabs' sessions (weak: the test must not keep them alive) and when.
+        self.closed: list[tuple[weakref.ref[Session], str, float]] = []
         self.hiccups: list[str] = []  #: the driver's own failures (not the server's)
         self.actions = self.misses = self.opened = 0
         self.how: dict[str, int] = {}  #: tabs closed, by kind and moment
@@ -157,7 +160,7 @@ class Slot(threading.Thread):
                     tab.close()  # the server hung up: a new tab is opened
             self.misses = getattr(tab, "misses", 0)
         if tab.closed and tab.session is not None:
-            self.closed.append((tab.session, time.time()))
+            self.closed.append((weakref.ref(tab.session), tab.session.name, time.time()))
 
 
 def run(
@@ -178,7 +181,9 @@ def run(
     stop = threading.Event()
     kinds = ["chromium"] * pages + ["protocol"] * (sessions - pages)
     slots = [Slot(k, app, seed + i, stop) for i, k in enumerate(kinds)]
-    seen: dict[int, tuple[Session, float]] = {}  # every session, when first seen
+    # Every session by name: its error list, frames and when first seen (no reference
+    # to the session itself, so a closed one can be collected).
+    seen: dict[str, tuple[list[str], list[float]]] = {}
     samples: list[dict[str, float]] = []
     try:
         for slot in slots:
@@ -190,13 +195,13 @@ def run(
         while True:
             now = time.time()
             for s in app.session_list():
-                seen.setdefault(id(s), (s, now))
+                seen.setdefault(s.name, (s.errors, [0.0, now]))[1][0] = s.frames
             if now >= next_sample or now >= end:
                 samples.append({
                     "t_s": now - t0, "rss_mb": rss_mb(), "sessions": len(app.session_list()),
                     "open_tabs": sum(bool(x.tab and not x.tab.closed) for x in slots),
-                    "errors": sum(len(s.errors) for s, _ in seen.values()) + len(tap.lines),
-                    "frames": sum(s.frames for s, _ in seen.values()),
+                    "errors": sum(len(e) for e, _ in seen.values()) + len(tap.lines),
+                    "frames": sum(f[0] for _, f in seen.values()),
                 })  # fmt: skip
                 if log is not None:
                     print(json.dumps(samples[-1]), file=log, flush=True)
@@ -209,18 +214,24 @@ def run(
                 victim, next_close = victim + 1, now + close_every_s
             time.sleep(0.2)
         wall = time.time() - t0
-        fps = [s.frames / (now - t) for s, t in seen.values() if s.alive and now - t > 5]
+        up = [(s.frames, seen[s.name][1][1]) for s in app.session_list() if s.name in seen]
+        fps = [f / (now - t) for f, t in up if now - t > 5]
         stop.set()
         for slot in slots:
             slot.join(60.0)
         closed = [c for slot in slots for c in slot.closed]
-        live = {id(s) for s in app.session_list()}
-        while any(id(s) in live or s.alive for s, t in closed) and time.time() < wall + t0 + FREE_S:
+
+        def held() -> list[str]:
+            live = {x.name for x in app.session_list()}
+            return [n for r, n, _ in closed if n in live or ((x := r()) is not None and x.alive)]
+
+        while held() and time.time() < t0 + wall + FREE_S:
             time.sleep(0.2)
-            live = {id(s) for s in app.session_list()}
-        leaked = [s.name for s, _ in closed if id(s) in live or s.alive]
+        leaked = held()
+        gc.collect()
+        collected = sum(r() is None for r, _, _ in closed)
         now = time.time()
-        errors = [e.strip().splitlines()[-1] for s, _ in seen.values() for e in s.errors]
+        errors = [e.strip().splitlines()[-1] for errs, _ in seen.values() for e in errs]
         errors += tap.lines
     finally:
         stop.set()
@@ -235,6 +246,7 @@ def run(
         "minutes": wall / 60.0, "tabs_opened": sum(x.opened for x in slots),
         "tabs_closed": len(closed), "closed_how": {k: sum(x.how.get(k, 0) for x in slots) for k in sorted({k for x in slots for k in x.how})}, "sessions_freed": len(closed) - len(leaked),
         "sessions_leaked": len(leaked), "leaked": leaked[:10],
+        "closed_sessions_collected": collected,
         "errors": len(errors), "first_errors": errors[:10],
         "malformed_frames_counted": FRAMES.malformed,
         "interactions": {k: sum(x.actions for x in slots if x.kind == k) for k in set(kinds)},

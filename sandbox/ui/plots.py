@@ -180,7 +180,8 @@ class Plots:
         robot = state.setup.robots[i]
         v, stage = data[_COL["V"]], data[_COL["stage"]]
         names = robot.controller.stage_names
-        top = float(np.nanmax(v)) if np.any(np.isfinite(v)) else 1.0
+        finite = np.isfinite(v)
+        top = float(np.max(v[finite])) if np.any(finite) else 1.0  # V may be +inf
         steps = stage / max(1, len(names) - 1) * top if len(names) > 1 else np.full_like(t, np.nan)
         self._set(self.lyapunov, t, [v, np.where(np.isfinite(steps), steps, 0.0)])
         kind = robot.controller.kind
