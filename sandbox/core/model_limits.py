@@ -38,7 +38,7 @@ def active(value: Array, bound: float | None) -> BoolArray:
     """``value`` at (or beyond) ``bound``; all False without a bound."""
     if bound is None:
         return np.zeros(value.shape, dtype=bool)
-    out: BoolArray = np.nan_to_num(value) >= bound * (1.0 - _REL)
+    out: BoolArray = np.greater_equal(value, bound * (1.0 - _REL))  # NaN: False
     return out
 
 
@@ -58,7 +58,10 @@ def usage(
     """Bundle the measured values with their active flags (``bounds`` in
     :data:`LIMIT_NAMES` order)."""
     values = (speed, accel, turn_rate, wheel)
-    flags = np.stack([active(v, b) for v, b in zip(values, bounds, strict=True)], axis=1)
+    flags = np.zeros((speed.shape[0], len(values)), dtype=bool)
+    for k, (v, b) in enumerate(zip(values, bounds, strict=True)):
+        if b is not None:
+            flags[:, k] = active(v, b)
     return StepUsage(turn_rate, wheel, flags)
 
 

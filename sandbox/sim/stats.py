@@ -164,6 +164,9 @@ class RunStats:
         self.limit_steps[idx] += used.active
 
 
+_LIMIT_BITS = 2.0 ** np.arange(len(LIMIT_NAMES))
+
+
 def with_usage(tel: Telemetry, used: StepUsage) -> Telemetry:
     """``tel`` plus the model's ``turn_rate`` and ``wheel_speed`` (where it has them)
     and ``limits_active``, a bit mask of the limits active this step (bit ``k`` for
@@ -173,6 +176,5 @@ def with_usage(tel: Telemetry, used: StepUsage) -> Telemetry:
     for name, value in (("turn_rate", used.turn_rate), ("wheel_speed", used.wheel_speed)):
         if np.isfinite(value).any():
             scalars[name] = value
-    bits = 2 ** np.arange(len(LIMIT_NAMES))
-    scalars["limits_active"] = (used.active * bits).sum(axis=1).astype(float)
+    scalars["limits_active"] = used.active @ _LIMIT_BITS
     return replace(tel, scalars=scalars)
