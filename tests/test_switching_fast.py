@@ -7,9 +7,7 @@ trajectory, a memory or a telemetry channel, through every stage switch.
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -25,20 +23,11 @@ from sandbox.core.types import Telemetry
 from sandbox.scenario import load_scenario
 from sandbox.sim.engine import Simulation
 from sandbox.sim.setup import setup_from_scenario
+from tests.test_geometry import _compiled
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
 pytestmark = pytest.mark.skipif(not packed_jit.AVAILABLE, reason="numba is not installed")
-
-
-@contextlib.contextmanager
-def _compiled(on: bool) -> Iterator[None]:
-    saved = packed_jit.AVAILABLE
-    packed_jit.AVAILABLE = on and saved
-    try:
-        yield
-    finally:
-        packed_jit.AVAILABLE = saved
 
 
 def test_barrier_kernel_matches_repulsive_bit_for_bit() -> None:
