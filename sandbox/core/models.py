@@ -40,7 +40,8 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from sandbox.core.model_limits import StepUsage, point_usage, usage, wheel_speeds
+from sandbox.core import models_jit, packed_jit
+from sandbox.core.model_limits import LIMIT_NAMES, StepUsage, point_usage, usage, wheel_speeds
 from sandbox.core.rows import clip_norm
 from sandbox.core.types import Array, Command, CommandKind, RobotState
 from sandbox.core.world import Limits
@@ -175,6 +176,9 @@ def wrap_angle(a: Array) -> Array:
 
 def _di_step(p: ModelParams, x: Array, cmd: Command, dt: float) -> tuple[Array, Array]:
     assert isinstance(p, DoubleIntegratorParams)
+    if packed_jit.AVAILABLE:
+        b = models_jit.bound
+        return models_jit.di_step(x, cmd.value, dt, b(p.max_accel), b(p.max_speed))  # type: ignore[no-any-return]
     dim = x.shape[1] // 2
     q, v = x[:, :dim], x[:, dim:]
     u = clip_norm(cmd.value, p.max_accel)
@@ -295,6 +299,12 @@ def _turn_rate(x: Array, x_next: Array, dt: float) -> Array:
 
 def _di_usage(p: ModelParams, x: Array, x_next: Array, applied: Array, dt: float) -> StepUsage:
     assert isinstance(p, DoubleIntegratorParams)
+    if packed_jit.AVAILABLE:
+        b = models_jit.bound
+        turn, wheel, flags = models_jit.point_flags(
+            x_next, applied, b(p.max_speed), b(p.max_accel), len(LIMIT_NAMES)
+        )
+        return StepUsage(turn, wheel, flags)
     dim = x.shape[1] // 2
     return point_usage(x_next[:, dim:], applied, (p.max_speed, p.max_accel))
 

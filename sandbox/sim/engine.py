@@ -40,6 +40,7 @@ from pydantic import BaseModel
 
 from sandbox.core.constants import CLEARANCE_REACH
 from sandbox.core.controllers import ControllerSpec
+from sandbox.core.model_limits import StepUsage
 from sandbox.core.models import ModelParams, ModelSpec
 from sandbox.core.packed import PackedObstacles
 from sandbox.core.rows import row_norm
@@ -180,6 +181,10 @@ class Simulation:
     them only through the methods.
     """
 
+    _raw_tel: list[Telemetry | None]
+    _used: list[StepUsage | None]
+    _merged: list[Telemetry | None] | None
+
     def __init__(self, setup: Setup, *, record: bool = True) -> None:
         self.record = record
         self.history: list[dict[str, object]] = []
@@ -195,12 +200,29 @@ class Simulation:
         self._vel = np.zeros((n, dim))
         self._observe_all()
         self.memory = [self._init_memory(gi) for gi in range(len(self.groups))]
-        self.telemetry: list[Telemetry | None] = [None] * len(self.groups)
+        self.telemetry = [None] * len(self.groups)
         self.commands: list[Command | None] = [None] * len(self.groups)
         self._initial_clearance()
         self._update_goals()
         if record:
             self._record()
+
+    @property
+    def telemetry(self) -> list[Telemetry | None]:
+        """Each group's telemetry of the last step, with the model's usage
+        (:func:`~sandbox.sim.stats.with_usage`, merged when first read)."""
+        if self._merged is None:
+            self._merged = [
+                tel if tel is None or used is None else with_usage(tel, used)
+                for tel, used in zip(self._raw_tel, self._used, strict=True)
+            ]
+        return self._merged
+
+    @telemetry.setter
+    def telemetry(self, value: list[Telemetry | None]) -> None:
+        self._raw_tel = list(value)
+        self._used = [None] * len(value)
+        self._merged = list(value)
 
     # -- set-up ---------------------------------------------------------------
 
@@ -386,16 +408,16 @@ class Simulation:
                     known = None
             self._known[gi] = known
             used = g.model.usage(g.model_params, x, x_new, applied, dt)
-            tel = with_usage(tel, used)
-            stats.after_step(idx, state, new_state, applied, frozen, tel.events.get("trapped"))
-            stats.after_usage(idx, used)
+            stats.account(idx, state, new_state, applied, frozen, tel.events.get("trapped"), used)
             self._pos[idx] = new_state.position
             self._vel[idx] = new_state.velocity
             self.x[gi] = x_new
             self._states[gi] = new_state
             self.memory[gi] = memory
-            self.telemetry[gi] = tel
+            self._raw_tel[gi] = tel
+            self._used[gi] = used
             self.commands[gi] = cmd
+        self._merged = None
         self._placed = placed
         self.steps += 1
         self.t = self.steps * dt

@@ -7,9 +7,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 import numpy.typing as npt
 
+from sandbox.core import packed_jit
 from sandbox.core.model_limits import LIMIT_NAMES, StepUsage
 from sandbox.core.rows import row_norm
 from sandbox.core.types import Array, BoolArray, RobotState, Telemetry
+from sandbox.sim import stats_jit
 
 __all__ = ["MOVING_TARGET_DWELL", "RunStats", "dwell_times", "with_usage"]
 
@@ -157,6 +159,29 @@ class RunStats:
         if trapped is not None and trapped.any():
             self.trapped_events[idx] += trapped
 
+    def account(
+        self,
+        idx: npt.NDArray[np.intp],
+        before: RobotState,
+        after: RobotState,
+        applied: Array,
+        frozen: BoolArray,
+        trapped: BoolArray | None,
+        used: StepUsage,
+    ) -> None:
+        """:meth:`after_step` and :meth:`after_usage` of one step, in one compiled pass
+        when numba is present (:mod:`sandbox.sim.stats_jit`, same bits)."""
+        if not packed_jit.AVAILABLE:
+            self.after_step(idx, before, after, applied, frozen, trapped)
+            self.after_usage(idx, used)
+            return
+        stats_jit.account(
+            idx, before.position, after.position, after.velocity, applied, frozen,
+            _NO_TRAPS if trapped is None else trapped, used.turn_rate, used.wheel_speed,
+            used.active, self.path_length, self.max_speed, self.max_accel,
+            self.trapped_events, self.max_turn_rate, self.max_wheel_speed, self.limit_steps,
+        )  # fmt: skip
+
     def after_usage(self, idx: npt.NDArray[np.intp], used: StepUsage) -> None:
         """Peak turn rate and wheel speed, and the steps at a limit, of the batch ``idx``."""
         self.max_turn_rate[idx] = np.fmax(self.max_turn_rate[idx], used.turn_rate)
@@ -165,6 +190,8 @@ class RunStats:
 
 
 _LIMIT_BITS = 2.0 ** np.arange(len(LIMIT_NAMES))
+_NO_TRAPS = np.zeros(0, dtype=bool)
+_NO_TRAPS.flags.writeable = False
 
 
 def with_usage(tel: Telemetry, used: StepUsage) -> Telemetry:

@@ -1,0 +1,71 @@
+"""One compiled pass for a step's bookkeeping (:meth:`RunStats.after_step` and
+:meth:`RunStats.after_usage`), used when numba is present.
+
+The numpy methods stay the reference and the fallback; this loop performs their
+floating-point operations in the same order (row norms summed left to right as
+``np.add.reduce`` does for rows this short; ``np.maximum`` propagates NaN,
+``np.fmax`` ignores it), so both give the same bits.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from sandbox.core.packed_jit import kernel
+
+__all__ = ["account"]
+
+
+@kernel
+def _maximum(a, b):  # type: ignore[no-untyped-def]
+    if a != a or b != b:
+        return np.nan
+    return a if a >= b else b
+
+
+@kernel
+def _fmax(a, b):  # type: ignore[no-untyped-def]
+    if a != a:
+        return b
+    if b != b:
+        return a
+    return a if a >= b else b
+
+
+@kernel
+def account(  # type: ignore[no-untyped-def]
+    idx, q0, q1, v1, applied, frozen, trapped, turn, wheel, active,
+    path_length, max_speed, max_accel, trapped_events, max_turn_rate, max_wheel_speed,
+    limit_steps,
+):  # fmt: skip
+    """Path length, peak speed, acceleration, turn rate and wheel speed, traps and
+    steps at a limit of the batch ``idx`` (``trapped`` empty: none reported)."""
+    n, dim = q1.shape
+    has_traps = trapped.shape[0] == n
+    for k in range(n):
+        r = idx[k]
+        s = 0.0
+        sv = 0.0
+        for d in range(dim):
+            dq = q1[k, d] - q0[k, d]
+            s += dq * dq
+            sv += v1[k, d] * v1[k, d]
+        path_length[r] += math.sqrt(s)
+        max_speed[r] = _maximum(max_speed[r], math.sqrt(sv))
+        if frozen[k]:
+            a = 0.0
+        else:
+            sa = 0.0
+            for d in range(applied.shape[1]):
+                sa += applied[k, d] * applied[k, d]
+            a = math.sqrt(sa)
+            if has_traps and trapped[k]:
+                trapped_events[r] += 1
+        max_accel[r] = _maximum(max_accel[r], a)
+        max_turn_rate[r] = _fmax(max_turn_rate[r], turn[k])
+        max_wheel_speed[r] = _fmax(max_wheel_speed[r], wheel[k])
+        for j in range(active.shape[1]):
+            if active[k, j]:
+                limit_steps[r, j] += 1

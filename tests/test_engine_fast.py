@@ -1,0 +1,106 @@
+"""The engine's compiled bookkeeping gives the numpy reference's numbers, bit for bit.
+
+:func:`sandbox.core.models_jit.di_step`, :func:`~sandbox.core.models_jit.point_flags`
+and :func:`sandbox.sim.stats_jit.account` replace ≈ 40 small numpy calls per step;
+a run with every kernel compiled must equal the run with every kernel as numpy in
+its states and in every statistic, for each kind of robot model.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sandbox.core import packed_jit
+from sandbox.core.model_limits import StepUsage
+from sandbox.core.types import RobotState
+from sandbox.scenario import load_scenario
+from sandbox.sim.engine import Simulation
+from sandbox.sim.setup import setup_from_scenario
+from sandbox.sim.stats import RunStats
+from sandbox.sim.stats_jit import account
+from tests.test_geometry import _compiled
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+
+pytestmark = pytest.mark.skipif(not packed_jit.AVAILABLE, reason="numba is not installed")
+
+_STATS = (
+    "collided", "collision_time", "time_to_goal", "min_clearance", "path_length",
+    "max_speed", "max_accel", "trapped_events", "inside_since", "max_turn_rate",
+    "max_wheel_speed", "limit_steps",
+)  # fmt: skip
+
+
+def _run(name: str, steps: int, on: bool) -> Simulation:
+    setup = setup_from_scenario(load_scenario(SCENARIOS / name))
+    with _compiled(on):
+        sim = Simulation(setup, record=False)
+        for _ in range(steps):
+            sim.step()
+        sim.telemetry  # noqa: B018 - merged while the path is still chosen
+    return sim
+
+
+@pytest.mark.parametrize(
+    ("name", "steps"),
+    [
+        ("round_obstacle.json", 400),  # pfm, double integrator
+        ("ch2_escape_2d.json", 300),  # switching, three robots, accel bound
+        ("ch4_fig4_7_static.json", 300),  # dynamic unicycle with wheels
+        ("ch5_fig5_6_sine_target.json", 300),  # polar, unicycle-type model
+    ],
+)
+def test_compiled_run_is_the_numpy_run(name: str, steps: int) -> None:
+    fast, ref = _run(name, steps, True), _run(name, steps, False)
+    for a, b in zip(fast.x, ref.x, strict=True):
+        assert np.array_equal(a, b)
+    for field in _STATS:
+        np.testing.assert_array_equal(getattr(fast.stats, field), getattr(ref.stats, field))
+    assert fast.stats.path_length.min() > 0.0
+    for a, b in zip(fast.telemetry, ref.telemetry, strict=True):
+        assert a is not None and b is not None
+        assert a.scalars.keys() == b.scalars.keys()
+        for k in a.scalars:
+            np.testing.assert_array_equal(a.scalars[k], b.scalars[k])
+
+
+def test_account_matches_the_numpy_methods_on_edge_values() -> None:
+    """NaN peaks (``np.maximum`` propagates, ``np.fmax`` ignores), frozen rows,
+    traps, flags, and a batch that is a subset of the robots."""
+    rng = np.random.default_rng(5)
+    n = 7
+    idx = np.array([6, 0, 3, 2])
+    k = idx.size
+    before = RobotState(rng.normal(size=(k, 3)), rng.normal(size=(k, 3)))
+    after = RobotState(rng.normal(size=(k, 3)), rng.normal(size=(k, 3)))
+    applied = rng.normal(size=(k, 3))
+    frozen = np.array([False, True, False, False])
+    trapped = np.array([True, True, False, True])
+    turn = np.array([np.nan, 2.0, 0.5, np.nan])
+    wheel = np.array([1.0, np.nan, np.nan, 3.0])
+    used = StepUsage(turn, wheel, rng.uniform(size=(k, 4)) < 0.5)
+
+    def fresh() -> RunStats:
+        s = RunStats.empty(n)
+        s.max_speed[3] = np.nan
+        s.max_turn_rate[:] = rng.uniform(size=n)
+        s.max_turn_rate[0] = np.nan
+        return s
+
+    ref, fast = fresh(), fresh()
+    fast.max_turn_rate[:] = ref.max_turn_rate
+    for s_ in (ref, fast):
+        s_.path_length[:] = 1.0
+    ref.after_step(idx, before, after, applied, frozen, trapped)
+    ref.after_usage(idx, used)
+    account(
+        idx, before.position, after.position, after.velocity, applied, frozen, trapped,
+        turn, wheel, used.active, fast.path_length, fast.max_speed, fast.max_accel,
+        fast.trapped_events, fast.max_turn_rate, fast.max_wheel_speed, fast.limit_steps,
+    )  # fmt: skip
+    for field in _STATS:
+        np.testing.assert_array_equal(getattr(fast, field), getattr(ref, field))
+    assert np.isnan(fast.max_speed[3]) and fast.trapped_events.sum() == 2
