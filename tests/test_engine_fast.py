@@ -17,6 +17,7 @@ from sandbox.core import packed_jit
 from sandbox.core.model_limits import StepUsage
 from sandbox.core.types import RobotState
 from sandbox.scenario import load_scenario
+from sandbox.sim import stats_jit
 from sandbox.sim.engine import Simulation
 from sandbox.sim.setup import setup_from_scenario
 from sandbox.sim.stats import RunStats
@@ -104,3 +105,30 @@ def test_account_matches_the_numpy_methods_on_edge_values() -> None:
     for field in _STATS:
         np.testing.assert_array_equal(getattr(fast, field), getattr(ref, field))
     assert np.isnan(fast.max_speed[3]) and fast.trapped_events.sum() == 2
+
+
+def test_arrive_matches_reach_through_stays_and_departures() -> None:
+    """Robots with and without a dwell enter, leave and re-enter tolerance."""
+    rng = np.random.default_rng(11)
+    n, tol, dt = 6, 0.5, 0.25
+    dwell = np.array([0.0, 0.0, 1.0, 1.0, 2.0, 0.5])
+    static = np.array([True, False, True, False, True, True])
+    ref, fast = RunStats.empty(n, dwell), RunStats.empty(n, dwell)
+    goal = np.zeros((n, 2))
+    entered = 0
+    for step in range(80):
+        t = step * dt
+        pos = rng.normal(scale=0.45, size=(n, 2))
+        vel = rng.normal(scale=0.4, size=(n, 2))
+        near = np.sqrt(np.add.reduce((pos - goal) ** 2, axis=1)) <= tol
+        entered += int(near.sum())
+        ref.reach(near, t)
+        want = near & (np.sqrt(np.add.reduce(vel * vel, axis=1)) <= tol) & static
+        resting = stats_jit.arrive(
+            pos, vel, goal, tol, static, fast.collided, fast.dwell, fast.time_to_goal,
+            fast.inside_since, fast.armed, t,
+        )  # fmt: skip
+        np.testing.assert_array_equal(resting, want & ~fast.collided)
+        for field in ("time_to_goal", "inside_since", "armed"):
+            np.testing.assert_array_equal(getattr(fast, field), getattr(ref, field))
+    assert entered > 50 and np.isfinite(ref.time_to_goal).sum() >= 4

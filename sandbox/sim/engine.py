@@ -38,6 +38,7 @@ import numpy as np
 import numpy.typing as npt
 from pydantic import BaseModel
 
+from sandbox.core import packed_jit
 from sandbox.core.constants import CLEARANCE_REACH
 from sandbox.core.controllers import ControllerSpec
 from sandbox.core.model_limits import StepUsage
@@ -46,6 +47,7 @@ from sandbox.core.packed import PackedObstacles
 from sandbox.core.rows import row_norm
 from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import KnownClearance, Limits, Peers, World, WorldView
+from sandbox.sim import stats_jit
 from sandbox.sim.stats import RunStats, dwell_times, with_usage
 
 __all__ = [
@@ -463,6 +465,13 @@ class Simulation:
     def _update_goals(self) -> None:
         if not self._targets_static:
             self._goal = self.setup.world.targets_at(self.t, self._target_ids)[0]
+        s = self.stats
+        if packed_jit.AVAILABLE:
+            self._resting = stats_jit.arrive(
+                self._pos, self._vel, self._goal, self._tol, self._static_target,
+                s.collided, s.dwell, s.time_to_goal, s.inside_since, s.armed, self.t,
+            )  # fmt: skip
+            return
         d = row_norm(self._pos - self._goal)
         near = d <= self._tol
         self.stats.reach(near, self.t)

@@ -15,7 +15,7 @@ import numpy as np
 
 from sandbox.core.packed_jit import kernel
 
-__all__ = ["account"]
+__all__ = ["account", "arrive"]
 
 
 @kernel
@@ -69,3 +69,34 @@ def account(  # type: ignore[no-untyped-def]
         for j in range(active.shape[1]):
             if active[k, j]:
                 limit_steps[r, j] += 1
+
+
+@kernel
+def arrive(  # type: ignore[no-untyped-def]
+    pos, vel, goal, tol, static_target, collided, dwell, time_to_goal, inside_since, armed, t
+):
+    """:meth:`RunStats.reach` at ``t`` for the robots within ``tol`` of ``goal``, and
+    the robots at rest there (static target, slower than ``tol``, not collided)."""
+    n, dim = pos.shape
+    resting = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        s = 0.0
+        sv = 0.0
+        for d in range(dim):
+            e = pos[i, d] - goal[i, d]
+            s += e * e
+            sv += vel[i, d] * vel[i, d]
+        within = math.sqrt(s) <= tol
+        if dwell[i] <= 0.0:
+            if within and time_to_goal[i] != time_to_goal[i]:
+                time_to_goal[i] = t
+        elif not within:
+            inside_since[i] = np.nan
+            armed[i] = True
+        else:
+            if armed[i] and inside_since[i] != inside_since[i]:
+                inside_since[i] = t
+            if time_to_goal[i] != time_to_goal[i] and t - inside_since[i] >= dwell[i] - 1e-9:
+                time_to_goal[i] = inside_since[i]
+        resting[i] = within and math.sqrt(sv) <= tol and static_target[i] and not collided[i]
+    return resting
