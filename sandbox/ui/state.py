@@ -360,10 +360,7 @@ class SessionState:
         for i in np.flatnonzero(np.isfinite(sim.time_to_goal) & ~reached):
             self.events.append(f"t = {sim.t:.2f} s: {ids[i]} reached its goal")
         for gi, g in enumerate(sim.groups):
-            tel = sim.telemetry[gi]
-            if tel is None:
-                continue
-            for name, flags in tel.events.items():
+            for name, flags in sim.events(gi).items():
                 for k in np.flatnonzero(flags):
                     r = g.members[int(k)]
                     if self._limit.allow((r, name), sim.t):
