@@ -81,6 +81,7 @@ class SessionState:
     def __init__(self, choices: list[ScenarioChoice], initial: Path | Loaded | None) -> None:
         self.choices = choices
         self.loaded: Loaded | None = None
+        self._label_of: tuple[Loaded, str | None] | None = None
         self.error: str | None = None
         self.setup: Setup | None = None
         self.sim: Simulation | None = None
@@ -118,12 +119,15 @@ class SessionState:
 
     @property
     def scenario_label(self) -> str | None:
-        if self.loaded is None or self.loaded.path is None:
+        """The dropdown label of the loaded scenario (looked up once per load)."""
+        loaded = self.loaded
+        if loaded is None or loaded.path is None:
             return None
-        for ch in self.choices:
-            if ch.path.resolve() == self.loaded.path.resolve():
-                return ch.label
-        return None
+        if self._label_of is None or self._label_of[0] is not loaded:
+            where = loaded.path.resolve()
+            label = next((ch.label for ch in self.choices if ch.path.resolve() == where), None)
+            self._label_of = (loaded, label)
+        return self._label_of[1]
 
     def controller_kind(self) -> str | None:
         if self.setup is None or not self.setup.robots:
