@@ -123,9 +123,20 @@ def _field_job(
 class FieldView:
     """Field overlay nodes; only the session loop thread calls its methods."""
 
-    def __init__(self, scene: viser.SceneApi, field_worker: LatestWorker | None = None) -> None:
+    def __init__(
+        self,
+        scene: viser.SceneApi,
+        field_worker: LatestWorker | None = None,
+        *,
+        clock: Callable[[], float] = time.perf_counter,
+        period: float = _DYNAMIC_PERIOD,
+    ) -> None:
+        """``clock`` (s) paces the recomputations of a moving field, at most one per
+        ``period``; a recorded replay passes its own playback clock."""
         self.scene = scene
         self.field_worker = field_worker
+        self._clock = clock
+        self._period = period
         self._asked: object = None
         self._seq = self._drawn_seq = self._scene_seq = 0
         self._edited = -1e9
@@ -180,7 +191,7 @@ class FieldView:
         params, z = self._params(state)
         edit_key = (state.scene_rev, state.world_rev, state.robot)
         motion_key = (params.goal, z, None if setup.world.static else sim.t)
-        now = time.perf_counter()
+        now = self._clock()
         edited = edit_key != self._edit_key
         old = self._edit_key
         if edited and isinstance(old, tuple) and edit_key[0] == old[0]:
@@ -188,7 +199,7 @@ class FieldView:
         coarse = now - self._edited < _SETTLE
         recompute = force or self._asked is None or edited
         if not recompute and motion_key != self._motion_key:
-            recompute = now - self._last >= _DYNAMIC_PERIOD
+            recompute = now - self._last >= self._period
         if not recompute and not coarse and self._resolution < _FINE:
             recompute = True  # the drag has settled: the full-resolution field
         if recompute:
@@ -200,7 +211,7 @@ class FieldView:
             self._seq += 1
             key = (edit_key, motion_key)
             self._asked = key
-            asked_at = state.last_command_issued or now
+            asked_at = state.last_command_issued or time.perf_counter()
             if self.field_worker is None:
                 self._install(key, job(), asked_at)
             else:

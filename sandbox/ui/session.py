@@ -29,10 +29,10 @@ from pathlib import Path
 import numpy as np
 import viser
 
-from sandbox.sim.engine import Setup
 from sandbox.ui import commands as c
 from sandbox.ui.analysisview import AnalysisView
 from sandbox.ui.fieldview import FieldView, LatestWorker
+from sandbox.ui.framing import CameraPose, camera_pose, world_extent
 from sandbox.ui.guard import log_once
 from sandbox.ui.inputs import install_gui_guard
 from sandbox.ui.loader import Loaded, ScenarioChoice
@@ -45,28 +45,7 @@ from sandbox.ui.teach import AnalysisPanel, add_shortcuts
 from sandbox.ui.watchdog import Heartbeat
 from sandbox.ui.wire import WireMeter
 
-__all__ = ["Session", "frame_camera", "keep_top_down", "world_extent"]
-
-
-def world_extent(setup: Setup, samples: int = 200) -> tuple[np.ndarray, np.ndarray]:
-    """The scene bounds grown to cover every obstacle and target over the motion."""
-    world = setup.world
-    lo, hi = (np.asarray(b, dtype=float).copy() for b in world.bounds)
-    ts = np.linspace(0.0, float(setup.config.duration), samples)
-    for o in world.obstacles:
-        s_lo, s_hi = (np.asarray(b, dtype=float) for b in o.shape.bounds())
-        ref = np.asarray(o.shape.reference, dtype=float)
-        for t in ts if not o.motion.is_static else ts[:1]:
-            p = np.asarray(o.motion.at(float(t), ref).position, dtype=float)
-            lo, hi = np.minimum(lo, s_lo - ref + p), np.maximum(hi, s_hi - ref + p)
-    for g in world.targets.values():
-        for t in ts if not g.motion.is_static else ts[:1]:
-            p = np.asarray(g.at(float(t)).position, dtype=float)
-            lo, hi = np.minimum(lo, p), np.maximum(hi, p)
-    for r in setup.robots:
-        p = np.asarray(r.x0[: world.dim], dtype=float)
-        lo, hi = np.minimum(lo, p), np.maximum(hi, p)
-    return lo, hi
+__all__ = ["CameraPose", "Session", "camera_pose", "frame_camera", "keep_top_down", "world_extent"]
 
 
 def keep_top_down(client: viser.ClientHandle, position: object, look_at: object) -> bool:
@@ -94,8 +73,7 @@ def canvas_size(client: viser.ClientHandle) -> tuple[int, int] | None:
 
 
 def frame_camera(client: viser.ClientHandle, bounds: tuple[np.ndarray, np.ndarray]) -> None:
-    """Point the client's camera at ``bounds``: top-down and narrow in 2-D, orbit in 3-D."""
-    lo, hi = (np.asarray(b, dtype=float) for b in bounds)
+    """Point the client's camera at ``bounds`` (:func:`camera_pose`)."""
     cam = client.camera
     aspect = 1.4
     for _ in range(20):  # the browser reports its canvas size shortly after connecting
@@ -103,28 +81,14 @@ def frame_camera(client: viser.ClientHandle, bounds: tuple[np.ndarray, np.ndarra
             aspect = max(0.3, cam.aspect)
             break
         time.sleep(0.05)
-    if lo.shape[0] == 2:
-        center = np.array([*(lo + hi) / 2.0, 0.0])
-        size = hi - lo
-        fov = np.deg2rad(12.0)
-        dist = max(size[1] * 1.14, size[0] * 1.14 / aspect) / (2.0 * np.tan(fov / 2.0))
-        with client.atomic():
-            cam.fov = float(fov)
-            cam.up_direction = (0.0, 0.0, 1.0)
-            cam.position = tuple(center + np.array([0.0, -1e-3 * dist, dist]))
-            cam.look_at = tuple(center)
-            cam.near = float(dist * 0.02)
-            cam.far = float(dist * 20.0)
-    else:
-        center = (lo + hi) / 2.0
-        span = float(np.max(hi - lo))
-        with client.atomic():
-            cam.fov = float(np.deg2rad(50.0))
-            cam.up_direction = (0.0, 0.0, 1.0)
-            cam.position = tuple(center + span * np.array([1.1, -1.5, 0.9]))
-            cam.look_at = tuple(center)
-            cam.near = span * 0.01
-            cam.far = span * 20.0
+    pose = camera_pose(bounds, aspect)
+    with client.atomic():
+        cam.fov = pose.fov
+        cam.up_direction = (0.0, 0.0, 1.0)
+        cam.position = pose.position  # moves look_at too: set look_at after it
+        cam.look_at = pose.look_at
+        cam.near = pose.near
+        cam.far = pose.far
 
 
 class Session:
