@@ -20,6 +20,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from sandbox.cli_export import add_export_parser, add_gallery_parser
 from sandbox.cli_io import Progress, UsageError, check_out, describe, silence_stdout, strict_dumps
 
 __all__ = ["UsageError", "main"]
@@ -312,6 +313,9 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--quick", action="store_true", help="fewer repetitions")
     b.add_argument("--json", action="store_true")
     b.set_defaults(func=cmd_bench)
+
+    add_export_parser(sub)
+    add_gallery_parser(sub)
     return p
 
 
