@@ -24,6 +24,7 @@ from sandbox.ui import commands as c
 from sandbox.ui.gains import GainControls
 from sandbox.ui.inputs import symbol
 from sandbox.ui.plots import set_text
+from sandbox.ui.replay_button import add_replay_button
 from sandbox.ui.state import SPEEDS, SessionState
 from sandbox.ui.teach import help_text, legend
 
@@ -98,6 +99,7 @@ class Panel:
             self.view = gui.add_button(
                 "Reset view", icon=viser.Icon.FOCUS_CENTERED, hint="Frame the scene again."
             )
+            self.replay = add_replay_button(gui, state)
         with gui.add_folder("Controller", order=4) as folder:
             self.controller_folder = folder
             self.controller = gui.add_dropdown(
