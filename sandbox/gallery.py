@@ -85,7 +85,8 @@ def look_for(description: str) -> str:
     for paragraph in re.split(r"\n\s*\n", text):
         p = paragraph.strip()
         if p.lower().startswith("what to watch:"):
-            return _shorten(p.split(":", 1)[1].strip())
+            watch = p.split(":", 1)[1].strip()
+            return _shorten(watch[:1].upper() + watch[1:])
     bold = [b.strip() for b in re.findall(r"\*\*(.+?)\*\*", text, flags=re.S)]
     claims = [b for b in bold if len(b.split()) >= 5 and not b.endswith(":")]
     if claims:

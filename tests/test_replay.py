@@ -118,7 +118,7 @@ def test_figure_and_what_to_look_for_come_from_the_texts() -> None:
     )
     assert figure_of("Anything", "Nothing here.").startswith("an illustration")
     watch = "Intro.\n\nWhat to watch: the robot escapes. Then it stops."
-    assert look_for(watch) == "the robot escapes. Then it stops."
+    assert look_for(watch) == "The robot escapes. Then it stops."
     bold = "A scene. **Under the standard law every robot is trapped.** More."
     assert look_for(bold) == "Under the standard law every robot is trapped."
     heading = "A scene. **Vehicle:** it has wheels. The robot slides round the block."
