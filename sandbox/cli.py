@@ -225,7 +225,11 @@ def cmd_serve(args: argparse.Namespace) -> int:
     from sandbox.ui.app import serve
 
     return serve(
-        args.scenario, host=args.host, port=args.port, allow_origins=tuple(args.allow_origin)
+        args.scenario,
+        host=args.host,
+        port=args.port,
+        allow_origins=tuple(args.allow_origin),
+        workdir=args.workdir,
     )
 
 
@@ -266,6 +270,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="ORIGIN",
         help="also accept the websocket from this page origin (scheme://host[:port]), "
         "for deliberate embedding; repeatable",
+    )
+    s.add_argument(
+        "--workdir",
+        default="my-scenarios",
+        metavar="DIR",
+        help="folder the browser's Save writes scenarios to, listed in its dropdown "
+        "(default ./my-scenarios, created on the first save)",
     )
     s.set_defaults(func=cmd_serve)
 

@@ -217,13 +217,14 @@ def test_bad_scenario_file_shows_an_error_and_the_dropdown_stays_on_the_scenario
     a = SandboxApp(str(tmp_path / "good.json"), port=free_port()).start()
     try:
         t = Tab(browser, a)
-        assert t.options("Scenario") == ["broken.json", "good.json", "not_json.json"]
+        good_label = "Other · One round obstacle: only a saddle, no trap (Remark 2.2.1)"
+        assert t.options("Scenario") == ["broken.json", good_label, "not_json.json"]
         t.choose("Scenario", "broken.json")
         t.page.get_by_text("Cannot load").first.wait_for()  # the context default: a busy machine
         body = t.page.inner_text("body")
         assert "broken.json" in body
         wait_for(
-            lambda: t.page.get_by_label("Scenario", exact=True).input_value() == "good.json",
+            lambda: t.page.get_by_label("Scenario", exact=True).input_value() == good_label,
             what="the dropdown back on the scenario shown",
         )
         assert t.session.state.loaded.path.name == "good.json"  # still running

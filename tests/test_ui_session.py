@@ -253,7 +253,8 @@ def test_catalog_lists_the_scenario_dir(tmp_path: Path, monkeypatch):
     monkeypatch.setenv("REACTIVE_SANDBOX_SCENARIOS", str(tmp_path))
     extra = ROOT / "scenarios" / "round_obstacle.json"
     labels = [ch.label for ch in catalog(extra)]
-    assert labels == ["round_obstacle.json", "a.json", "b.json"]
+    title = "Other · One round obstacle: only a saddle, no trap (Remark 2.2.1)"
+    assert labels == [title, "a.json", "b.json"]  # unreadable titles: the file name
     assert [ch.label for ch in catalog(tmp_path / "a.json")] == ["a.json", "b.json"]
 
 
@@ -344,12 +345,12 @@ def test_node_drag_moves_by_the_pointer_travel_from_the_grab(view):
     v.update(state)  # the node follows; the grab stays where it was
     end = c.EndDrag("obstacle", 0, (12.5, 9.0, 0.0))
     move = v.drag(end)
-    assert move == c.MoveObstacle(0, (12.0, 9.5)) and move.issued == end.issued
+    assert move == c.MoveObstacle(0, (12.0, 9.5), final=True) and move.issued == end.issued
     assert v.drag(c.Drag("obstacle", 0, (0.0, 0.0, 0.0))) is None  # ended
     v.drag(c.BeginDrag("target", "goal", (18.0, 13.5, 0.3)))
     assert v.drag(c.Drag("target", "goal", (17.0, 13.0, 0.3))) == c.MoveTarget("goal", (17.0, 13.0))
     v.drag(c.BeginDrag("robot", 1, (2.0, 12.0, 0.0)))
-    assert v.drag(c.EndDrag("robot", 1, (3.0, 11.0, 0.0))) == c.MoveRobotStart(1, (3.0, 11.0))
+    assert v.drag(c.EndDrag("robot", 1, (3.0, 11.0, 0.0))) == c.MoveRobotStart(1, (3.0, 11.0), True)
     assert v.drag(c.BeginDrag("obstacle", 9, (0.0, 0.0, 0.0))) is None  # no such obstacle
     assert v.drag(c.Drag("obstacle", 9, (1.0, 0.0, 0.0))) is None
 

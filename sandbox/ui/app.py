@@ -29,6 +29,7 @@ from sandbox.ui.guard import (
     reachable_hosts,
 )
 from sandbox.ui.loader import LoadError, catalog, default_path, load
+from sandbox.ui.savefiles import DEFAULT_WORKDIR
 from sandbox.ui.session import Session
 from sandbox.ui.wire import meter_client
 
@@ -44,6 +45,8 @@ class SandboxApp:
         fps: frame rate each session aims for.
         allow_origins: origins besides the page's own allowed to open the
             websocket (see :class:`~sandbox.ui.guard.OriginPolicy`).
+        workdir: the folder *Save* writes to and the dropdown lists (created on the
+            first save; ``None``: saving is off).
     """
 
     def __init__(
@@ -54,8 +57,10 @@ class SandboxApp:
         port: int = 8080,
         fps: float = 60.0,
         allow_origins: tuple[str, ...] = (),
+        workdir: str | Path | None = None,
     ) -> None:
         self.scenario = Path(scenario) if scenario is not None else None
+        self.workdir = Path(workdir) if workdir is not None else None
         self.host = host
         self.requested_port = port
         self.fps = fps
@@ -101,7 +106,8 @@ class SandboxApp:
 
     def _connect(self, client: viser.ClientHandle) -> None:
         initial = self.scenario or default_path()
-        session = Session(client, catalog(self.scenario), initial, fps=self.fps)
+        choices = catalog(self.scenario, self.workdir)
+        session = Session(client, choices, initial, fps=self.fps, workdir=self.workdir)
         assert self.server is not None
         session.meter = meter_client(self.server, client)
         with self._lock:
@@ -138,6 +144,7 @@ def serve(
     host: str = "127.0.0.1",
     port: int = 8080,
     allow_origins: tuple[str, ...] = (),
+    workdir: str | Path = DEFAULT_WORKDIR,
 ) -> int:
     """Serve the sandbox until Ctrl-C or SIGTERM; the CLI's ``serve`` command.
 
@@ -151,7 +158,7 @@ def serve(
             for fault in e.faults:
                 print(f"{path}: {fault}", file=sys.stderr)
             return 2
-    app = SandboxApp(scenario, host=host, port=port, allow_origins=allow_origins)
+    app = SandboxApp(scenario, host=host, port=port, allow_origins=allow_origins, workdir=workdir)
     try:
         app.start()
     except OSError as e:

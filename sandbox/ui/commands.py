@@ -179,6 +179,8 @@ class MoveObstacle(Command):
 
     index: int
     position: tuple[float, ...]
+    #: The move that ends a drag (the document follows it: :mod:`sandbox.ui.document`).
+    final: bool = False
 
     def coalesce_key(self) -> object:
         return ("obstacle", self.index)
@@ -190,6 +192,8 @@ class MoveTarget(Command):
 
     target_id: str
     position: tuple[float, ...]
+    #: The move that ends a drag (the document follows it: :mod:`sandbox.ui.document`).
+    final: bool = False
 
     def coalesce_key(self) -> object:
         return ("target", self.target_id)
@@ -201,6 +205,8 @@ class MoveRobotStart(Command):
 
     index: int
     position: tuple[float, ...]
+    #: The move that ends a drag (the document follows it: :mod:`sandbox.ui.document`).
+    final: bool = False
 
     def coalesce_key(self) -> object:
         return ("start", self.index)

@@ -7,11 +7,17 @@ in place of the scene.
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from sandbox.scenario.catalog import default_scenario_path, scenario_files
 from sandbox.sim.engine import Setup
+from sandbox.ui.savefiles import chapter_of, scenario_label
+
+if TYPE_CHECKING:
+    from sandbox.scenario import Scenario
 
 __all__ = [
     "LoadError",
@@ -21,6 +27,7 @@ __all__ = [
     "default_path",
     "from_setup",
     "load",
+    "loaded",
 ]
 
 
@@ -42,6 +49,8 @@ class Loaded:
         title: a human title (falls back to the name).
         description: Markdown text for the panel.
         setup: the engine setup, as authored (never edited by the UI).
+        data: the file's JSON data, the document the editor changes (``None``
+            when built in code: such a scenario cannot be edited or saved).
     """
 
     path: Path | None
@@ -49,6 +58,7 @@ class Loaded:
     title: str
     description: str
     setup: Setup
+    data: dict[str, Any] | None = None
 
 
 class LoadError(Exception):
@@ -60,19 +70,30 @@ class LoadError(Exception):
         super().__init__(f"{path.name}: " + "; ".join(self.faults))
 
 
-def catalog(extra: Path | None = None) -> list[ScenarioChoice]:
-    """Every scenario file in the scenario directory, ``extra`` first if not in it.
+def catalog(extra: Path | None = None, workdir: Path | None = None) -> list[ScenarioChoice]:
+    """Every scenario file of the scenario directory by chapter, ``extra`` first if not
+    in it, then the files saved in ``workdir``.
 
-    Labels are file names; a name clash with ``extra`` gets its parent folder.
+    Labels are titles (:func:`~sandbox.ui.savefiles.scenario_label`); a label that
+    two files would share gets the file name (and its folder) appended.
     """
-    files = scenario_files()
+    files = sorted(scenario_files(), key=lambda f: (chapter_of(f) or 99, f.name))
+    known = {f.resolve() for f in files}
+    entries: list[tuple[str, Path]] = []
+    if extra is not None and extra.resolve() not in known:
+        entries.append((scenario_label(extra), extra))
+        known.add(extra.resolve())
+    entries.extend((scenario_label(f), f) for f in files)
+    if workdir is not None and workdir.is_dir():
+        saved = [f for f in sorted(workdir.glob("*.json")) if f.resolve() not in known]
+        entries.extend((scenario_label(f, saved=True), f) for f in saved)
     out: list[ScenarioChoice] = []
-    if extra is not None and all(f.resolve() != extra.resolve() for f in files):
-        label = extra.name
-        if any(f.name == label for f in files):
-            label = f"{extra.parent.name}/{extra.name}"
-        out.append(ScenarioChoice(label, extra))
-    out.extend(ScenarioChoice(f.name, f) for f in files)
+    taken: set[str] = set()
+    for label, path in entries:
+        if label in taken:
+            label = f"{label} ({path.parent.name}/{path.name})"
+        taken.add(label)
+        out.append(ScenarioChoice(label, path))
     return out
 
 
@@ -99,10 +120,30 @@ def load(path: Path) -> Loaded:
         raise LoadError(path, [str(f) for f in e.faults]) from None
     except (OSError, ValueError, KeyError, TypeError) as e:
         raise LoadError(path, [f"{type(e).__name__}: {e}"]) from None
-    name = str(getattr(scenario, "name", path.stem))
+    return loaded(scenario, setup, path, _data(path))
+
+
+def _data(path: Path) -> dict[str, Any] | None:
+    """The JSON data of a file that just validated (its text as the author wrote it)."""
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+        data = json.loads(text)
+    except (OSError, ValueError):  # changed since: edit what was validated instead
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def loaded(
+    scenario: Scenario, setup: Setup, path: Path | None, data: dict[str, Any] | None = None
+) -> Loaded:
+    """A validated ``scenario`` (its ``setup`` built) as a :class:`Loaded`; ``data``
+    defaults to the scenario's own JSON data."""
+    name = str(getattr(scenario, "name", path.stem if path else "scenario"))
     title = getattr(scenario, "title", None) or name
     description = getattr(scenario, "description", None) or ""
-    return Loaded(path, name, str(title), str(description), setup)
+    if data is None:
+        data = scenario.to_json_data()
+    return Loaded(path, name, str(title), str(description), setup, data)
 
 
 def from_setup(setup: Setup, *, title: str | None = None, description: str = "") -> Loaded:

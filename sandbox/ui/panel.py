@@ -63,6 +63,7 @@ class Panel:
         self.enqueue = enqueue
         self._controller_rev = -1
         self._scene_rev = -1
+        self._choices_rev = 0
         self._gains: GainControls | None = None
         self._gains_folder: viser.GuiFolderHandle | None = None
         self._robot_ids: list[str] = []
@@ -74,7 +75,8 @@ class Panel:
                 "Scenario",
                 labels,
                 initial_value=state.scenario_label or labels[0],
-                hint="Scenario files in the scenario directory (REACTIVE_SANDBOX_SCENARIOS).",
+                hint="The built-in scenarios by thesis chapter (REACTIVE_SANDBOX_SCENARIOS), "
+                "then the ones saved in the work folder.",
             )
             self.title = gui.add_markdown("")
             with gui.add_folder("About this scenario", expand_by_default=False):
@@ -156,6 +158,9 @@ class Panel:
         """Bring the widgets in line with ``state`` (loop thread only)."""
         set_text(self.error, state.error or "")
         self.error.visible = bool(state.error)
+        if state.choices_rev != self._choices_rev:  # a file was saved
+            self._choices_rev = state.choices_rev
+            self.scenario.options = [ch.label for ch in state.choices]
         label = state.scenario_label
         if label is not None and self.scenario.value != label and label in self.scenario.options:
             self.scenario.value = label  # type: ignore[misc]  # the scenario shown

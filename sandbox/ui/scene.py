@@ -253,11 +253,12 @@ class SceneView:
                 return None
             pos = grab[0] + (pointer - grab[1])
         p = tuple(float(v) for v in pos[: self.dim])
+        end = isinstance(command, c.EndDrag)
         if kind == "obstacle":
-            return c.MoveObstacle(int(key), p, issued=command.issued)
+            return c.MoveObstacle(int(key), p, end, issued=command.issued)
         if kind == "robot":
-            return c.MoveRobotStart(int(key), p, issued=command.issued)
-        return c.MoveTarget(str(key), p, issued=command.issued)
+            return c.MoveRobotStart(int(key), p, end, issued=command.issued)
+        return c.MoveTarget(str(key), p, end, issued=command.issued)
 
     def _drag_origin(self, kind: str, key: int | str) -> viser.SceneNodeHandle | None:
         """The node whose position a drag of ``kind``/``key`` moves."""

@@ -32,6 +32,7 @@ import viser
 from sandbox.sim.engine import Setup
 from sandbox.ui import commands as c
 from sandbox.ui.analysisview import AnalysisView
+from sandbox.ui.authorpanel import AuthorPanel
 from sandbox.ui.fieldview import FieldView, LatestWorker
 from sandbox.ui.guard import log_once
 from sandbox.ui.inputs import install_gui_guard
@@ -141,10 +142,11 @@ class Session:
         initial: Path | Loaded | None,
         *,
         fps: float = 60.0,
+        workdir: Path | None = None,
     ) -> None:
         self.client = client
         self.queue = c.CommandQueue()
-        self.state = SessionState(choices, initial)
+        self.state = SessionState(choices, initial, workdir=workdir)
         self.fps = fps
         self.pacer = Pacer(fps)
         #: Bytes sent to this tab (set by the app; idle for headless sessions).
@@ -165,9 +167,11 @@ class Session:
         self.field: FieldView | None = None
         self.analysis: AnalysisView | None = None
         self.analysis_panel: AnalysisPanel | None = None
+        self.author: AuthorPanel | None = None
         self._loading: viser.GuiMarkdownHandle | None = None
         self._heartbeat: Heartbeat | None = None
         self._scene_rev = -1
+        self._frame_rev = 0
         self._view_rev = 0
         self._framed_size: tuple[int, int] | None = None
         self._framed_pose: np.ndarray | None = None
@@ -220,6 +224,7 @@ class Session:
             client.scene.set_up_direction("+z")
             client.scene.configure_default_lights(cast_shadow=False)
             self.panel = Panel(client.gui, self.state, self.put)
+            self.author = AuthorPanel(client.gui, client.scene, self.put)
             self.plots = Plots(client.gui)
             self.view = SceneView(client.scene, self.put)
             self.field = FieldView(client.scene, self._field_worker)
@@ -318,8 +323,8 @@ class Session:
         assert client is not None and self.view is not None and self.field is not None
         assert self.panel is not None and self.plots is not None
         rebuild = state.scene_rev != self._scene_rev
-        reframe = rebuild or state.view_rev != self._view_rev
-        self._view_rev = state.view_rev
+        reframe = state.frame_rev != self._frame_rev or state.view_rev != self._view_rev
+        self._frame_rev, self._view_rev = state.frame_rev, state.view_rev
         with client.atomic():
             for notice in state.notices:
                 self._notify(notice.title, notice.body, notice.color)
@@ -341,6 +346,11 @@ class Session:
             if self._heartbeat is not None:
                 self._heartbeat.beat()
             self.panel.sync(state)
+            if self.author is not None:
+                self.author.sync(state)
+            for name, content in state.document.downloads:
+                client.send_file_download(name, content, save_immediately=True)
+            state.document.downloads.clear()
             set_text(self.panel.status, status_text(state))
             self.plots.update(state, time.perf_counter())
         # The canvas shrinks once the docked panel appears, and windows get resized:

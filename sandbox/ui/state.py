@@ -11,7 +11,13 @@ renderers read it.  Revision counters tell renderers what to redraw:
 - ``controller_rev``: the selected robot's controller or gains changed (rebuild the
   gain controls);
 - ``reset_rev``: the run restarted (clear trails and plots);
-- ``view_rev``: the user asked to frame the camera again.
+- ``view_rev``: the user asked to frame the camera again;
+- ``frame_rev``: a scenario was loaded (frame the camera on it);
+- ``choices_rev``: the scenario catalog changed (a file was saved).
+
+The scenario document the author edits is :attr:`SessionState.document`
+(:class:`~sandbox.ui.document.Document`); its accepted edits come back here through
+:meth:`SessionState.adopt`.
 """
 
 from __future__ import annotations
@@ -28,10 +34,12 @@ from sandbox.core.types import Telemetry
 from sandbox.core.world import World
 from sandbox.sim.engine import Setup, Simulation, SimulationError
 from sandbox.ui import commands as c
-from sandbox.ui import editing
+from sandbox.ui import editing, edits
+from sandbox.ui.document import DIRECT, Document
 from sandbox.ui.history import Decimating, Trail
 from sandbox.ui.inputs import gain_refusal
-from sandbox.ui.loader import Loaded, LoadError, ScenarioChoice, load
+from sandbox.ui.loader import Loaded, LoadError, ScenarioChoice, load, loaded
+from sandbox.ui.savefiles import scenario_label
 
 __all__ = ["OVERLAYS", "SPEEDS", "Notice", "SessionState"]
 
@@ -75,11 +83,37 @@ class _RateLimit:
         return True
 
 
+def _same_robots(a: Setup, b: Setup) -> bool:
+    """The same robots, models and starts (a run can go on from one to the other)."""
+    if len(a.robots) != len(b.robots):
+        return False
+    return all(
+        r.id == q.id
+        and r.model.kind == q.model.kind
+        and r.model_params == q.model_params
+        and np.array_equal(r.x0, q.x0)
+        for r, q in zip(a.robots, b.robots, strict=True)
+    )
+
+
+def _unique(choices: list[ScenarioChoice], path: Path) -> str:
+    label = scenario_label(path, saved=True)
+    taken = {ch.label for ch in choices}
+    return label if label not in taken else f"{label} ({path.parent.name}/{path.name})"
+
+
 class SessionState:
     """Everything one browser tab simulates; see the module docstring."""
 
-    def __init__(self, choices: list[ScenarioChoice], initial: Path | Loaded | None) -> None:
+    def __init__(
+        self,
+        choices: list[ScenarioChoice],
+        initial: Path | Loaded | None,
+        *,
+        workdir: Path | None = None,
+    ) -> None:
         self.choices = choices
+        self.document = Document(workdir)
         self.loaded: Loaded | None = None
         self.error: str | None = None
         self.setup: Setup | None = None
@@ -91,7 +125,7 @@ class SessionState:
         self.robot = 0
         self.overlays = dict(OVERLAYS)
         self.scene_rev = self.world_rev = self.controller_rev = self.reset_rev = 0
-        self.view_rev = 0
+        self.view_rev = self.frame_rev = self.choices_rev = 0
         self.notices: list[Notice] = []
         self._last_notice: tuple[Notice, float] | None = None
         self.events: list[str] = []
@@ -176,6 +210,8 @@ class SessionState:
         self.robot = 0
         self.playing = False
         self.scene_rev += 1
+        self.frame_rev += 1
+        self.document.reset(loaded)
         self.world_rev += 1
         self.controller_rev += 1
         self._restart()
@@ -223,7 +259,12 @@ class SessionState:
         if self.setup is None or self.sim is None:
             return
         try:
+            if isinstance(command, edits.EditCommand):
+                self.document.apply(self, command)
+                return
             self._apply_sim(command)
+            if isinstance(command, DIRECT):
+                self.document.after_direct(self, command)
         except (ValueError, KeyError, IndexError, SimulationError) as e:
             self.notify(Notice(type(command).__name__, str(e)))
 
@@ -284,6 +325,54 @@ class SessionState:
             self._restart()
         else:
             raise ValueError(f"unknown command {command!r}")
+
+    # -- authoring (called by the document) --------------------------------------
+
+    def notify_refusal(self, title: str, body: str) -> None:
+        self.notify(Notice(title, body, "yellow"))
+
+    def adopt(self, setup: Setup, *, structural: bool = True) -> None:
+        """Continue in ``setup``, an accepted edit of the document.
+
+        With the same robots (ids, models, starts) the run goes on (:meth:`_swap`);
+        otherwise it restarts at ``t = 0``.  ``structural``: objects were added,
+        removed or reshaped, so the scene is rebuilt (the camera stays).
+        """
+        old = self.setup
+        if old is not None and self.sim is not None and _same_robots(old, setup):
+            self._swap(setup=setup)
+        else:
+            self.setup = setup
+            self._restart()
+            self.world_rev += 1
+        self.robot = min(self.robot, max(0, len(setup.robots) - 1))
+        self.controller_rev += 1
+        if structural:
+            self.scene_rev += 1
+
+    def saved(self, path: Path, data: dict[str, object]) -> None:
+        """The scene was saved as ``path``: it is in the catalog and the one shown."""
+        assert self.setup is not None and self.document.scenario is not None
+        if all(ch.path.resolve() != path.resolve() for ch in self.choices):
+            self.choices = [*self.choices, ScenarioChoice(_unique(self.choices, path), path)]
+            self.choices_rev += 1
+        self.loaded = loaded(self.document.scenario, self.setup, path, data)
+        self.notify(Notice("Saved", f"{path.name} in {path.parent}", "green"))
+
+    def uploaded(self, name: str, scenario: object, data: dict[str, object]) -> None:
+        """Show the uploaded scenario (validated) in place of the current one."""
+        from sandbox.sim.setup import setup_from_scenario
+
+        self._install(loaded(scenario, setup_from_scenario(scenario), None, data))  # type: ignore[arg-type]
+        self.notify(Notice("Uploaded", name, "green"))
+
+    def upload_refused(self, name: str, faults: list[str]) -> None:
+        """An invalid upload: every fault is listed in the panel, the scene stays."""
+        shown = name.replace("`", "'")
+        self.error = f"**Cannot load `{shown}`** ({len(faults)} faults):\n\n" + "\n".join(
+            "- `{}`".format(f.replace("`", "'")) for f in faults
+        )
+        self.notify(Notice(f"Cannot load {name}", "\n".join(faults[:6])))
 
     def _clamp(self, p: tuple[float, ...]) -> np.ndarray:
         assert self.setup is not None

@@ -1,0 +1,385 @@
+"""The scenario document a tab edits: validation, undo/redo, save, download, upload.
+
+:class:`Document` belongs to a :class:`~sandbox.ui.state.SessionState` and runs on
+its session thread.  It holds the JSON data of the scenario shown (what
+:mod:`sandbox.ui.authoring` edits), the :class:`~sandbox.scenario.Scenario` it
+validated to, the undo history, the selection and what a click in the scene
+places.
+
+Every edit goes through :meth:`Document.commit`: the new document is validated
+by :func:`~sandbox.scenario.validate_scenario`, as ``reactive-sandbox validate``
+validates a file, and an invalid one is refused with the faults' JSON paths
+(``robots[0].start.position: robot r1 starts inside or touching obstacle
+circle1 …``) in a notification, the scene left as it was.  An accepted one
+becomes the setup the run continues in (:meth:`SessionState.adopt`).  The
+direct manipulations that edit the setup (drags, gains, controller) are brought
+into the document when they end (:meth:`Document.after_direct`), validated the
+same way: a drag that ends with a robot's start inside an obstacle snaps back.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from sandbox.scenario import Scenario, ScenarioError, parse_scenario, validate_scenario
+from sandbox.sim.setup import setup_from_scenario
+from sandbox.ui import authoring as a
+from sandbox.ui import commands as c
+from sandbox.ui import edits as e
+from sandbox.ui.savefiles import SaveError, document_bytes, save
+from sandbox.ui.undo import History
+
+if TYPE_CHECKING:
+    from sandbox.ui.loader import Loaded
+    from sandbox.ui.state import SessionState
+
+__all__ = ["DIRECT", "Document", "click_point"]
+
+#: Direct edits of the setup that the document follows (moves only when they end).
+DIRECT = (
+    c.MoveObstacle,
+    c.MoveTarget,
+    c.MoveRobotStart,
+    c.SetGain,
+    c.ResetGains,
+    c.TheoremGains,
+    c.SetController,
+)
+#: Fields whose change only moves an object (its scene node is kept).
+_MOVES = frozenset({"center", "position", "start.position"})
+#: At most this many faults are listed in one notification (all are in the panel).
+_SHOWN = 6
+
+
+def click_point(
+    origin: tuple[float, ...], direction: tuple[float, ...], dim: int, z: float
+) -> np.ndarray | None:
+    """Where a click's ray meets the plane at height ``z`` (2-D: the floor, ``z = 0``);
+    ``None`` when it runs parallel to it or away from it."""
+    o, d = np.asarray(origin, dtype=float), np.asarray(direction, dtype=float)
+    if abs(d[2]) < 1e-9:
+        return None
+    s = (z - o[2]) / d[2]
+    if s <= 0 or not np.isfinite(s):
+        return None
+    p = o + s * d
+    return p[:2] if dim == 2 else p
+
+
+class Document:
+    """The edited scenario of one tab (session thread only); see the module docstring."""
+
+    def __init__(self, workdir: Path | None = None) -> None:
+        self.workdir = workdir
+        self.data: a.Doc | None = None
+        self.scenario: Scenario | None = None
+        self.history = History()
+        #: Bumped on every change of :attr:`data` (the panel's fields follow it).
+        self.rev = 0
+        self.selected: tuple[a.ItemKind, int] | None = None
+        #: What the next click in the scene places (``None``: clicks select).
+        self.armed: str | None = None
+        #: Polygon vertices clicked so far.
+        self.vertices: list[tuple[float, float]] = []
+        #: Files to send to the browser: ``(name, content)``; the session sends them.
+        self.downloads: list[tuple[str, bytes]] = []
+        #: The faults of the last refused edit or upload (the panel lists them).
+        self.faults: list[str] = []
+
+    @property
+    def editable(self) -> bool:
+        return self.data is not None and self.scenario is not None
+
+    # -- loading ---------------------------------------------------------------
+
+    def reset(self, loaded: Loaded) -> None:
+        """A new scenario is shown: its document, no history, nothing selected."""
+        self.data, self.scenario = None, None
+        if loaded.data is not None:
+            try:
+                self.scenario = validate_scenario(loaded.data, loaded.name)
+                self.data = loaded.data
+            except ScenarioError:
+                self.data = None
+        self.history.clear()
+        self.selected, self.armed, self.vertices = None, None, []
+        self.faults = []
+        self.rev += 1
+
+    # -- commands --------------------------------------------------------------
+
+    def apply(self, state: SessionState, cmd: e.EditCommand) -> None:
+        """Apply one authoring command (refusals become notices)."""
+        if isinstance(cmd, e.Upload):
+            self._upload(state, cmd)
+            return
+        if not self.editable:
+            state.notify_refusal("Cannot edit", "this scenario was not loaded from a file")
+            return
+        assert self.data is not None
+        doc = self.data
+        if isinstance(cmd, e.Arm):
+            self.armed = cmd.what
+            self.vertices = []
+            self.rev += 1
+        elif isinstance(cmd, e.SceneClick):
+            self._click(state, cmd)
+        elif isinstance(cmd, e.FinishPolygon):
+            self._finish_polygon(state)
+        elif isinstance(cmd, e.Select):
+            if (
+                cmd.kind is not None
+                and cmd.index is not None
+                and (0 <= cmd.index < len(doc.get(cmd.kind, [])))
+            ):
+                self.selected = (cmd.kind, cmd.index)
+            else:
+                self.selected = None
+            self.rev += 1
+        elif isinstance(cmd, e.SetFields):
+            new = a.set_fields(doc, cmd.kind, cmd.index, dict(cmd.fields))
+            keys = ", ".join(k for k, _ in cmd.fields)
+            label = f"set {keys} of {self._name(cmd.kind, cmd.index)}"
+            moved = {k for k, _ in cmd.fields} <= _MOVES
+            self.commit(state, new, label, key=cmd.coalesce_key(), structural=not moved)
+        elif isinstance(cmd, e.MoveObstacleTo):
+            assert self.scenario is not None
+            new = a.move_obstacle_to(doc, self.scenario, cmd.index, cmd.position)
+            label = f"move {self._name('obstacles', cmd.index)}"
+            self.commit(state, new, label, key=cmd.coalesce_key(), structural=False)
+        elif isinstance(cmd, e.Delete):
+            name = self._name(cmd.kind, cmd.index)
+            if self.commit(state, a.delete(doc, cmd.kind, cmd.index), f"delete {name}"):
+                self.selected = None
+        elif isinstance(cmd, e.SetRobotModel):
+            new = a.set_robot_model(doc, cmd.index, cmd.kind)
+            self.commit(state, new, f"model {cmd.kind} for {self._name('robots', cmd.index)}")
+        elif isinstance(cmd, e.SetRobotController):
+            new = a.set_robot_controller(doc, cmd.index, cmd.kind)
+            label = f"controller {cmd.kind} for {self._name('robots', cmd.index)}"
+            self.commit(state, new, label)
+        elif isinstance(cmd, e.Undo | e.Redo):
+            self._undo_redo(state, isinstance(cmd, e.Undo))
+        elif isinstance(cmd, e.Save):
+            self._save(state, cmd.name)
+        elif isinstance(cmd, e.Download):
+            name = str(doc.get("name") or "scenario")
+            self.downloads.append((f"{name}.json", document_bytes(doc)))
+        else:
+            raise ValueError(f"unknown edit {cmd!r}")
+
+    def _name(self, kind: a.ItemKind, index: int) -> str:
+        assert self.data is not None
+        found = self.data.get(kind, [])
+        return a.item_label(kind, found[index]) if 0 <= index < len(found) else f"{kind} {index}"
+
+    # -- validation and history ----------------------------------------------------
+
+    def validate(self, new: a.Doc) -> tuple[Scenario | None, list[str]]:
+        """``new`` validated as ``reactive-sandbox validate`` does: the scenario, or faults."""
+        try:
+            return validate_scenario(new, str(new.get("name", "scenario"))), []
+        except ScenarioError as exc:
+            return None, list(exc.faults)
+
+    def commit(
+        self,
+        state: SessionState,
+        new: a.Doc,
+        label: str,
+        *,
+        key: object | None = None,
+        structural: bool = True,
+    ) -> bool:
+        """Make ``new`` the scenario if it is valid (True), else refuse it with its faults."""
+        assert self.data is not None
+        if new == self.data:
+            return True
+        scenario, faults = self.validate(new)
+        if scenario is None:
+            self.refuse(state, label, faults)
+            return False
+        before = self.data
+        self._become(state, new, scenario, structural)
+        self.history.push(before, label, key)
+        return True
+
+    def refuse(self, state: SessionState, label: str, faults: list[str]) -> None:
+        self.faults = faults
+        shown = "\n".join(faults[:_SHOWN])
+        more = f"\n… and {len(faults) - _SHOWN} more" if len(faults) > _SHOWN else ""
+        state.notify_refusal(f"Refused: {label}", shown + more)
+        self.rev += 1  # the fields show the values in force again
+
+    def _become(
+        self, state: SessionState, new: a.Doc, scenario: Scenario, structural: bool = True
+    ) -> None:
+        self.data, self.scenario = new, scenario
+        self.faults = []
+        if self.selected is not None:
+            kind, index = self.selected
+            if index >= len(new.get(kind, [])):
+                self.selected = None
+        state.adopt(setup_from_scenario(scenario), structural=structural)
+        self.rev += 1
+
+    def _undo_redo(self, state: SessionState, undo: bool) -> None:
+        assert self.data is not None
+        step = self.history.undo(self.data) if undo else self.history.redo(self.data)
+        if step is None:
+            state.notify_refusal("Nothing to " + ("undo" if undo else "redo"), "")
+            return
+        scenario, faults = self.validate(step.doc)
+        if scenario is None:  # cannot happen: only valid documents are recorded
+            self.refuse(state, "undo" if undo else "redo", faults)
+            return
+        self._become(state, step.doc, scenario)
+
+    def after_direct(self, state: SessionState, cmd: c.Command) -> None:
+        """Bring a direct edit of the setup (a drag that ended, a gain) into the document;
+        refused (the setup goes back to the document's) when it makes it invalid."""
+        if not self.editable or state.setup is None:
+            return
+        if isinstance(cmd, c.MoveObstacle | c.MoveTarget | c.MoveRobotStart) and not cmd.final:
+            return
+        assert self.data is not None and self.scenario is not None
+        new = a.sync_from_setup(self.data, self.scenario, state.setup)
+        if new is self.data:
+            return
+        label = _direct_label(cmd)
+        scenario, faults = self.validate(new)
+        if scenario is None:
+            self.refuse(state, label, faults)
+            state.adopt(setup_from_scenario(self.scenario), structural=False)
+            return
+        before = self.data
+        self.data, self.scenario = new, scenario
+        key = ("gain", cmd.name) if isinstance(cmd, c.SetGain) else None
+        self.history.push(before, label, key)
+        self.rev += 1
+
+    # -- placing by clicking -----------------------------------------------------------
+
+    def _click(self, state: SessionState, cmd: e.SceneClick) -> None:
+        assert self.data is not None and state.setup is not None
+        world = state.setup.world
+        lo, hi = (np.asarray(b, dtype=float) for b in world.bounds)
+        z = 0.0 if world.dim == 2 else float(lo[2] + hi[2]) / 2.0
+        p = click_point(cmd.origin, cmd.direction, world.dim, z)
+        if p is None or np.any(p < lo) or np.any(p > hi):
+            if self.armed is not None:
+                state.notify_refusal("Click inside the scene", "the point is outside its bounds")
+            return
+        what = self.armed
+        if what is None:
+            self._select_at(state, p)
+            return
+        if what == "polygon":
+            self._vertex(state, p)
+            return
+        if what == "robot":
+            like = self.selected[1] if self.selected and self.selected[0] == "robots" else None
+            new, kind = a.add_robot(self.data, p, like), "robots"
+        elif what == "target":
+            new, kind = a.add_target(self.data, p), "targets"
+        else:
+            new, kind = a.add_obstacle(self.data, what, p), "obstacles"
+        item = new[kind][-1]
+        if self.commit(state, new, f"add {a.item_label(kind, item)}"):  # type: ignore[arg-type]
+            self.selected = (kind, len(new[kind]) - 1)  # type: ignore[assignment]
+            self.armed = None
+            self.rev += 1
+
+    def _vertex(self, state: SessionState, p: np.ndarray) -> None:
+        assert state.setup is not None
+        lo, hi = state.setup.world.bounds
+        near = 0.02 * float(np.max(np.asarray(hi) - np.asarray(lo)))
+        if len(self.vertices) >= 3 and np.linalg.norm(p - self.vertices[0]) <= near:
+            self._finish_polygon(state)  # a click on the first vertex closes it
+            return
+        self.vertices.append((float(p[0]), float(p[1])))
+        self.rev += 1
+
+    def _finish_polygon(self, state: SessionState) -> None:
+        assert self.data is not None
+        if len(self.vertices) < 3:
+            state.notify_refusal("Polygon", "click at least 3 vertices first")
+            return
+        new = a.add_polygon(self.data, self.vertices)
+        if self.commit(state, new, f"add {a.item_label('obstacles', new['obstacles'][-1])}"):
+            self.selected = ("obstacles", len(new["obstacles"]) - 1)
+            self.armed, self.vertices = None, []
+            self.rev += 1
+
+    def _select_at(self, state: SessionState, p: np.ndarray) -> None:
+        """Select what was clicked: a robot's start or target marker, else an obstacle."""
+        assert state.setup is not None and state.sim is not None
+        setup = state.setup
+        span = float(np.max(np.asarray(setup.world.bounds[1]) - np.asarray(setup.world.bounds[0])))
+        reach = 0.02 * span
+        best: tuple[float, a.ItemKind, int] | None = None
+        for i, r in enumerate(setup.robots):
+            d = float(np.linalg.norm(r.x0[: setup.world.dim] - p)) - r.model_params.radius
+            if d <= reach and (best is None or d < best[0]):
+                best = (d, "robots", i)
+        for i, t in enumerate(setup.world.targets.values()):
+            d = float(np.linalg.norm(t.at(state.sim.t).position - p))
+            if d <= reach and (best is None or d < best[0]):
+                best = (d, "targets", i)
+        if best is None:
+            shapes, _, _ = setup.world.shapes_at(state.sim.t)
+            for i, shape in enumerate(shapes):
+                d = float(np.asarray(shape.distance(p[None, :]).value).reshape(-1)[0])
+                if d <= 0 and (best is None or d < best[0]):
+                    best = (d, "obstacles", i)
+        self.selected = None if best is None else (best[1], best[2])
+        self.rev += 1
+
+    # -- files -------------------------------------------------------------------------
+
+    def _save(self, state: SessionState, name: str) -> None:
+        assert self.data is not None
+        if self.workdir is None:
+            state.notify_refusal("Cannot save", "this server has no work folder")
+            return
+        try:
+            path = save(self.workdir, name, self.data)
+        except SaveError as exc:
+            self.faults = exc.faults
+            body = "\n".join([*exc.faults[:_SHOWN]]) or str(exc)
+            state.notify_refusal(str(exc) if exc.faults else "Not saved", body)
+            return
+        state.saved(path, json.loads(path.read_text(encoding="utf-8")))
+
+    def _upload(self, state: SessionState, cmd: e.Upload) -> None:
+        name = Path(cmd.name).name or "upload.json"
+        try:
+            text = cmd.content.decode("utf-8")
+            scenario = parse_scenario(text, name)
+            data = json.loads(text.lstrip("\ufeff"))
+        except UnicodeDecodeError as exc:
+            self.refuse(state, f"upload {name}", [f"not valid UTF-8 (byte {exc.start})"])
+            return
+        except ScenarioError as exc:
+            self.faults = list(exc.faults)
+            state.upload_refused(name, self.faults)
+            return
+        state.uploaded(name, scenario, data)
+
+
+def _direct_label(cmd: c.Command) -> str:
+    if isinstance(cmd, c.MoveObstacle):
+        return f"move obstacle {cmd.index}"
+    if isinstance(cmd, c.MoveTarget):
+        return f"move target {cmd.target_id}"
+    if isinstance(cmd, c.MoveRobotStart):
+        return f"move the start of robot {cmd.index}"
+    if isinstance(cmd, c.SetGain):
+        return f"gain {cmd.name}"
+    if isinstance(cmd, c.SetController):
+        return f"controller {cmd.kind}"
+    return type(cmd).__name__

@@ -1,0 +1,142 @@
+"""Commands of scenario authoring (see :mod:`sandbox.ui.document`).
+
+Like every command (:mod:`sandbox.ui.commands`) they are immutable and only
+enqueued by viser's callbacks; the session loop applies them, through
+:meth:`sandbox.ui.document.Document.apply`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from sandbox.ui.authoring import ItemKind
+from sandbox.ui.commands import Command
+
+__all__ = [
+    "Arm",
+    "Delete",
+    "Download",
+    "EditCommand",
+    "FinishPolygon",
+    "MoveObstacleTo",
+    "Redo",
+    "Save",
+    "SceneClick",
+    "Select",
+    "SetFields",
+    "SetRobotController",
+    "SetRobotModel",
+    "Undo",
+    "Upload",
+]
+
+
+@dataclass(frozen=True)
+class EditCommand(Command):
+    """Base of the authoring commands."""
+
+
+@dataclass(frozen=True)
+class Arm(EditCommand):
+    """The next click in the scene places ``what`` (a shape, ``robot`` or ``target``);
+    ``None``: clicks select."""
+
+    what: str | None
+
+
+@dataclass(frozen=True)
+class SceneClick(EditCommand):
+    """A click in the scene: the pointer's ray in world coordinates."""
+
+    origin: tuple[float, float, float]
+    direction: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class FinishPolygon(EditCommand):
+    """Close the polygon whose vertices were clicked and add it."""
+
+
+@dataclass(frozen=True)
+class Select(EditCommand):
+    """Select item ``index`` of ``kind`` for exact editing (``None``: nothing)."""
+
+    kind: ItemKind | None
+    index: int | None
+
+
+@dataclass(frozen=True)
+class SetFields(EditCommand):
+    """Set ``fields`` (``(dotted key, value)`` pairs) of item ``index`` of ``kind``."""
+
+    kind: ItemKind
+    index: int
+    fields: tuple[tuple[str, object], ...]
+
+    def coalesce_key(self) -> object:
+        return ("fields", self.kind, self.index, tuple(k for k, _ in self.fields))
+
+
+@dataclass(frozen=True)
+class MoveObstacleTo(EditCommand):
+    """Put obstacle ``index``'s reference point (a polygon's centroid) at ``position``."""
+
+    index: int
+    position: tuple[float, ...]
+
+    def coalesce_key(self) -> object:
+        return ("move to", self.index)
+
+
+@dataclass(frozen=True)
+class Delete(EditCommand):
+    """Delete item ``index`` of ``kind``."""
+
+    kind: ItemKind
+    index: int
+
+
+@dataclass(frozen=True)
+class SetRobotModel(EditCommand):
+    """Give robot ``index`` the model ``kind``."""
+
+    index: int
+    kind: str
+
+
+@dataclass(frozen=True)
+class SetRobotController(EditCommand):
+    """Drive robot ``index`` (only it) with controller ``kind``."""
+
+    index: int
+    kind: str
+
+
+@dataclass(frozen=True)
+class Undo(EditCommand):
+    """Go back one edit."""
+
+
+@dataclass(frozen=True)
+class Redo(EditCommand):
+    """Go forward one undone edit."""
+
+
+@dataclass(frozen=True)
+class Save(EditCommand):
+    """Save the scene as ``name``.json in the work folder."""
+
+    name: str
+
+
+@dataclass(frozen=True)
+class Download(EditCommand):
+    """Send the scene's scenario JSON to the browser."""
+
+
+@dataclass(frozen=True)
+class Upload(EditCommand):
+    """Load the scenario file ``name`` the user uploaded."""
+
+    name: str
+    content: bytes

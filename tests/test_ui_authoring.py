@@ -1,0 +1,210 @@
+"""Scenario authoring without a browser: edits, validation, undo/redo, save, upload."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sandbox.scenario import load_scenario
+from sandbox.ui import authoring as a
+from sandbox.ui import commands as c
+from sandbox.ui import edits as e
+from sandbox.ui.loader import catalog
+from sandbox.ui.savefiles import SaveError, save, save_path
+from sandbox.ui.state import SessionState
+from sandbox.ui.undo import History
+
+ROOT = Path(__file__).resolve().parents[1]
+ESCAPE = ROOT / "scenarios" / "ch2_escape_2d.json"
+ROUND = ROOT / "scenarios" / "round_obstacle.json"
+
+
+def down(x: float, y: float) -> e.SceneClick:
+    """A click straight down on (x, y) of a 2-D scene."""
+    return e.SceneClick((x, y, 50.0), (0.0, 0.0, -1.0))
+
+
+def state(path: Path = ESCAPE, workdir: Path | None = None) -> SessionState:
+    return SessionState(catalog(workdir=workdir), path, workdir=workdir)
+
+
+def test_add_a_circle_by_clicking_then_undo_and_redo():
+    s = state()
+    n = len(s.setup.world.obstacles)
+    s.apply(e.Arm("circle"))
+    s.apply(down(20.0, 20.0))
+    doc = s.document
+    assert len(s.setup.world.obstacles) == n + 1 and not s.notices
+    new = doc.data["obstacles"][-1]
+    assert new == {"id": "circle1", "shape": "circle", "center": [20.0, 20.0], "radius": 2.0}
+    assert doc.selected == ("obstacles", n) and doc.armed is None
+    assert np.allclose(s.setup.world.obstacles[-1].shape.reference, [20.0, 20.0])
+    s.apply(e.Undo())
+    assert len(s.setup.world.obstacles) == n and len(doc.data["obstacles"]) == n
+    s.apply(e.Redo())
+    assert len(s.setup.world.obstacles) == n + 1
+
+
+def test_an_edit_that_makes_the_scenario_invalid_is_refused_with_the_validate_message():
+    s = state()
+    before = s.document.data
+    s.apply(e.Arm("circle"))
+    s.apply(down(1.0, 1.0))  # on robot r1's start
+    assert s.document.data is before and len(s.setup.world.obstacles) == 9
+    notice = s.notices[-1]
+    assert notice.title.startswith("Refused: add obstacle circle1")
+    assert notice.body == (
+        "robots[0].start.position: robot r1 starts inside or touching obstacle circle1 "
+        "(clearance -2.5 m)"
+    )
+    # The same message as validating the file would give.
+    bad = a.add_obstacle(before, "circle", (1.0, 1.0))
+    from sandbox.scenario import ScenarioError, validate_scenario
+
+    with pytest.raises(ScenarioError) as exc:
+        validate_scenario(bad)
+    assert exc.value.faults == [notice.body]
+
+
+def test_a_self_intersecting_polygon_is_refused():
+    s = state(ROUND)
+    s.apply(e.Arm("polygon"))
+    for p in ((2.0, 2.0), (6.0, 6.0), (6.0, 2.0), (2.0, 6.0)):  # a bow tie
+        s.apply(down(*p))
+    assert s.document.vertices == [(2.0, 2.0), (6.0, 6.0), (6.0, 2.0), (2.0, 6.0)]
+    s.apply(e.FinishPolygon())
+    assert "polygon is not simple" in s.notices[-1].body
+    assert s.notices[-1].body.startswith("obstacles[1].vertices:")
+    assert len(s.document.data["obstacles"]) == 1
+    s.document.vertices = [(2.0, 2.0), (6.0, 2.0), (6.0, 6.0)]
+    s.apply(e.FinishPolygon())
+    assert s.document.data["obstacles"][-1]["vertices"] == [[2.0, 2.0], [6.0, 2.0], [6.0, 6.0]]
+
+
+def test_exact_fields_delete_model_controller_robots_and_targets():
+    s = state(ROUND)
+    doc = s.document
+    s.apply(e.SetFields("obstacles", 0, (("radius", 1.25),)))
+    assert s.setup.world.obstacles[0].shape.radius == 1.25
+    s.apply(e.SetFields("obstacles", 0, (("radius", -1.0),)))
+    assert s.notices[-1].body == "obstacles[0].radius: must be > 0"
+    assert doc.data["obstacles"][0]["radius"] == 1.25
+    s.apply(e.Arm("target"))
+    s.apply(down(3.0, 15.0))
+    assert "goal1" in s.setup.world.targets
+    s.apply(e.Arm("robot"))
+    s.apply(down(2.0, 15.0))
+    assert [r.id for r in s.setup.robots] == ["r1", "r2"] and s.sim.t == 0.0
+    s.apply(e.SetFields("robots", 1, (("target", "goal1"),)))
+    assert s.setup.robots[1].target == "goal1"
+    s.apply(e.SetRobotModel(1, "unicycle"))
+    assert s.setup.robots[1].model.kind == "unicycle"
+    s.apply(e.SetRobotController(1, "polar"))
+    assert s.setup.robots[1].controller.kind == "polar"
+    s.apply(e.SetRobotModel(1, "double_integrator"))  # polar cannot drive a point mass
+    assert "robots[1].controller.kind" in s.notices[-1].body
+    assert s.setup.robots[1].model.kind == "unicycle"
+    s.apply(e.Delete("targets", 1))  # r2 goes to it
+    assert "robots[1].target: unknown target 'goal1'" in s.notices[-1].body
+    s.apply(e.Delete("robots", 1))
+    s.apply(e.Delete("targets", 1))
+    assert [r.id for r in s.setup.robots] == ["r1"] and list(s.setup.world.targets) == ["goal"]
+    for _ in range(9):
+        s.apply(e.Undo())
+    assert doc.data == json.loads(ROUND.read_text()) and not doc.history.can_undo
+
+
+def test_a_drag_that_ends_with_a_start_inside_an_obstacle_snaps_back():
+    s = state()
+    ref = np.array(s.setup.world.obstacles[2].shape.reference)  # twin_n
+    s.apply(c.MoveObstacle(2, (10.0, 20.0)))  # mid-drag: not checked yet
+    assert np.allclose(s.setup.world.obstacles[2].shape.reference, (10.0, 20.0))
+    s.apply(c.MoveObstacle(2, (12.0, 21.0), final=True))  # a valid end
+    assert s.document.data["obstacles"][2]["center"] == [12.0, 21.0]
+    s.apply(c.MoveObstacle(2, (7.0, 36.0), final=True))  # onto r3's start
+    assert "robots[2].start.position: robot r3 starts inside" in s.notices[-1].body
+    assert np.allclose(s.setup.world.obstacles[2].shape.reference, (12.0, 21.0))
+    s.apply(e.Undo())
+    assert np.allclose(s.setup.world.obstacles[2].shape.reference, ref)
+
+
+def test_gains_and_controller_follow_into_the_document_and_merge_in_undo():
+    s = state()
+    s.apply(c.SetGain("k2", 120.0))
+    s.apply(c.SetGain("k2", 130.0))
+    ctrl = s.document.data["robots"][0]["controller"]
+    assert ctrl == {"kind": "switching", "k2": 130.0} or ctrl["k2"] == 130.0
+    assert len(s.document.history) == 1  # one step for the run of k2 edits
+    s.apply(c.SetController("pfm"))
+    assert all(r["controller"]["kind"] == "pfm" for r in s.document.data["robots"])
+    s.apply(e.Undo())
+    s.apply(e.Undo())
+    assert s.setup.robots[0].controller_params.k2 == 100.0
+
+
+def test_history_keeps_at_least_fifty_steps():
+    h = History()
+    docs = [{"n": i} for i in range(120)]
+    for i in range(1, 120):
+        h.push(docs[i - 1], f"edit {i}")
+    assert len(h) == 100
+    current = docs[119]
+    for _ in range(100):
+        step = h.undo(current)
+        assert step is not None
+        current = step.doc
+    assert current == docs[19] and h.undo(current) is None
+
+
+@pytest.mark.parametrize(
+    "name",
+    ["../../etc/x", "/etc/passwd", "a/b", "x.y", "a b", "..", "", "é", "a" * 65, "ch2_escape_2d"],
+)
+def test_names_that_are_refused(tmp_path: Path, name: str):
+    with pytest.raises(SaveError):
+        save_path(tmp_path / "work", name)
+
+
+def test_save_writes_valid_json_in_the_work_folder_only(tmp_path: Path):
+    work = tmp_path / "work"
+    s = state(workdir=work)
+    s.apply(e.Arm("circle"))
+    s.apply(down(20.0, 20.0))
+    s.apply(e.Save("../../etc/x"))
+    assert "cannot save as '../../etc/x'" in s.notices[-1].title + s.notices[-1].body
+    assert not work.exists() and not (tmp_path / "etc").exists()
+    s.apply(e.Save("my_scene"))
+    path = work / "my_scene.json"
+    assert [p.name for p in work.iterdir()] == ["my_scene.json"]  # no temporary left
+    scenario = load_scenario(path)
+    assert scenario.name == "my_scene" and scenario.obstacles[-1].id == "circle1"
+    assert s.scenario_label == "Saved · Escaping local minima (Fig. 2.9/2.10) (my_scene.json)"
+    assert s.choices_rev == 1 and s.choices[-1].path == path
+    # A new tab lists it, and loading it shows the circle.
+    s2 = state(workdir=work)
+    s2.apply(c.LoadScenario(s.scenario_label))
+    assert s2.setup.world.obstacles[-1].id == "circle1"
+    with pytest.raises(SaveError) as exc:
+        save(work, "bad", {"version": 1})
+    assert exc.value.faults and not (work / "bad.json").exists()
+
+
+def test_upload_valid_and_invalid(tmp_path: Path):
+    s = state()
+    before = s.setup
+    bad = {"version": 1, "name": "Bad!", "dimension": 2, "bounds": {"min": [0, 0], "max": [1]}}
+    s.apply(e.Upload("bad.json", json.dumps(bad).encode()))
+    assert s.setup is before and s.error is not None
+    for fault in ("name: must match", "bounds.max: expected 2 coordinates"):
+        assert fault in s.error
+    s.apply(e.Upload("round.json", ROUND.read_bytes()))
+    assert s.setup is not before and s.loaded.name == "round-obstacle" and s.error is None
+    s.apply(e.Download())
+    name, content = s.document.downloads[-1]
+    assert name == "round-obstacle.json"
+    assert json.loads(content) == {
+        k: v for k, v in json.loads(ROUND.read_text()).items() if k != "$schema"
+    }
