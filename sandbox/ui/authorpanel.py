@@ -65,7 +65,7 @@ class AuthorPanel:
         scene: viser.SceneApi,
         enqueue: Callable[[c.Command], None],
         *,
-        order: float = 2.5,
+        order: float = 3.5,
     ) -> None:
         self.gui, self.scene, self.enqueue = gui, scene, enqueue
         self._rev = -1

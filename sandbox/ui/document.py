@@ -30,7 +30,8 @@ from sandbox.sim.setup import setup_from_scenario
 from sandbox.ui import authoring as a
 from sandbox.ui import commands as c
 from sandbox.ui import edits as e
-from sandbox.ui.savefiles import SaveError, document_bytes, save
+from sandbox.ui.notices import Notice
+from sandbox.ui.savefiles import SaveError, document_bytes, save, scenario_label
 from sandbox.ui.undo import History
 
 if TYPE_CHECKING:
@@ -353,7 +354,21 @@ class Document:
             body = "\n".join([*exc.faults[:_SHOWN]]) or str(exc)
             state.notify_refusal(str(exc) if exc.faults else "Not saved", body)
             return
-        state.saved(path, json.loads(path.read_text(encoding="utf-8")))
+        self._saved(state, path, json.loads(path.read_text(encoding="utf-8")))
+
+    def _saved(self, state: SessionState, path: Path, data: a.Doc) -> None:
+        """The scene was saved as ``path``: it is in the catalog and the one shown."""
+        from sandbox.ui.loader import ScenarioChoice, loaded
+
+        assert state.setup is not None and self.scenario is not None
+        if all(ch.path.resolve() != path.resolve() for ch in state.choices):
+            label = scenario_label(path, saved=True)
+            if label in {ch.label for ch in state.choices}:
+                label = f"{label} ({path.parent.name}/{path.name})"
+            state.choices = [*state.choices, ScenarioChoice(label, path)]
+            state.choices_rev += 1
+        state.loaded = loaded(self.scenario, state.setup, path, data)
+        state.notify(Notice("Saved", f"{path.name} in {path.parent}", "green"))
 
     def _upload(self, state: SessionState, cmd: e.Upload) -> None:
         name = Path(cmd.name).name or "upload.json"
@@ -365,10 +380,17 @@ class Document:
             self.refuse(state, f"upload {name}", [f"not valid UTF-8 (byte {exc.start})"])
             return
         except ScenarioError as exc:
-            self.faults = list(exc.faults)
-            state.upload_refused(name, self.faults)
+            self.faults = list(exc.faults)  # every fault in the panel; the scene stays
+            shown = name.replace("`", "'")
+            state.error = f"**Cannot load `{shown}`** ({len(exc.faults)} faults):\n\n" + "\n".join(
+                "- `{}`".format(f.replace("`", "'")) for f in exc.faults
+            )  # code spans: shown verbatim, never as HTML
+            state.notify(Notice(f"Cannot load {name}", "\n".join(exc.faults[:_SHOWN])))
             return
-        state.uploaded(name, scenario, data)
+        from sandbox.ui.loader import loaded
+
+        state.show(loaded(scenario, setup_from_scenario(scenario), None, data))
+        state.notify(Notice("Uploaded", name, "green"))
 
 
 def _direct_label(cmd: c.Command) -> str:

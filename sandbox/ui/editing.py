@@ -27,6 +27,7 @@ __all__ = [
     "rebuild",
     "reset_gains",
     "robot_start",
+    "same_robots",
     "scenario_params",
     "set_gain",
     "switch_controller",
@@ -74,6 +75,19 @@ def move_robot_start(setup: Setup, index: int, position: np.ndarray) -> Setup:
     robots = list(setup.robots)
     robots[index] = replace(robot, x0=x0)
     return replace(setup, robots=tuple(robots))
+
+
+def same_robots(a: Setup, b: Setup) -> bool:
+    """The same robots, models and starts: a run can go on from ``a`` in ``b``."""
+    if len(a.robots) != len(b.robots):
+        return False
+    return all(
+        r.id == q.id
+        and r.model.kind == q.model.kind
+        and r.model_params == q.model_params
+        and np.array_equal(r.x0, q.x0)
+        for r, q in zip(a.robots, b.robots, strict=True)
+    )
 
 
 def peers(setup: Setup, index: int) -> list[int]:

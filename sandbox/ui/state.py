@@ -38,8 +38,8 @@ from sandbox.ui import editing, edits
 from sandbox.ui.document import DIRECT, Document
 from sandbox.ui.history import Decimating, Trail
 from sandbox.ui.inputs import gain_refusal
-from sandbox.ui.loader import Loaded, LoadError, ScenarioChoice, load, loaded
-from sandbox.ui.savefiles import scenario_label
+from sandbox.ui.loader import Loaded, LoadError, ScenarioChoice, load
+from sandbox.ui.notices import Notice
 
 __all__ = ["OVERLAYS", "SPEEDS", "Notice", "SessionState"]
 
@@ -62,15 +62,6 @@ SPEEDS: tuple[float, ...] = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100
 PLOT_COLUMNS = ("t", "V", "clearance", "speed", "max_speed", "stage", "distance")
 
 
-@dataclass(frozen=True)
-class Notice:
-    """A message for a notification toast."""
-
-    title: str
-    body: str
-    color: str = "red"
-
-
 @dataclass
 class _RateLimit:
     last: dict[tuple[int, str], float] = field(default_factory=dict)
@@ -81,25 +72,6 @@ class _RateLimit:
             return False
         self.last[key] = t
         return True
-
-
-def _same_robots(a: Setup, b: Setup) -> bool:
-    """The same robots, models and starts (a run can go on from one to the other)."""
-    if len(a.robots) != len(b.robots):
-        return False
-    return all(
-        r.id == q.id
-        and r.model.kind == q.model.kind
-        and r.model_params == q.model_params
-        and np.array_equal(r.x0, q.x0)
-        for r, q in zip(a.robots, b.robots, strict=True)
-    )
-
-
-def _unique(choices: list[ScenarioChoice], path: Path) -> str:
-    label = scenario_label(path, saved=True)
-    taken = {ch.label for ch in choices}
-    return label if label not in taken else f"{label} ({path.parent.name}/{path.name})"
 
 
 class SessionState:
@@ -339,7 +311,7 @@ class SessionState:
         removed or reshaped, so the scene is rebuilt (the camera stays).
         """
         old = self.setup
-        if old is not None and self.sim is not None and _same_robots(old, setup):
+        if old is not None and self.sim is not None and editing.same_robots(old, setup):
             self._swap(setup=setup)
         else:
             self.setup = setup
@@ -350,29 +322,9 @@ class SessionState:
         if structural:
             self.scene_rev += 1
 
-    def saved(self, path: Path, data: dict[str, object]) -> None:
-        """The scene was saved as ``path``: it is in the catalog and the one shown."""
-        assert self.setup is not None and self.document.scenario is not None
-        if all(ch.path.resolve() != path.resolve() for ch in self.choices):
-            self.choices = [*self.choices, ScenarioChoice(_unique(self.choices, path), path)]
-            self.choices_rev += 1
-        self.loaded = loaded(self.document.scenario, self.setup, path, data)
-        self.notify(Notice("Saved", f"{path.name} in {path.parent}", "green"))
-
-    def uploaded(self, name: str, scenario: object, data: dict[str, object]) -> None:
-        """Show the uploaded scenario (validated) in place of the current one."""
-        from sandbox.sim.setup import setup_from_scenario
-
-        self._install(loaded(scenario, setup_from_scenario(scenario), None, data))  # type: ignore[arg-type]
-        self.notify(Notice("Uploaded", name, "green"))
-
-    def upload_refused(self, name: str, faults: list[str]) -> None:
-        """An invalid upload: every fault is listed in the panel, the scene stays."""
-        shown = name.replace("`", "'")
-        self.error = f"**Cannot load `{shown}`** ({len(faults)} faults):\n\n" + "\n".join(
-            "- `{}`".format(f.replace("`", "'")) for f in faults
-        )
-        self.notify(Notice(f"Cannot load {name}", "\n".join(faults[:6])))
+    def show(self, loaded: Loaded) -> None:
+        """Show ``loaded`` (an uploaded scenario) in place of the current one."""
+        self._install(loaded)
 
     def _clamp(self, p: tuple[float, ...]) -> np.ndarray:
         assert self.setup is not None

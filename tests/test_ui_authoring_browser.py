@@ -1,0 +1,117 @@
+"""Scenario authoring driven through headless Chromium: click to add, save, reload,
+undo (button and Ctrl-Z), upload an invalid file, a name that tries to leave the
+work folder.  One page for the module (a page costs 10-40 s on a busy machine)."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sandbox.ui.app import SandboxApp
+from tests.browser_util import GAP_MS, Tab, browser, free_port, require_browser, wait_for
+
+pytestmark = [pytest.mark.browser, pytest.mark.filterwarnings("ignore:Queued a")]
+__all__ = ["browser"]  # the module-scoped fixture
+
+
+@pytest.fixture(scope="module")
+def work(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return tmp_path_factory.mktemp("authoring") / "work"
+
+
+@pytest.fixture(scope="module")
+def page(browser, work: Path) -> Iterator[Tab]:  # noqa: F811
+    require_browser()
+    app = SandboxApp(None, port=free_port(), workdir=work).start()
+    t = Tab(browser, app)
+    yield t
+    t.close()
+    app.stop()
+
+
+def click_at(t: Tab, x: float, y: float) -> None:
+    t.page.mouse.click(*t.to_page(np.array([x, y])))
+    t.page.wait_for_timeout(GAP_MS)
+
+
+def test_add_a_circle_by_clicking_save_and_reload_it_from_the_dropdown(page: Tab, work: Path):
+    s = page.session
+    n = len(s.state.setup.world.obstacles)
+    page.click("Place by clicking")
+    wait_for(lambda: s.state.document.armed == "circle", what="armed")
+    click_at(page, 20.0, 22.0)
+    wait_for(lambda: len(s.state.setup.world.obstacles) == n + 1, what="the new circle")
+    circle = s.state.document.data["obstacles"][-1]
+    assert circle["shape"] == "circle" and np.allclose(circle["center"], [20, 22], atol=0.3)
+    page.page.get_by_text("obstacle circle1 (circle)").first.wait_for()  # its fields
+    page.page.get_by_text("Files", exact=True).click()
+    page.page.wait_for_timeout(GAP_MS)
+    box = page.page.get_by_label("Save as", exact=True)
+    box.fill("with_circle")
+    page.page.wait_for_timeout(GAP_MS)
+    page.click("Save")
+    saved = work / "with_circle.json"
+    wait_for(saved.exists, what="the saved file")
+    assert json.loads(saved.read_text())["obstacles"][-1]["id"] == "circle1"
+    label = "Saved · Escaping local minima (Fig. 2.9/2.10) (with_circle.json)"
+    wait_for(lambda: label in page.options("Scenario"), what="the saved file in the dropdown")
+    # Back to the built-in file (no circle), then the saved one from the dropdown.
+    page.choose("Scenario", "Ch. 2 · Escaping local minima (Fig. 2.9/2.10)")
+    wait_for(lambda: len(s.state.setup.world.obstacles) == n, what="the built-in scenario")
+    page.choose("Scenario", label)
+    wait_for(lambda: s.state.loaded.path == saved.resolve() or s.state.loaded.path == saved,
+             what="the saved scenario")  # fmt: skip
+    assert s.state.setup.world.obstacles[-1].id == "circle1"
+    assert np.allclose(s.state.setup.world.obstacles[-1].shape.reference, circle["center"])
+    assert not s.errors
+
+
+def test_undo_the_add_with_the_button_and_redo_with_ctrl_shift_z(page: Tab):
+    s = page.session
+    n = len(s.state.setup.world.obstacles)
+    page.click("Place by clicking")
+    wait_for(lambda: s.state.document.armed is not None, what="armed")
+    click_at(page, 30.0, 24.0)
+    wait_for(lambda: len(s.state.setup.world.obstacles) == n + 1, what="the new circle")
+    page.click("Undo")
+    wait_for(lambda: len(s.state.setup.world.obstacles) == n, what="undo")
+    assert s.view is not None and len(s.view.obstacles) in (n, n + 1)  # redrawn next frame
+    wait_for(lambda: len(s.view.obstacles) == n, what="the scene without it")
+    page.page.mouse.move(*page.to_page(np.array([40.0, 40.0])))
+    page.page.keyboard.press("Control+Shift+KeyZ")
+    wait_for(lambda: len(s.state.setup.world.obstacles) == n + 1, what="redo (Ctrl-Shift-Z)")
+    page.page.keyboard.press("Control+KeyZ")
+    wait_for(lambda: len(s.state.setup.world.obstacles) == n, what="undo (Ctrl-Z)")
+
+
+def test_upload_an_invalid_file_lists_its_faults_and_keeps_the_scene(page: Tab, tmp_path: Path):
+    s = page.session
+    before = s.state.setup
+    bad = tmp_path / "bad.json"
+    doc = {"version": 1, "name": "Bad!", "dimension": 2, "bounds": {"min": [0, 0], "max": [1]}}
+    bad.write_text(json.dumps(doc))
+    page.page.locator("input[type=file]").first.set_input_files(str(bad))
+    wait_for(lambda: s.state.error is not None and "bad.json" in s.state.error, what="faults")
+    page.page.get_by_text("Cannot load bad.json").first.wait_for()
+    body = page.page.inner_text("body")
+    for fault in ("name: must match", "bounds.max: expected 2 coordinates"):
+        assert fault in body, fault
+    assert s.state.setup is before
+
+
+def test_a_name_that_leaves_the_work_folder_is_refused(page: Tab, work: Path, tmp_path: Path):
+    before = sorted(p.name for p in work.parent.rglob("*"))
+    box = page.page.get_by_label("Save as", exact=True)
+    if not box.is_visible():
+        page.page.get_by_text("Files", exact=True).click()
+        page.page.wait_for_timeout(GAP_MS)
+    box.fill("../../etc/x")
+    page.page.wait_for_timeout(GAP_MS)
+    page.click("Save")
+    page.page.get_by_text("cannot save as '../../etc/x'").first.wait_for()
+    assert sorted(p.name for p in work.parent.rglob("*")) == before
+    assert not (work.parent.parent / "etc").exists()
