@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -24,13 +25,18 @@ def work(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 @pytest.fixture(scope="module")
-def page(browser, work: Path) -> Iterator[Tab]:  # noqa: F811
+def page(browser, work: Path) -> Iterator[Tab]:
     require_browser()
     app = SandboxApp(None, port=free_port(), workdir=work).start()
     t = Tab(browser, app)
     yield t
     t.close()
     app.stop()
+
+
+def save_box(t: Tab) -> Any:
+    """The *Save as* text box (its label is not tied to it for ``get_by_label``)."""
+    return t._row("Save as").locator("input").first
 
 
 def click_at(t: Tab, x: float, y: float) -> None:
@@ -48,9 +54,7 @@ def test_add_a_circle_by_clicking_save_and_reload_it_from_the_dropdown(page: Tab
     circle = s.state.document.data["obstacles"][-1]
     assert circle["shape"] == "circle" and np.allclose(circle["center"], [20, 22], atol=0.3)
     page.page.get_by_text("obstacle circle1 (circle)").first.wait_for()  # its fields
-    page.page.get_by_text("Files", exact=True).click()
-    page.page.wait_for_timeout(GAP_MS)
-    box = page.page.get_by_label("Save as", exact=True)
+    box = save_box(page)
     box.fill("with_circle")
     page.page.wait_for_timeout(GAP_MS)
     page.click("Save")
@@ -105,10 +109,7 @@ def test_upload_an_invalid_file_lists_its_faults_and_keeps_the_scene(page: Tab, 
 
 def test_a_name_that_leaves_the_work_folder_is_refused(page: Tab, work: Path, tmp_path: Path):
     before = sorted(p.name for p in work.parent.rglob("*"))
-    box = page.page.get_by_label("Save as", exact=True)
-    if not box.is_visible():
-        page.page.get_by_text("Files", exact=True).click()
-        page.page.wait_for_timeout(GAP_MS)
+    box = save_box(page)
     box.fill("../../etc/x")
     page.page.wait_for_timeout(GAP_MS)
     page.click("Save")

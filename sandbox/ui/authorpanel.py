@@ -29,14 +29,15 @@ from sandbox.scenario import build_shape
 from sandbox.ui import authoring as a
 from sandbox.ui import commands as c
 from sandbox.ui import edits as e
-from sandbox.ui.meshes import polyline_segments
+from sandbox.ui.meshes import circle_ring, polyline_segments, region_outline
 from sandbox.ui.state import SessionState
 
 __all__ = ["AuthorPanel", "add_edit_shortcuts"]
 
 ROOT = "/authoring"
 _NONE = "—"
-_EDGE = (214, 120, 33)
+#: The selection outline and the polygon being clicked: a vivid orange.
+_EDGE = (255, 110, 0)
 
 
 def add_edit_shortcuts(gui: viser.GuiApi, enqueue: Callable[[c.Command], None]) -> list[Any]:
@@ -75,6 +76,8 @@ class AuthorPanel:
         self._fields_folder: viser.GuiFolderHandle | None = None
         self._objects: list[tuple[a.ItemKind, int]] = []
         self._drawn: tuple[object, ...] | None = None
+        self._marked: tuple[object, ...] | None = None
+        self._marked_name: str | None = None
         put = enqueue
         with gui.add_folder("Edit", order=order) as self.folder:
             self.undo = gui.add_button("Undo", icon=viser.Icon.ARROW_BACK_UP, hint="Ctrl-Z")
@@ -90,7 +93,7 @@ class AuthorPanel:
             self.object = gui.add_dropdown(
                 "Object", [_NONE], hint="The object whose exact values are shown below."
             )
-        with gui.add_folder("Files", order=order + 0.1, expand_by_default=False):
+        with gui.add_folder("Files", order=order + 0.1):
             self.name = gui.add_text("Save as", "my_scenario", hint="A name: letters, digits, - _")
             self.save = gui.add_button("Save", icon=viser.Icon.DEVICE_FLOPPY,
                                        hint="Save in the work folder (serve --workdir).")  # fmt: skip
@@ -140,6 +143,7 @@ class AuthorPanel:
     # -- sync (session thread) -----------------------------------------------------
 
     def sync(self, state: SessionState) -> None:
+        self._mark(state)
         doc = state.document
         new_scene = state.scene_rev != self._scene_rev
         if doc.rev == self._rev and not new_scene:
@@ -290,6 +294,36 @@ class AuthorPanel:
                    lambda v: e.SetRobotController(index, v))  # fmt: skip
         delete = gui.add_button("Delete", icon=viser.Icon.TRASH, color="red")
         delete.on_click(lambda ev: put(e.Delete(kind, index)) if ev.client else None)
+
+    def _mark(self, state: SessionState) -> None:
+        """Outline the selected object: a child of its scene node, so it moves with it."""
+        sel, setup = state.document.selected, state.setup
+        key = (sel, state.scene_rev, state.world_rev)
+        if key == self._marked:
+            return
+        self._marked = key
+        if self._marked_name is not None:
+            self.scene.remove_by_name(self._marked_name)
+            self._marked_name = None
+        if sel is None or setup is None:
+            return
+        kind, i = sel
+        world = setup.world
+        lo, hi = (np.asarray(b, dtype=float) for b in world.bounds)
+        pad = 0.012 * float(np.max(hi - lo))
+        if kind == "obstacles" and i < len(world.obstacles):
+            name = f"/sandbox/obstacles/{i}/selected"  # the node's local frame
+            segs = region_outline(world.obstacles[i].shape, pad, 0.0, pad / 20.0)
+        elif kind == "targets" and i < len(world.targets):
+            name = f"/sandbox/targets/{list(world.targets)[i]}/selected"
+            segs = circle_ring(4.0 * pad)
+        elif kind == "robots" and i < len(setup.robots):
+            name = f"/sandbox/starts/{i}/selected"
+            segs = circle_ring(setup.robots[i].model_params.radius + pad)
+        else:
+            return
+        self.scene.add_line_segments(name, segs, _EDGE, thickness=4.0, thickness_units="screen")
+        self._marked_name = name
 
     def _draw(self, state: SessionState) -> None:
         """The polygon being clicked, as a polyline with its vertices."""
