@@ -208,3 +208,57 @@ def test_upload_valid_and_invalid(tmp_path: Path):
     assert json.loads(content) == {
         k: v for k, v in json.loads(ROUND.read_text()).items() if k != "$schema"
     }
+
+
+def test_the_panel_builds_fields_for_every_kind_of_object_in_2d_and_3d():
+    import viser
+
+    from sandbox.ui.authorpanel import AuthorPanel
+    from tests.browser_util import free_port
+
+    server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
+    try:
+        sent: list[c.Command] = []
+        panel = AuthorPanel(server.gui, server.scene, sent.append)
+        for path in (ESCAPE, ROOT / "scenarios" / "ch2_escape_3d.json"):
+            s = state(path)
+            panel.sync(s)
+            assert panel.what.options == (
+                ("circle", "rectangle", "polygon", "robot", "target")
+                if s.dim == 2
+                else ("sphere", "box", "robot", "target")
+            )
+            labels = list(panel.object.options)
+            assert labels[0] == "—" and len(labels) == 1 + sum(
+                len(s.document.data.get(k, [])) for k in ("obstacles", "targets", "robots")
+            )
+            for kind in ("obstacles", "targets", "robots"):
+                for i in range(len(s.document.data.get(kind, []))):
+                    s.apply(e.Select(kind, i))
+                    panel.sync(s)
+                    assert panel._fields, (kind, i)
+                    assert panel._marked_name is not None
+            s.apply(e.Select("robots", 0))
+            panel.sync(s)
+            start, _ = panel._fields["start.position"]
+            assert np.allclose(start.value, s.document.data["robots"][0]["start"]["position"])
+            s.apply(e.Arm("polygon" if s.dim == 2 else "box"))
+            panel.sync(s)
+            assert panel.arm.label == "Cancel placing"
+    finally:
+        server.stop()
+
+
+def test_in_3d_a_click_places_a_sphere_on_the_mid_plane_and_clicks_off_the_scene_are_refused():
+    s = state(ROOT / "scenarios" / "ch2_escape_3d.json")
+    n = len(s.setup.world.obstacles)
+    s.apply(e.Arm("sphere"))
+    s.apply(e.SceneClick((25.0, 5.0, 60.0), (0.0, 0.5, -1.0)))  # meets z = 22.5 at y = 23.75
+    sphere = s.document.data["obstacles"][-1]
+    assert sphere["shape"] == "sphere" and sphere["center"] == [25.0, 23.75, 22.5]
+    assert len(s.setup.world.obstacles) == n + 1
+    s.apply(e.Arm("box"))
+    s.apply(e.SceneClick((25.0, 5.0, 60.0), (0.0, 0.0, 1.0)))  # upwards: misses the plane
+    s.apply(e.SceneClick((100.0, 5.0, 60.0), (0.0, 0.0, -1.0)))  # outside the bounds
+    assert len(s.setup.world.obstacles) == n + 1 and s.document.armed == "box"
+    assert s.notices[-1].title == "Click inside the scene"
