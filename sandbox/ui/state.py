@@ -11,7 +11,13 @@ renderers read it.  Revision counters tell renderers what to redraw:
 - ``controller_rev``: the selected robot's controller or gains changed (rebuild the
   gain controls);
 - ``reset_rev``: the run restarted (clear trails and plots);
-- ``view_rev``: the user asked to frame the camera again.
+- ``view_rev``: the user asked to frame the camera again;
+- ``frame_rev``: a scenario was loaded (frame the camera on it);
+- ``choices_rev``: the scenario catalog changed (a file was saved).
+
+The scenario document the author edits is :attr:`SessionState.document`
+(:class:`~sandbox.ui.document.Document`); its accepted edits come back here through
+:meth:`SessionState.adopt`.
 """
 
 from __future__ import annotations
@@ -28,10 +34,12 @@ from sandbox.core.types import Telemetry
 from sandbox.core.world import World
 from sandbox.sim.engine import Setup, Simulation, SimulationError
 from sandbox.ui import commands as c
-from sandbox.ui import editing
+from sandbox.ui import editing, edits
+from sandbox.ui.document import DIRECT, Document
 from sandbox.ui.history import Decimating, Trail
 from sandbox.ui.inputs import gain_refusal
 from sandbox.ui.loader import Loaded, LoadError, ScenarioChoice, load
+from sandbox.ui.notices import Notice
 
 __all__ = ["OVERLAYS", "SPEEDS", "Notice", "SessionState"]
 
@@ -54,15 +62,6 @@ SPEEDS: tuple[float, ...] = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100
 PLOT_COLUMNS = ("t", "V", "clearance", "speed", "max_speed", "stage", "distance")
 
 
-@dataclass(frozen=True)
-class Notice:
-    """A message for a notification toast."""
-
-    title: str
-    body: str
-    color: str = "red"
-
-
 @dataclass
 class _RateLimit:
     last: dict[tuple[int, str], float] = field(default_factory=dict)
@@ -78,8 +77,15 @@ class _RateLimit:
 class SessionState:
     """Everything one browser tab simulates; see the module docstring."""
 
-    def __init__(self, choices: list[ScenarioChoice], initial: Path | Loaded | None) -> None:
+    def __init__(
+        self,
+        choices: list[ScenarioChoice],
+        initial: Path | Loaded | None,
+        *,
+        workdir: Path | None = None,
+    ) -> None:
         self.choices = choices
+        self.document = Document(workdir)
         self.loaded: Loaded | None = None
         self._label_of: tuple[Loaded, str | None] | None = None
         self.error: str | None = None
@@ -92,7 +98,7 @@ class SessionState:
         self.robot = 0
         self.overlays = dict(OVERLAYS)
         self.scene_rev = self.world_rev = self.controller_rev = self.reset_rev = 0
-        self.view_rev = 0
+        self.view_rev = self.frame_rev = self.choices_rev = 0
         self.notices: list[Notice] = []
         self._last_notice: tuple[Notice, float] | None = None
         self.events: list[str] = []
@@ -180,6 +186,8 @@ class SessionState:
         self.robot = 0
         self.playing = False
         self.scene_rev += 1
+        self.frame_rev += 1
+        self.document.reset(loaded)
         self.world_rev += 1
         self.controller_rev += 1
         self._restart()
@@ -227,7 +235,12 @@ class SessionState:
         if self.setup is None or self.sim is None:
             return
         try:
+            if isinstance(command, edits.EditCommand):
+                self.document.apply(self, command)
+                return
             self._apply_sim(command)
+            if isinstance(command, DIRECT):
+                self.document.after_direct(self, command)
         except (ValueError, KeyError, IndexError, SimulationError) as e:
             self.notify(Notice(type(command).__name__, str(e)))
 
@@ -288,6 +301,34 @@ class SessionState:
             self._restart()
         else:
             raise ValueError(f"unknown command {command!r}")
+
+    # -- authoring (called by the document) --------------------------------------
+
+    def notify_refusal(self, title: str, body: str) -> None:
+        self.notify(Notice(title, body, "yellow"))
+
+    def adopt(self, setup: Setup, *, structural: bool = True) -> None:
+        """Continue in ``setup``, an accepted edit of the document.
+
+        With the same robots (ids, models, starts) the run goes on (:meth:`_swap`);
+        otherwise it restarts at ``t = 0``.  ``structural``: objects were added,
+        removed or reshaped, so the scene is rebuilt (the camera stays).
+        """
+        old = self.setup
+        if old is not None and self.sim is not None and editing.same_robots(old, setup):
+            self._swap(setup=setup)
+        else:
+            self.setup = setup
+            self._restart()
+            self.world_rev += 1
+        self.robot = min(self.robot, max(0, len(setup.robots) - 1))
+        self.controller_rev += 1
+        if structural:
+            self.scene_rev += 1
+
+    def show(self, loaded: Loaded) -> None:
+        """Show ``loaded`` (an uploaded scenario) in place of the current one."""
+        self._install(loaded)
 
     def _clamp(self, p: tuple[float, ...]) -> np.ndarray:
         assert self.setup is not None
