@@ -98,8 +98,8 @@ def test_play_advance_moves_the_robots_and_pause_stops():
     s = make_state()
     p0 = s.sim.positions().copy()
     s.apply(c.Play())
-    for _ in range(20):
-        s.advance(1 / 30, budget=1.0)
+    for _ in range(20):  # a budget no step exceeds, even loading compiled kernels
+        s.advance(1 / 30, budget=60.0)
     assert s.sim.t == pytest.approx(20 / 30, abs=0.02)
     assert np.linalg.norm(s.sim.positions() - p0, axis=1).min() > 0.05
     s.apply(c.Pause())
