@@ -5,6 +5,7 @@ from __future__ import annotations
 from pydantic import BaseModel, ConfigDict
 from pydantic import Field as Gain
 
+from sandbox.core.channels import Channel, scalar
 from sandbox.core.controllers.registry import FieldSpec
 from sandbox.core.potentials import Field, attractive, composite, repulsive
 from sandbox.core.rows import clip_norm, row_dot
@@ -12,6 +13,7 @@ from sandbox.core.types import Array, RobotState
 from sandbox.core.world import WorldView
 
 __all__ = [
+    "POTENTIAL_CHANNELS",
     "FieldGains",
     "clip_norm",
     "default_field",
@@ -19,6 +21,13 @@ __all__ = [
     "kinetic",
     "standard_field",
 ]
+
+
+#: The telemetry scalars ``Pa`` and ``Pr`` at the robot, which several laws report.
+POTENTIAL_CHANNELS: tuple[Channel, ...] = (
+    scalar("Pa", "attractive potential Pa at the robot"),
+    scalar("Pr", "repulsive potential Pr at the robot"),
+)
 
 
 class FieldGains(BaseModel):

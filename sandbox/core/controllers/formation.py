@@ -39,7 +39,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from sandbox.core.controllers.common import clip_norm
+from sandbox.core.channels import Channel, Links, Marker, event, point, scalar
+from sandbox.core.controllers.common import POTENTIAL_CHANNELS, clip_norm
 from sandbox.core.controllers.formation_graph import (
     agents,
     consensus_step,
@@ -53,6 +54,7 @@ from sandbox.core.controllers.registry import ControllerSpec, FieldSpec
 from sandbox.core.rows import row_norm
 from sandbox.core.types import Array, Command, RobotState, Telemetry
 from sandbox.core.world import WorldView
+from sandbox.palette import AMBER, SKY, TEAL
 
 __all__ = ["SPEC", "FormationMemory", "init", "leader_frame", "slots", "step"]
 
@@ -292,4 +294,21 @@ SPEC = ControllerSpec(
     monitors=(),
     needs_peers=True,
     tracked="formation_error",
+    channels=(
+        point("virtual_leader", "virtual leader qg of the agent", TEAL),
+        point("slot", "formation slot Odµ", AMBER),
+        Channel("links", "segments", "links of the graph S(t) the agent hears", SKY),
+        *POTENTIAL_CHANNELS,
+        scalar("tracking_error", "‖qr − qg‖ to the virtual leader", "m"),
+        scalar("peer_clearance", "clearance to the nearest other agent", "m"),
+        scalar("detour", "‖detour force‖ (6.4.15)"),
+        scalar("formation_error", "formation error ‖Oµ − Odµ‖", "m"),
+        scalar("consensus_x", "consensus state Xµ, x (6.4.7)", "m"),
+        scalar("consensus_y", "consensus state Xµ, y (6.4.7)", "m"),
+        scalar("consensus_residual", "spread of the consensus states", "m"),
+        scalar("handoff_residual", "‖Xµ − X0‖ (6.4.11)", "m"),
+        scalar("graph", "index of the graph S(t) in force"),
+        event("graph_switch", "the graph S(t) switched"),
+    ),
+    overlays=(Marker("virtual_leader"), Marker("slot"), Links("links")),
 )

@@ -11,7 +11,14 @@ from dataclasses import dataclass
 import numpy as np
 from pydantic import Field
 
-from sandbox.core.controllers.common import FieldGains, gains_field, kinetic, standard_field
+from sandbox.core.channels import event
+from sandbox.core.controllers.common import (
+    POTENTIAL_CHANNELS,
+    FieldGains,
+    gains_field,
+    kinetic,
+    standard_field,
+)
 from sandbox.core.controllers.registry import ControllerSpec, MonitorRule
 from sandbox.core.rows import row_norm
 from sandbox.core.types import BoolArray, Command, RobotState, Telemetry
@@ -83,4 +90,5 @@ SPEC = ControllerSpec(
     lyapunov="V = Pa + Pr + ½‖v‖² (Lemma 2.3.3)",
     monitors=(MonitorRule("lyapunov", "Lemma 2.3.3: V̇ = −ξ‖v‖² ≤ 0"),),
     conditions=("lemma-2.3.1-2", "remark-2.3.2-3", "remark-2.2.1", "sensor-range"),
+    channels=(*POTENTIAL_CHANNELS, event("trapped", "trapped (Definition 7)")),
 )

@@ -74,6 +74,15 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from sandbox.core.channels import (
+    ClearanceRings,
+    Marker,
+    Ring,
+    event,
+    hysteresis_band,
+    point,
+    scalar,
+)
 from sandbox.core.controllers.common import default_field
 from sandbox.core.controllers.registry import (
     ControllerSpec,
@@ -86,6 +95,7 @@ from sandbox.core.models import wrap_angle
 from sandbox.core.rows import row_norm
 from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import WorldView
+from sandbox.palette import GREY, ROSE
 
 __all__ = ["SPEC", "PolarMemory", "PolarParams", "init", "saturate", "step"]
 
@@ -283,6 +293,14 @@ def field(params: PolarParams) -> FieldSpec:
     return default_field(params.Do, "Do")
 
 
+def switch_band(params: PolarParams) -> tuple[Ring, ...]:
+    """Where the track/avoid switch of §5.3.3 happens: avoidance starts at clearance
+    ``Do`` and, with hysteresis ``h``, ends beyond ``Do + h``."""
+    return hysteresis_band(
+        params.Do, params.hysteresis, "avoid from clearance Do", "track again beyond Do + h"
+    )
+
+
 def design_5322(params: PolarParams, inputs: DesignInputs) -> PolarParams | None:
     """Theorem 5.3.2's example (5.3.22): ``ko = ω̄r/(2π)``, ``Do = (2 + 2π ln 3)(v̄r + voi)/ω̄r``.
 
@@ -318,4 +336,19 @@ SPEC = ControllerSpec(
     monitors=(MonitorRule("lyapunov", "(5.3.9)/(5.3.23): the heading error's V is nonincreasing"),),
     theorem_gains=GainDesign("(5.3.22)", design_5322),
     conditions=("assumption-10", "theorem-5.3.1", "eq-5.3.5", "eq-5.3.20", "eq-5.3.21"),
+    tracked="rho_rg",
+    channels=(
+        point("nearest_obstacle_point", "nearest obstacle point (avoidance)", GREY),
+        scalar("rho_rg", "distance to the target ρrg (5.2.2)", "m"),
+        scalar("phi_error", "heading error Φ(θr − φ)", "rad"),
+        scalar("clearance", "clearance to the nearest obstacle", "m"),
+        scalar("phi_dot", "φ̇ of the law's line of sight (5.2.6)/(5.2.7)", "rad/s"),
+        scalar("switches", "track/avoid switches so far"),
+        event("avoidance_entered", "avoidance started"),
+        event("tracking_resumed", "tracking resumed"),
+    ),
+    overlays=(
+        Marker("nearest_obstacle_point"),
+        ClearanceRings("track/avoid switch and its hysteresis band", switch_band, ROSE),
+    ),
 )

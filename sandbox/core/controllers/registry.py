@@ -18,6 +18,16 @@ from typing import Any
 
 from pydantic import BaseModel
 
+from sandbox.core.channels import (
+    Channel,
+    ChannelKind,
+    CircleAbout,
+    ClearanceRings,
+    LevelCurve,
+    Links,
+    Marker,
+    Overlay,
+)
 from sandbox.core.types import Command, CommandKind, RobotState, Telemetry
 from sandbox.core.world import Limits, WorldView
 
@@ -100,6 +110,20 @@ class GainDesign:
     apply: Callable[[Any, DesignInputs], Any]
 
 
+def _references(overlay: Overlay) -> tuple[tuple[str, ChannelKind], ...]:
+    """The channels an overlay draws from."""
+    if isinstance(overlay, Marker):
+        return ((overlay.point, "point"),)
+    if isinstance(overlay, CircleAbout):
+        return (overlay.center, "point"), (overlay.radius, "ring")
+    if isinstance(overlay, Links):
+        return ((overlay.segments, "segments"),)
+    if isinstance(overlay, LevelCurve):
+        return (overlay.contour, "contour"), (overlay.anchor, "point")
+    assert isinstance(overlay, ClearanceRings)
+    return ()
+
+
 def no_field(params: Any) -> FieldSpec | None:
     """For controllers that descend no potential."""
     return None
@@ -134,8 +158,14 @@ class ControllerSpec:
         needs_peers: the controller reads ``world.peers`` (the other robots).
         per_robot_params: robots of this controller with different gains are still
             batched; ``step`` then receives a tuple of parameter objects, one a member.
-        tracked: a telemetry scalar the UI plots as the tracking error instead of
-            the distance to the target (e.g. ``formation_error``), or ``None``.
+        tracked: a scalar channel the UI plots as the tracking error (the distance
+            to the target ``tracking_error``, ``rho_rg``; Ch. 6's ``formation_error``),
+            or ``None`` for a law that does not track (no such plot).
+        channels: every key of its telemetry, with a label, colour and unit
+            (:class:`~sandbox.core.channels.Channel`).
+        overlays: what the browser may draw from those channels or the gains
+            (:data:`~sandbox.core.channels.Overlay`); the UI renders each kind
+            generically.  Checked against ``channels`` when the spec is made.
     """
 
     kind: str
@@ -156,6 +186,29 @@ class ControllerSpec:
     needs_peers: bool = False
     per_robot_params: bool = False
     tracked: str | None = None
+    channels: tuple[Channel, ...] = ()
+    overlays: tuple[Overlay, ...] = ()
+
+    def __post_init__(self) -> None:
+        names = [(c.kind, c.name) for c in self.channels]
+        if len(set(names)) != len(names):
+            raise ValueError(f"controller {self.kind!r} declares a channel twice")
+        if self.tracked is not None:
+            self._need(self.tracked, "scalar")
+        for overlay in self.overlays:
+            for name, kind in _references(overlay):
+                self._need(name, kind)
+
+    def _need(self, name: str, kind: ChannelKind) -> None:
+        if self.channel(name, kind) is None:
+            raise ValueError(
+                f"controller {self.kind!r} uses the {kind} channel {name!r} but does not "
+                "declare it in its channels"
+            )
+
+    def channel(self, name: str, kind: ChannelKind | None = None) -> Channel | None:
+        """The declared channel ``name`` (of ``kind``, if given), or ``None``."""
+        return next((c for c in self.channels if c.name == name and kind in (None, c.kind)), None)
 
     def incompatibility(self, model_kind: str, accepts: frozenset[str], dim: int) -> str | None:
         """Why this controller cannot drive that model, or ``None`` if it can."""

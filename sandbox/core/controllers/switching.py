@@ -71,8 +71,9 @@ import numpy as np
 import numpy.typing as npt
 
 from sandbox.core import packed_jit
+from sandbox.core.channels import Channel, LevelCurve, Marker, event, point, scalar
 from sandbox.core.controllers import switching_fast
-from sandbox.core.controllers.common import clip_norm, gains_field, kinetic
+from sandbox.core.controllers.common import POTENTIAL_CHANNELS, clip_norm, gains_field, kinetic
 from sandbox.core.controllers.registry import ControllerSpec, MonitorRule
 from sandbox.core.controllers.switching_params import SwitchingParams, delta_bound, vt_floor
 from sandbox.core.controllers.switching_plan import (
@@ -85,6 +86,7 @@ from sandbox.core.potentials import attractive, repulsive
 from sandbox.core.rows import row_dot, row_norm
 from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import WorldView
+from sandbox.palette import AMBER, INK
 
 __all__ = ["SPEC", "SwitchingMemory", "SwitchingParams", "delta_bound", "init", "step"]
 
@@ -402,5 +404,26 @@ SPEC = ControllerSpec(
         "lemma-2.3.2",
         "remark-2.2.1",
         "sensor-range",
+    ),
+    channels=(
+        point("planned_goal", "planned goal qp (2.3.3)", AMBER),
+        point("switch_point", "switch point (A → B)", INK),
+        *POTENTIAL_CHANNELS,
+        scalar("V_AB", "V at the switch A → B"),
+        scalar("VT", "VT (2.3.7)"),
+        scalar("tracking_error", "‖qr − qp‖ in stage B", "m"),
+        scalar("level_error", "Pr(qp) − its level at the switch"),
+        scalar("delta", "δ of (2.3.4)", "m"),
+        scalar("delta_bound", "bound on δ (2.3.4)", "m"),
+        Channel("repulsive", "contour", "level of Pr that qp follows (2.3.3)"),
+        event("trapped", "trapped (Definition 7)"),
+        event("switch_AB", "switch A → B"),
+        event("switch_BA", "switch B → A"),
+        event("level_set_closed", "qp went round the level set"),
+    ),
+    overlays=(
+        Marker("planned_goal"),
+        Marker("switch_point"),
+        LevelCurve("repulsive", "planned_goal"),
     ),
 )

@@ -107,6 +107,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from sandbox.core.channels import Channel, CircleAbout, Marker, event, point, scalar
 from sandbox.core.constants import TINY
 from sandbox.core.controllers.common import clip_norm
 from sandbox.core.controllers.registry import ControllerSpec, FieldSpec, MonitorRule
@@ -130,6 +131,7 @@ from sandbox.core.controllers.time_varying_params import TimeVaryingParams
 from sandbox.core.geometry import Shape
 from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import WorldView
+from sandbox.palette import BROWN, LIME, SKY, VIOLET
 
 __all__ = [
     "SPEC",
@@ -360,4 +362,37 @@ SPEC = ControllerSpec(
     lyapunov="V1 = Pa(qr − qd) + Pr(qr − qo) + ½‖vr − vd‖² (3.2.16)",
     monitors=(MonitorRule("lyapunov", "(3.2.17): V̇1 = −k‖vr − vd‖² ≤ 0"),),
     conditions=("assumption-6", "lemma-3.2.2", "theorem-3.2.1"),
+    channels=(
+        point("virtual_goal", "virtual goal qd (3.2.13)", VIOLET),
+        point("contact_point", "contact point qdc (Definition 18)", SKY),
+        point("boundary_point", "boundary point qdb (Definition 18)", LIME),
+        point("goal_contact", "goal contact qgc (Definition 18)", BROWN),
+        Channel("virtual_goal", "ring", "virtual circle of radius Ds (3.2.12)", VIOLET, "m"),
+        scalar("vd_x", "vd, x component (3.2.13)", "m/s"),
+        scalar("vd_y", "vd, y component (3.2.13)", "m/s"),
+        scalar("vd_norm", "‖vd‖", "m/s"),
+        scalar("Pa_star", "Pa at the entry into Ω*o"),
+        scalar("h1", "h1 (3.2.14)"),
+        scalar("h2", "h2 (3.2.15)"),
+        scalar("cos_theta", "cos θ (Definition 18)"),
+        scalar("D_t", "growing range D(t) (3.2.14)", "m"),
+        scalar("Pa_qd", "Pa(qd)"),
+        scalar("gamma", "γ of the circulation (3.2.15)"),
+        scalar("d_qd", "clearance of qd to Ω′′o", "m"),
+        scalar("f1_dis", "gate of the first term (3.2.13)"),
+        scalar("obstacle", "nearest obstacle (NaN outside Ω*o)"),
+        scalar("tracking_error", "‖qr − qd‖ to the virtual goal", "m"),
+        scalar("circle_clearance", "clearance inside the virtual circle", "m"),
+        event("entered", "qd entered Ω*o"),
+        event("exited", "qd left Ω*o"),
+        event("attracted", "qd faces the goal (cos θ, Definition 18)"),
+        event("freed", "qd left along −∇P*r"),
+    ),
+    overlays=(
+        Marker("virtual_goal"),
+        CircleAbout("virtual_goal", "virtual_goal"),
+        Marker("contact_point"),
+        Marker("boundary_point"),
+        Marker("goal_contact"),
+    ),
 )

@@ -61,7 +61,16 @@ import numpy as np
 import numpy.typing as npt
 from pydantic import BaseModel, ConfigDict, Field
 
-from sandbox.core.controllers.common import clip_norm
+from sandbox.core.channels import (
+    ClearanceRings,
+    Marker,
+    Ring,
+    event,
+    hysteresis_band,
+    point,
+    scalar,
+)
+from sandbox.core.controllers.common import POTENTIAL_CHANNELS, clip_norm
 from sandbox.core.controllers.registry import (
     ControllerSpec,
     DesignInputs,
@@ -73,6 +82,7 @@ from sandbox.core.potentials import attractive, repulsive
 from sandbox.core.rows import row_dot, row_norm
 from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import WorldView
+from sandbox.palette import ROSE, TEAL
 
 __all__ = ["SPEC", "TrackingMemory", "TrackingParams", "boundary_point", "init", "step"]
 
@@ -300,6 +310,14 @@ def field(params: TrackingParams) -> FieldSpec:
     return FieldSpec(0.5 * params.ka, params.kr, params.D, {"k1": "ka/2", "k2": "kr", "D": "D"})
 
 
+def switch_band(params: TrackingParams) -> tuple[Ring, ...]:
+    """Where the desired-point switch of Fig. 4.3 happens: the robot starts riding at
+    clearance ``D`` and, with hysteresis ``h``, stops at ``D + h``."""
+    return hysteresis_band(
+        params.D, params.hysteresis, "ride from clearance D", "track again at D + h"
+    )
+
+
 def critical_damping(params: TrackingParams, inputs: DesignInputs) -> TrackingParams:
     """``ξ = 2√ka``: ``Pa = (ka/2)‖s‖²`` critically damped (Lemma 3 of Ch. 6, (6.3.9))."""
     return TrackingParams(**{**params.model_dump(), "xi": 2.0 * math.sqrt(params.ka)})
@@ -328,4 +346,20 @@ SPEC = ControllerSpec(
     monitors=(MonitorRule("lyapunov", "(4.3.18): V̇1 = −ξ‖vr − v'g‖² ≤ 0 between switches"),),
     theorem_gains=GainDesign("ξ = 2√ka (Lemma 3 of Ch. 6)", critical_damping),
     conditions=("lemma-6.3", "assumption-7"),
+    tracked="tracking_error",
+    channels=(
+        point("desired_goal", "desired point q'g (Fig. 4.3)", TEAL),
+        *POTENTIAL_CHANNELS,
+        scalar("tracking_error", "distance to the target ‖qr − qg‖", "m"),
+        scalar("desired_error", "‖qr − q'g‖", "m"),
+        scalar("obstacle", "obstacle ridden with (−1: none)"),
+        scalar("switches", "region entries and exits so far"),
+        event("enter_region", "entered a repelling region"),
+        event("exit_region", "left a repelling region"),
+        event("target_in_region", "entered with the target inside the region"),
+    ),
+    overlays=(
+        Marker("desired_goal"),
+        ClearanceRings("desired-point switch and its hysteresis band", switch_band, ROSE),
+    ),
 )
