@@ -17,7 +17,7 @@ from sandbox.core.analysis.field import (
 from sandbox.core.controllers import get_controller
 from sandbox.core.geometry import Circle
 from sandbox.sim.batch import PFM_DEFAULTS, field_for_robot
-from sandbox.ui.overlays import field_params
+from sandbox.ui.overlays import compute_field
 from tests.engine_util import point_mass_setup
 
 
@@ -72,8 +72,8 @@ def test_analysis_basin_and_overlay_agree(kind):
     want, want_missing = field_gains(params)
     assert (field.k1, field.k2, field.D) == (want["k1"], want["k2"], want["D"])
     assert missing == want_missing
-    fp = field_params(params, 0.5, np.array([9.0, 9.0]))
-    assert (fp.k_att, fp.k_rep, fp.D) == (field.k1, field.k2, field.D)
+    fp = compute_field(field, resolution=20).field  # the browser's overlay samples it as is
+    assert (fp.k1, fp.k2, fp.D, fp.radius) == (field.k1, field.k2, field.D, field.radius)
     inputs = ConditionInputs(
         controller=kind,
         gains=params.model_dump(),

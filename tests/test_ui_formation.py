@@ -52,7 +52,7 @@ def tab(browser, formation_app):  # noqa: F811
 
 def _links(tab: Tab) -> int | None:
     """Robot a1's drawn links: the non-degenerate segments of its node."""
-    node = tab.session.view.tracks.segment_nodes.get((0, "segments/links"))
+    node = tab.session.view.tracks.nodes.get("0/links/links")
     if node is None or not node.visible:
         return None
     pts = np.asarray(node.points, dtype=float)
@@ -77,10 +77,10 @@ def test_the_graph_and_the_slots_are_drawn_and_the_links_switch(tab: Tab) -> Non
     assert [r.controller.kind for r in state.setup.robots] == ["formation"] * 3
     tab.click("Step")
     wait_for(lambda: _links(tab) == 3, timeout=60, what="a1's three links before the switch")
-    markers = tab.session.view.tracks.markers
+    nodes = tab.session.view.tracks.nodes
     for i in range(3):
         wait_for(
-            lambda i=i: (i, "slot") in markers and markers[(i, "slot")].visible,
+            lambda i=i: f"{i}/slot" in nodes and nodes[f"{i}/slot"].visible,
             what=f"agent {i}'s slot marker",
         )
     _shot(tab, "ch6_before_switch.png")

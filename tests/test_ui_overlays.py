@@ -2,43 +2,46 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
+from sandbox.core.analysis.field import PotentialField
 from sandbox.core.controllers import get_controller
 from sandbox.core.geometry import Circle, Polygon, Rectangle, Sphere, stack_distances
 from sandbox.core.potentials import attractive, repulsive
+from sandbox.sim.batch import field_for_robot
 from sandbox.ui.bench import bench_field
 from sandbox.ui.meshes import extrude, obstacle_mesh, region_outline
-from sandbox.ui.overlays import (
-    STEEP,
-    FieldParams,
-    choose_levels,
-    compute_field,
-    field_params,
-    level_curves,
-)
+from sandbox.ui.overlays import STEEP, choose_levels, compute_field, level_curves
+from tests.engine_util import point_mass_setup
 
 BOUNDS = (np.zeros(2), np.array([20.0, 16.0]))
-PARAMS = FieldParams(k_att=1.0, k_rep=100.0, D=1.5, radius=0.5, goal=(18.0, 13.5))
 SHAPES = (
     Circle((10.0, 8.5), 2.5),
     Rectangle((4.0, 12.0), (3.0, 1.0), 0.3),
     Polygon(((13, 2), (17, 2), (17, 6), (16, 6), (16, 3), (13, 3))),
 )
+PARAMS = PotentialField.of(SHAPES, (18.0, 13.5), k1=1.0, k2=100.0, D=1.5, radius=0.5, bounds=BOUNDS)
+
+
+def field_on(shapes, bounds=BOUNDS, field=PARAMS):
+    """``field`` with other obstacles or bounds."""
+    return replace(field, shapes=tuple(shapes), bounds=tuple(np.asarray(b, float) for b in bounds))
 
 
 def reference(shapes, params, pts):
     """Pa and Pr straight from sandbox.core.potentials (no windows, no cutoff)."""
-    pa = attractive(pts, np.asarray(params.goal), params.k_att).value
+    pa = attractive(pts, np.asarray(params.goal), params.k1).value
     dist = stack_distances(shapes, pts)
     dist = type(dist)(dist.value - params.radius, dist.normal, dist.nearest)
-    pr = repulsive(dist, params.D, params.k_rep).value
+    pr = repulsive(dist, params.D, params.k2).value
     return pa, pr
 
 
 def test_field_matches_core_potentials():
-    grid = compute_field(SHAPES, BOUNDS, PARAMS, resolution=120)
+    grid = compute_field(PARAMS, resolution=120)
     gx, gy = np.meshgrid(grid.x, grid.y)
     pts = np.column_stack([gx.ravel(), gy.ravel()])
     pa, pr = reference(SHAPES, PARAMS, pts)
@@ -50,14 +53,14 @@ def test_field_matches_core_potentials():
 
 
 def test_grid_covers_bounds_with_square_cells():
-    grid = compute_field(SHAPES, BOUNDS, PARAMS, resolution=101)
+    grid = compute_field(PARAMS, resolution=101)
     assert grid.x[0] == 0 and grid.x[-1] == 20 and grid.y[0] == 0 and grid.y[-1] == 16
     assert len(grid.x) == 101
     assert abs((grid.x[1] - grid.x[0]) - (grid.y[1] - grid.y[0])) < 1e-2
 
 
 def test_no_obstacles_gives_zero_repulsion():
-    grid = compute_field((), BOUNDS, PARAMS, resolution=50)
+    grid = compute_field(field_on(()), resolution=50)
     assert not grid.pr.any() and not grid.blocked.any()
     assert choose_levels(grid, "repulsive").size > 0  # levels exist, curves do not
     assert level_curves(grid, "repulsive").count == 0
@@ -65,7 +68,7 @@ def test_no_obstacles_gives_zero_repulsion():
 
 
 def test_repulsive_levels_are_evenly_spaced_clearances():
-    grid = compute_field(SHAPES, BOUNDS, PARAMS, resolution=200)
+    grid = compute_field(PARAMS, resolution=200)
     levels = choose_levels(grid, "repulsive")
     assert np.all(np.diff(levels) > 0) and np.all(np.isfinite(levels))
     # Each level is Pr at a clearance inside the band, so a ring around the circle.
@@ -83,7 +86,7 @@ def test_repulsive_levels_are_evenly_spaced_clearances():
 
 
 def test_composite_levels_avoid_the_steep_shell():
-    grid = compute_field(SHAPES, BOUNDS, PARAMS, resolution=200)
+    grid = compute_field(PARAMS, resolution=200)
     levels = choose_levels(grid, "composite")
     free = grid.composite[~grid.mask("composite")]
     assert levels.max() <= np.quantile(free, 0.9) + 1e-9
@@ -95,39 +98,45 @@ def test_composite_levels_avoid_the_steep_shell():
 
 
 def test_attractive_curves_are_circles_about_goal():
-    grid = compute_field(SHAPES, BOUNDS, PARAMS, resolution=150)
+    grid = compute_field(PARAMS, resolution=150)
     curves = level_curves(grid, "attractive")
     r = np.linalg.norm(curves.segments[:, 0] - np.array(PARAMS.goal), axis=1)
-    expected = np.sqrt(curves.levels[curves.level_index] / PARAMS.k_att)
+    expected = np.sqrt(curves.levels[curves.level_index] / PARAMS.k1)
     np.testing.assert_allclose(r, expected, rtol=0.02, atol=0.05)
 
 
 def test_moving_an_obstacle_changes_the_curves():
-    a = level_curves(compute_field(SHAPES, BOUNDS, PARAMS), "composite")
+    a = level_curves(compute_field(PARAMS), "composite")
     moved = (SHAPES[0].translated(np.array([2.0, 1.0])), *SHAPES[1:])
-    b = level_curves(compute_field(moved, BOUNDS, PARAMS), "composite")
+    b = level_curves(compute_field(field_on(moved)), "composite")
     assert a.count != b.count or not np.allclose(a.segments, b.segments)
 
 
 def test_three_d_slice_skips_far_shapes():
     bounds = (np.zeros(3), np.full(3, 10.0))
-    params = FieldParams(1.0, 100.0, 1.5, 0.5, (8.0, 8.0, 5.0))
     sphere = Sphere((5.0, 5.0, 5.0), 1.0)
-    near = compute_field((sphere,), bounds, params, resolution=60, z=5.0)
-    far = compute_field((sphere,), bounds, params, resolution=60, z=9.5)
+    params = PotentialField.of((sphere,), (8.0, 8.0, 5.0), radius=0.5, bounds=bounds)
+    near = compute_field(params, resolution=60, z=5.0)
+    far = compute_field(params, resolution=60, z=9.5)
     assert near.blocked.any() and near.pr.max() > 0
     assert not far.pr.any()
     assert near.pa.min() == pytest.approx(0.0, abs=0.1)  # goal in the slice
     assert far.pa.min() == pytest.approx(4.5**2, rel=0.05)
 
 
-def test_field_params_from_gains():
-    """The overlay draws the field the controller's spec declares."""
+def test_the_overlay_draws_the_field_the_spec_declares():
+    """The UI samples field_for_robot's field (the spec's ``field(params)``, as analyze)."""
     pfm = get_controller("pfm").params(k1=2.0, k2=50.0, D=3.0)
     tracking = get_controller("tracking").params(ka=4.0, kr=1.0, D=1.0)
-    assert field_params(pfm, 0.5, np.array([1.0, 2.0])) == FieldParams(2, 50, 3, 0.5, (1, 2))
-    assert field_params(tracking, 0.0, np.zeros(2)).k_att == 2.0  # Pa = (ka/2)‖·‖² (4.3.5)
-    assert field_params(object(), 0.0, np.zeros(2)) == FieldParams(1, 100, 1.5, 0, (0, 0))
+    setup = point_mass_setup([(1.0, 1.0)], (9.0, 9.0), [Circle((5.0, 5.0), 1.0)])
+    for params, want in ((pfm, (2.0, 50.0, 3.0)), (tracking, (2.0, 1.0, 1.0))):  # ka/2 (4.3.5)
+        robot = replace(setup.robots[0], controller_params=params)
+        field, _ = field_for_robot(setup, robot)
+        grid = compute_field(field, resolution=40)
+        assert (grid.field.k1, grid.field.k2, grid.field.D) == want
+        k = np.argmin(np.abs(grid.x - 1.0)), np.argmin(np.abs(grid.y - 1.0))
+        q = np.array([grid.x[k[0]], grid.y[k[1]]])
+        assert grid.pa[k[1], k[0]] == pytest.approx(want[0] * np.sum((q - 9.0) ** 2))
 
 
 def test_field_and_curves_cover_the_grid():

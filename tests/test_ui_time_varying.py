@@ -40,13 +40,15 @@ def test_time_varying_is_offered_and_its_virtual_goal_moves(tab: Tab):
     assert np.all(np.isfinite(later))
     assert np.linalg.norm(later - first) > 0.1  # qd runs ahead of the robot (3.2.13)
     # The scene shows it: the marker node of robot 0's virtual goal follows qd.
-    marker = tab.session.view.tracks.markers[(0, "virtual_goal")]
+    marker = tab.session.view.tracks.nodes["0/virtual_goal"]
     wait_for(lambda: marker.visible, what="the virtual-goal marker")
     wait_for(
         lambda: np.linalg.norm(np.asarray(marker.position)[:2] - first[:2]) > 0.05,
         what="the virtual-goal marker to move",
     )
-    # The virtual circle of radius Ds (3.2.12) is drawn about qd.
+    # The virtual circle of radius Ds (3.2.12) is drawn about qd (its spec's CircleAbout).
     ds = state.setup.robots[0].controller_params.Ds  # type: ignore[attr-defined]
-    assert tab.session.view.tracks.ring_radius[(0, "virtual_goal")] == ds
+    ring = tab.session.view.tracks.nodes["0/circle/virtual_goal"]
+    radii = np.linalg.norm(np.asarray(ring.points, dtype=float)[:, :, :2], axis=2)
+    np.testing.assert_allclose(radii, ds, rtol=1e-6)
     tab.click("Pause")

@@ -23,8 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
+from sandbox.core.analysis.field import PotentialField
 from sandbox.core.geometry import Polygon
-from sandbox.ui.overlays import POTENTIALS, FieldParams, compute_field, level_curves
+from sandbox.ui.overlays import POTENTIALS, compute_field, level_curves
 
 __all__ = ["CHROMIUM", "CHROMIUM_ARGS", "bench_field", "bench_session", "random_polygons"]
 
@@ -58,13 +59,14 @@ def bench_field(
 ) -> dict[str, float]:
     """Median and p90 ms of :func:`compute_field` + level curves of every potential."""
     shapes = tuple(random_polygons(n_obstacles))
-    bounds = (np.zeros(2), np.full(2, 45.0))
-    params = FieldParams(1.0, 100.0, 1.5, 0.5, (27.5, 28.0))
+    field = PotentialField.of(
+        shapes, (27.5, 28.0), k1=1.0, k2=100.0, D=1.5, radius=0.5, bounds=((0.0, 0.0), (45.0, 45.0))
+    )
     times, field_ms = [], []
     segments = 0
     for _ in range(repeats):
         start = time.perf_counter()
-        grid = compute_field(shapes, bounds, params, resolution=resolution)
+        grid = compute_field(field, resolution=resolution)
         mid = time.perf_counter()
         segments = sum(level_curves(grid, p).count for p in POTENTIALS)
         end = time.perf_counter()

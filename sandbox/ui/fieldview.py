@@ -24,14 +24,15 @@ from typing import Any
 import numpy as np
 import viser
 
+from sandbox.core.analysis.field import PotentialField
+from sandbox.core.channels import LevelCurve
+from sandbox.sim.batch import field_for_robot
 from sandbox.ui.meshes import region_outline
 from sandbox.ui.overlays import (
     POTENTIALS,
     FieldGrid,
-    FieldParams,
     Potential,
     compute_field,
-    field_params,
     level_sets,
     nearest_curve,
 )
@@ -99,9 +100,7 @@ _FieldResult = tuple[FieldGrid, dict[str, list[np.ndarray]], float]
 
 
 def _field_job(
-    shapes: tuple[Any, ...],
-    bounds: tuple[np.ndarray, np.ndarray],
-    params: FieldParams,
+    field: PotentialField,
     z: float | None,
     potentials: tuple[Potential, ...],
     resolution: int = 200,
@@ -110,7 +109,7 @@ def _field_job(
 
     def job() -> _FieldResult:
         start = time.perf_counter()
-        grid = compute_field(shapes, bounds, params, z=z, resolution=resolution)
+        grid = compute_field(field, z=z, resolution=resolution)
         cell = float(grid.x[1] - grid.x[0]) if len(grid.x) > 1 else 0.0
         sets: dict[str, list[np.ndarray]] = {
             p: level_sets(grid, p, tolerance=_SIMPLIFY * cell)[1] for p in potentials
@@ -157,17 +156,17 @@ class FieldView:
         self._slice_key = None
         self.grid = None
 
-    def _params(self, state: SessionState) -> tuple[FieldParams, float | None]:
+    def _goal(self, state: SessionState) -> tuple[tuple[float, ...], float | None]:
+        """The selected robot's goal now and, in 3-D, the slice height."""
         assert state.setup is not None and state.sim is not None
         i = state.robot
         robot = state.setup.robots[i]
         goal = state.setup.world.targets[robot.target].at(state.sim.t).position
-        params = field_params(robot.controller_params, state.robot_radius(i), goal)
         z = None
         if state.dim == 3:
             cell = self.scale.span / 100.0
             z = round(float(state.sim.positions()[i][2]) / cell) * cell
-        return params, z
+        return tuple(float(c) for c in goal), z
 
     def update(self, state: SessionState, *, force: bool = False) -> bool:
         """Recompute (off the loop thread when there is a field worker) and redraw what
@@ -177,9 +176,9 @@ class FieldView:
             return False
         lo, hi = (np.asarray(b, dtype=float) for b in setup.world.bounds)
         self.scale = Scale(float(np.max(hi - lo)))
-        params, z = self._params(state)
+        goal, z = self._goal(state)
         edit_key = (state.scene_rev, state.world_rev, state.robot)
-        motion_key = (params.goal, z, None if setup.world.static else sim.t)
+        motion_key = (goal, z, None if setup.world.static else sim.t)
         now = time.perf_counter()
         edited = edit_key != self._edit_key
         old = self._edit_key
@@ -193,10 +192,11 @@ class FieldView:
             recompute = True  # the drag has settled: the full-resolution field
         if recompute:
             self._edit_key, self._motion_key, self._last = edit_key, motion_key, now
-            shapes, _, _ = setup.world.shapes_at(sim.t)
+            # The field the controller's spec declares, as analyze and the basin maps see it.
+            field, _ = field_for_robot(setup, setup.robots[state.robot], sim.t)
             on = tuple(p for p in POTENTIALS if state.overlays.get(p, False))
             self._resolution = _COARSE if coarse else _FINE
-            job = _field_job(tuple(shapes), setup.world.bounds, params, z, on, self._resolution)
+            job = _field_job(field, z, on, self._resolution)
             self._seq += 1
             key = (edit_key, motion_key)
             self._asked = key
@@ -211,7 +211,7 @@ class FieldView:
         self._draw_curves(state)
         self._draw_slice(state)
         self._draw_highlight(state)
-        self._draw_regions(state, params)
+        self._draw_regions(state, self.grid.field)
         return fresh
 
     def _take(self) -> bool:
@@ -315,23 +315,30 @@ class FieldView:
         )  # fmt: skip
 
     def _draw_highlight(self, state: SessionState) -> None:
-        """Telemetry ``contours``: the named potential's level, for the selected robot."""
+        """The selected robot's declared :class:`~sandbox.core.channels.LevelCurve`
+        overlays: the level its contour channel reports, the component nearest its
+        anchor point (the robot itself while the anchor is absent)."""
         tel = state.telemetry_of(state.robot)
         wanted: dict[str, float] = {}
-        anchor = np.zeros(2)
+        anchors: dict[str, np.ndarray] = {}
         if tel is not None and state.overlays.get("telemetry", True) and self.grid is not None:
             telemetry, k = tel
-            for name, levels in telemetry.contours.items():
-                level = float(levels[k])
-                if name in POTENTIALS and np.isfinite(level):
-                    wanted[name] = level
-            assert state.sim is not None
-            anchor = state.sim.positions()[state.robot]
-            points = telemetry.points
-            for key in ("planned_goal", "virtual_goal", *points):
-                if key in points and np.all(np.isfinite(points[key][k])):
-                    anchor = np.asarray(points[key][k], dtype=float)
-                    break
+            assert state.setup is not None and state.sim is not None
+            spec = state.setup.robots[state.robot].controller
+            for overlay in spec.overlays:
+                if not isinstance(overlay, LevelCurve) or overlay.contour not in POTENTIALS:
+                    continue
+                contour = spec.channel(overlay.contour, "contour")
+                anchor = spec.channel(overlay.anchor, "point")
+                assert contour is not None and anchor is not None  # the spec checks them
+                level = contour.value(telemetry, k)
+                if level is None or not np.isfinite(level):
+                    continue
+                wanted[overlay.contour] = float(level)
+                at = anchor.value(telemetry, k)
+                if at is None or not np.all(np.isfinite(at)):
+                    at = state.sim.positions()[state.robot]
+                anchors[overlay.contour] = np.asarray(at, dtype=float)
         for name in set(self._highlight) | set(wanted):
             node_name = f"{ROOT}/field/highlight_{name}"
             wanted_level = wanted.get(name)
@@ -344,7 +351,7 @@ class FieldView:
             if old is not None and abs(wanted_level - old) <= 1e-6 * max(1.0, abs(old)):
                 continue
             assert self.grid is not None
-            segs = nearest_curve(self.grid, name, wanted_level, anchor)  # type: ignore[arg-type]
+            segs = nearest_curve(self.grid, name, wanted_level, anchors[name])  # type: ignore[arg-type]
             self._highlight[name] = wanted_level
             if len(segs) == 0:
                 self.scene.remove_by_name(node_name)
@@ -354,10 +361,11 @@ class FieldView:
                 node_name, pts, COLORS["highlight"], thickness=3.0, thickness_units="screen"
             )
 
-    def _draw_regions(self, state: SessionState, params: FieldParams) -> None:
+    def _draw_regions(self, state: SessionState, field: PotentialField) -> None:
+        """The repelling regions (clearance < D) of the field drawn."""
         assert state.setup is not None
         on = state.overlays.get("regions", True)
-        key = (state.scene_rev, params.D, params.radius, on)  # local frame: drags keep it
+        key = (state.scene_rev, field.D, field.radius, on)  # local frame: drags keep it
         if key == self._regions_key:
             return
         self._regions_key = key
@@ -368,7 +376,7 @@ class FieldView:
             if not on:
                 self.scene.remove_by_name(name)
                 continue
-            segs = region_outline(shape, params.D + params.radius, z, self.scale.span / 2000.0)
+            segs = region_outline(shape, field.D + field.radius, z, self.scale.span / 2000.0)
             self.scene.add_line_segments(
                 name, segs, COLORS["region"], thickness=1.3, thickness_units="screen"
             )

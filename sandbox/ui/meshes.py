@@ -21,6 +21,7 @@ __all__ = [
     "polyline_segments",
     "region_outline",
     "scale_bar",
+    "xyz",
 ]
 
 
@@ -84,6 +85,12 @@ def obstacle_mesh(shape: Shape, height: float, tolerance: float = 0.0) -> tuple[
     if tolerance > 0:
         geom = shapely.simplify(geom, tolerance, preserve_topology=True)
     return extrude(geom, height)
+
+
+def xyz(p: Array, z: float = 0.0) -> Array:
+    """A scene position ``(3,)``: a 2-D point lifted to height ``z``, a 3-D one as is."""
+    p = np.asarray(p, dtype=float)
+    return np.array([p[0], p[1], z]) if p.shape[0] == 2 else p[:3].copy()
 
 
 def polyline_segments(xy: Array, z: float = 0.0) -> Array:

@@ -1,8 +1,10 @@
 """Potential fields on a grid and their level curves (contourpy), for the overlays.
 
-The field a robot sees is ``Pa = k1‖q − qg‖²`` (2.1.3) and the log barrier ``Pr``
-(2.1.5) of gain ``k2`` summed over obstacles, with the robot's radius subtracted from every
-distance.  It is sampled on a regular grid over the scene bounds (a horizontal
+The field a robot sees is the :class:`~sandbox.core.analysis.field.PotentialField`
+its controller's spec declares (``ControllerSpec.field``, the one ``analyze`` and
+the basin maps use, :func:`sandbox.sim.batch.field_for_robot`): ``Pa = k1‖q − qg‖²``
+(2.1.3) and the log barrier ``Pr`` (2.1.5) of gain ``k2`` summed over obstacles,
+with the robot's radius subtracted from every distance.  It is sampled on a regular grid over the scene bounds (a horizontal
 slice in 3-D).  Repulsion vanishes beyond ``D``, so each obstacle is evaluated only
 on the grid window of its bounding box grown by ``D + R`` (index slicing of the
 regular grid, then one vectorised distance call with ``cutoff = D``): the cost is
@@ -18,26 +20,25 @@ Levels are chosen so the curves read well:
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import dataclasses
+from dataclasses import dataclass
 from typing import Literal
 
 import contourpy
 import numpy as np
 import shapely
 
-from sandbox.core.analysis.field import field_gains
-from sandbox.core.geometry import Shape, stack_distances
+from sandbox.core.analysis.field import PotentialField
+from sandbox.core.geometry import stack_distances
 from sandbox.core.potentials import log_barrier_profile
 from sandbox.core.types import Array
 
 __all__ = [
     "POTENTIALS",
     "FieldGrid",
-    "FieldParams",
     "LevelCurves",
     "choose_levels",
     "compute_field",
-    "field_params",
     "level_curves",
     "level_sets",
     "nearest_curve",
@@ -55,46 +56,13 @@ POTENTIALS: tuple[Potential, ...] = ("attractive", "repulsive", "composite")
 
 
 @dataclass(frozen=True)
-class FieldParams:
-    """What the drawn field depends on (besides the obstacles).
-
-    Attributes:
-        k_att: ``k1``, the attractive gain in ``Pa = k1‖q − qg‖²`` (2.1.3).
-        k_rep: ``k2``, the gain of the log barrier (2.1.5).
-        D: repelling range (m).
-        radius: robot radius subtracted from every distance (m).
-        goal: ``(dim,)`` the robot's target.
-    """
-
-    k_att: float
-    k_rep: float
-    D: float
-    radius: float
-    goal: tuple[float, ...]
-
-
-def field_params(controller_params: object, radius: float, goal: Array) -> FieldParams:
-    """The field a controller's spec declares (``ControllerSpec.field``).
-
-    Through :func:`sandbox.core.analysis.field.field_gains`, the same rule as
-    ``analyze`` and the basin maps: ``k_att``/``k_rep``/``D`` are the spec's
-    ``k1``/``k2``/``D`` (e.g. ``ka/2`` and ``kr`` for Ch. 4, (4.3.5)), the §2.4
-    values 1 / 100 / 1.5 m for a controller that declares none.
-    """
-    gains, _ = field_gains(controller_params)
-    return FieldParams(
-        gains["k1"], gains["k2"], gains["D"], float(radius), tuple(float(c) for c in goal)
-    )
-
-
-@dataclass(frozen=True)
 class FieldGrid:
     """The potentials sampled at grid nodes ``(y[j], x[i])``, arrays ``(ny, nx)``.
 
     ``clearance`` is the robot clearance to the nearest obstacle where it is below
     ``D`` (``+∞`` elsewhere); ``blocked`` marks nodes where the robot centre cannot
-    be (clearance ≤ 0), where ``pr`` is ``+∞``.  ``z`` is the height of the slice
-    (3-D) or ``None``.
+    be (clearance ≤ 0), where ``pr`` is ``+∞``.  ``field`` is what was sampled,
+    ``z`` the height of the slice (3-D) or ``None``.
     """
 
     x: Array
@@ -102,9 +70,11 @@ class FieldGrid:
     pa: Array
     pr: Array
     clearance: Array
-    params: FieldParams
+    field: PotentialField
     z: float | None = None
-    _gens: dict[str, contourpy.ContourGenerator] = field(default_factory=dict, repr=False)
+    _gens: dict[str, contourpy.ContourGenerator] = dataclasses.field(
+        default_factory=dict, repr=False
+    )
 
     @property
     def blocked(self) -> np.ndarray:
@@ -119,7 +89,7 @@ class FieldGrid:
         if potential == "attractive":
             return None
         if potential == "composite":
-            return self.clearance < steep * self.params.D
+            return self.clearance < steep * self.field.D
         return self.blocked
 
     @property
@@ -153,29 +123,25 @@ def _grid_axes(lo: Array, hi: Array, resolution: int) -> tuple[Array, Array]:
 
 
 def compute_field(
-    shapes: tuple[Shape, ...],
-    bounds: tuple[Array, Array],
-    params: FieldParams,
-    *,
-    resolution: int = 200,
-    z: float | None = None,
+    field: PotentialField, *, resolution: int = 200, z: float | None = None
 ) -> FieldGrid:
-    """Sample ``Pa`` and ``Pr`` on a grid of about ``resolution`` nodes per side.
+    """Sample ``Pa`` and ``Pr`` of ``field`` on a grid of about ``resolution`` nodes
+    per side over its bounds.
 
     In 3-D pass the slice height ``z``; shapes that do not reach within ``D + R``
     of the slice are skipped.
     """
-    lo, hi = (np.asarray(b, dtype=float) for b in bounds)
+    lo, hi = (np.asarray(b, dtype=float) for b in field.bounds)
     xs, ys = _grid_axes(lo, hi, resolution)
-    goal = np.asarray(params.goal, dtype=float)
+    goal = np.asarray(field.goal, dtype=float)
     ex = (xs - goal[0])[None, :]
     ey = (ys - goal[1])[:, None]
     dz2 = 0.0 if z is None or goal.size < 3 else (z - goal[2]) ** 2
-    pa = params.k_att * (ex * ex + ey * ey + dz2)
+    pa = field.k1 * (ex * ex + ey * ey + dz2)
     pr = np.zeros_like(pa)
     clearance = np.full(pa.shape, np.inf)
-    reach = params.D + params.radius
-    for shape in shapes:
+    reach = field.D + field.radius
+    for shape in field.shapes:
         s_lo, s_hi = shape.bounds()
         if z is not None and len(s_lo) > 2 and not (s_lo[2] - reach <= z <= s_hi[2] + reach):
             continue
@@ -189,26 +155,26 @@ def compute_field(
         pts = np.column_stack([gx.ravel(), gy.ravel()])
         if z is not None and shape.dim == 3:
             pts = np.column_stack([pts, np.full(len(pts), z)])
-        d = stack_distances((shape,), pts, cutoff=params.D + params.radius).value[:, 0]
-        d = d.reshape(gx.shape) - params.radius
-        value, _, _ = log_barrier_profile(d, params.D, params.k_rep)
+        d = stack_distances((shape,), pts, cutoff=reach).value[:, 0]
+        d = d.reshape(gx.shape) - field.radius
+        value, _, _ = log_barrier_profile(d, field.D, field.k2)
         pr[j0:j1, i0:i1] += value
         window = clearance[j0:j1, i0:i1]
-        np.minimum(window, np.where(d < params.D, d, np.inf), out=window)
-    return FieldGrid(xs, ys, pa, pr, clearance, params, z)
+        np.minimum(window, np.where(d < field.D, d, np.inf), out=window)
+    return FieldGrid(xs, ys, pa, pr, clearance, field, z)
 
 
 def choose_levels(grid: FieldGrid, potential: Potential, count: int = 16) -> Array:
     """Readable levels for ``potential`` (see the module docstring)."""
-    p = grid.params
+    f = grid.field
     if potential == "repulsive":
         fractions = np.linspace(0.9, 0.08, max(2, count // 2))
-        levels, _, _ = log_barrier_profile(fractions * p.D, p.D, p.k_rep)
+        levels, _, _ = log_barrier_profile(fractions * f.D, f.D, f.k2)
         return np.unique(levels[np.isfinite(levels) & (levels > 0)])
     if potential == "attractive":
         span = float(max(grid.x[-1] - grid.x[0], grid.y[-1] - grid.y[0]))
         radii = np.arange(1, count + 1) * span / count
-        levels = p.k_att * radii**2
+        levels = f.k1 * radii**2
         top = float(grid.pa.max())
         return levels[levels < top]
     mask = grid.mask("composite")

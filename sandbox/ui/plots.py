@@ -2,9 +2,10 @@
 
 Three plots of the selected robot against simulated time (a numeric x axis, not
 dates): the controller's Lyapunov function ``V(t)``, the clearance to the nearest
-obstacle with the repelling range ``D``, and the speed with its bound ``v̄``; for
-tracking laws the distance to the target, or the telemetry scalar the controller's
-spec names ``tracked`` (Ch. 6: the formation error ``‖Oµ − Odµ‖``).  The
+obstacle with the repelling range ``D`` of the field the spec declares, and the
+speed with its bound ``v̄``; for a law that tracks, the scalar channel its spec
+names ``tracked`` (the distance to the target; Ch. 6: the formation error
+``‖Oµ − Odµ‖``).  The
 status line shows time, play state, achieved speed, stage and the latest events.
 """
 
@@ -16,8 +17,8 @@ import numpy as np
 import viser
 import viser.uplot as up
 
+from sandbox.core.analysis.field import controller_field
 from sandbox.core.controllers import CONTROLLERS
-from sandbox.ui.overlays import field_params
 from sandbox.ui.state import PLOT_COLUMNS, SessionState
 
 __all__ = ["Plots", "lyapunov_name", "set_text", "status_text", "thin"]
@@ -32,8 +33,6 @@ _POINTS = 320
 _BOUND: up.Series = {"stroke": "#999999", "width": 1, "dash": (6.0, 4.0)}
 #: The stage index as a step line on the V plot (each step is a switch).
 _STAGE: up.Series = {"stroke": "#d62728", "width": 1.5, "dash": (3.0, 3.0)}
-#: Controllers whose distance to the target is plotted (tracking laws).
-_TRACKING = ("tracking", "polar")
 
 
 def _empty() -> tuple[np.ndarray, ...]:
@@ -196,11 +195,10 @@ class Plots:
             self.lyapunov_note,
             f"<small>V: {lyapunov_name(kind, robot.controller)}.{stages}</small>",
         )
-        tracked = robot.controller.tracked
-        self.distance.visible = kind in _TRACKING or tracked is not None
+        self.distance.visible = robot.controller.tracked is not None
         if self.distance.visible:
             self._set(self.distance, t, [data[_COL["distance"]]])
-        D = field_params(robot.controller_params, 0.0, np.zeros(state.dim)).D
+        D = controller_field(robot.controller_params, kind).D
         clear = data[_COL["clearance"]]
         self.clearance.visible = bool(np.any(np.isfinite(clear)))
         self._set(self.clearance, t, [clear, np.full_like(t, D)])

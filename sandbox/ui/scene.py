@@ -31,6 +31,7 @@ from sandbox.ui.meshes import (
     obstacle_mesh,
     polyline_segments,
     scale_bar,
+    xyz,
 )
 from sandbox.ui.state import SessionState
 from sandbox.ui.style import COLORS, ROBOT_COLORS, Scale, tint
@@ -40,11 +41,6 @@ __all__ = ["SceneView", "gizmo_drag_command", "node_drag_command"]
 
 ROOT = "/sandbox"
 ObstacleNode = viser.MeshHandle | viser.IcosphereHandle | viser.BoxHandle
-
-
-def _xyz(p: np.ndarray, z: float = 0.0) -> np.ndarray:
-    p = np.asarray(p, dtype=float)
-    return np.array([p[0], p[1], z]) if p.shape[0] == 2 else p[:3].copy()
 
 
 def _xy(p: np.ndarray) -> tuple[float, float]:
@@ -193,7 +189,7 @@ class SceneView:
 
     def _obstacle(self, i: int, shape: Shape) -> ObstacleNode:
         name = f"{ROOT}/obstacles/{i}"
-        ref = _xyz(shape.reference)
+        ref = xyz(shape.reference)
         node: ObstacleNode
         if isinstance(shape, Sphere):
             node = self.scene.add_icosphere(
@@ -278,7 +274,7 @@ class SceneView:
             active_axes=(True, True, not planar),
             disable_rotations=True,
             depth_test=False,
-            position=_xyz(position, 3.0 * s.lift if planar else 0.0),
+            position=xyz(position, 3.0 * s.lift if planar else 0.0),
         )
         if planar:
             self.scene.add_line_segments(
@@ -319,7 +315,7 @@ class SceneView:
         body_r = radius if radius > 0 else s.marker * 0.6
         z = 1.5 * s.lift if self.dim == 2 else 0.0
         pos = state.sim.positions()[i]
-        frame = self.scene.add_frame(f"{ROOT}/robots/{i}", show_axes=False, position=_xyz(pos, z))
+        frame = self.scene.add_frame(f"{ROOT}/robots/{i}", show_axes=False, position=xyz(pos, z))
         body: viser.MeshHandle | viser.IcosphereHandle
         if self.dim == 2:
             verts, faces = obstacle_mesh(Circle((0.0, 0.0), body_r), s.lift * 0.5, body_r / 100)
@@ -362,7 +358,7 @@ class SceneView:
             )
         )
         self._label_text.append(rid)
-        start = _xyz(robot.x0[: self.dim], z * 0.9)
+        start = xyz(robot.x0[: self.dim], z * 0.9)
         self.starts.append(
             self.scene.add_line_segments(
                 f"{ROOT}/starts/{i}",
@@ -394,20 +390,20 @@ class SceneView:
             for i, obstacle in enumerate(world.obstacles):
                 if i < len(self.obstacles):
                     ref = obstacle.motion.at(t, obstacle.shape.reference).position
-                    _place(self.obstacles[i], _xyz(ref, 0.0))
+                    _place(self.obstacles[i], xyz(ref, 0.0))
             for tid, ctrl in self.targets.items():
                 if tid not in self.dragging:
                     p = world.targets[tid].at(t).position
-                    _place(ctrl, _xyz(p, 3.0 * self.scale.lift if self.dim == 2 else 0.0))
+                    _place(ctrl, xyz(p, 3.0 * self.scale.lift if self.dim == 2 else 0.0))
             z = 1.5 * self.scale.lift if self.dim == 2 else 0.0
             for i, start in enumerate(self.starts):
-                _place(start, _xyz(setup.robots[i].x0[: self.dim], z * 0.9))
+                _place(start, xyz(setup.robots[i].x0[: self.dim], z * 0.9))
         pos = sim.positions()
         headings = _headings(sim)
         z = 1.5 * self.scale.lift if self.dim == 2 else 0.0
         sensors = state.overlays["sensors"]
         for i, frame in enumerate(self.robots):
-            _place(frame, _xyz(pos[i], z))
+            _place(frame, xyz(pos[i], z))
             if headings[i] is not None:
                 q = _yaw(float(headings[i]))  # type: ignore[arg-type]
                 if tuple(frame.wxyz) != q:

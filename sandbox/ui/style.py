@@ -1,5 +1,8 @@
 """Colours and sizes of the drawing, in one place.
 
+The colours of what a controller reports are its channels' (declared on its spec,
+:mod:`sandbox.core.channels`, from :mod:`sandbox.palette`), not listed here.
+
 Sizes scale with the world: :class:`Scale` derives marker sizes, extrusion heights
 and gizmo sizes from the largest side of the scene bounds.
 """
@@ -17,10 +20,8 @@ __all__ = [
     "BASIN_COLORS",
     "COLORS",
     "ROBOT_COLORS",
-    "TELEMETRY_COLORS",
     "Scale",
     "level_colors",
-    "telemetry_color",
     "tint",
 ]
 
@@ -55,25 +56,8 @@ ROBOT_COLORS: tuple[RGB, ...] = (
     (194, 24, 91),
 )
 
-TELEMETRY_COLORS: dict[str, RGB] = {
-    "planned_goal": (245, 124, 0),
-    "switch_point": (20, 20, 20),
-    "virtual_goal": (142, 36, 170),
-    "desired": (0, 137, 123),
-    "desired_goal": (0, 137, 123),
-    "nearest_obstacle_point": (90, 90, 90),
-}
-_EXTRA: tuple[RGB, ...] = ((3, 155, 229), (124, 179, 66), (216, 27, 96), (109, 76, 65))
-
 # Composite potential: low (near the goal) deep blue → violet → warm red (high).
 _STOPS = np.array([[28, 78, 168], [112, 72, 170], [196, 70, 120], [226, 120, 60]], dtype=float)
-
-
-def telemetry_color(name: str) -> RGB:
-    """A stable colour for a telemetry point name."""
-    if name in TELEMETRY_COLORS:
-        return TELEMETRY_COLORS[name]
-    return _EXTRA[sum(map(ord, name)) % len(_EXTRA)]
 
 
 def tint(color: RGB, amount: float) -> RGB:

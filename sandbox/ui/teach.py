@@ -16,10 +16,13 @@ from typing import Any
 
 import viser
 
+from sandbox.core.channels import ClearanceRings, Marker
+from sandbox.core.controllers import CONTROLLERS
 from sandbox.ui import commands as c
 from sandbox.ui.analysisview import AnalysisView, point_names
+from sandbox.ui.overlay_source import scene_label
 from sandbox.ui.plots import lyapunov_name, set_text
-from sandbox.ui.style import BASIN_COLORS, COLORS, ROBOT_COLORS, TELEMETRY_COLORS, tint
+from sandbox.ui.style import BASIN_COLORS, COLORS, ROBOT_COLORS, tint
 
 __all__ = ["AnalysisPanel", "add_shortcuts", "help_text", "legend", "lyapunov_name"]
 
@@ -32,8 +35,27 @@ def _swatch(rgb: tuple[int, int, int], text: str, glyph: str = "&#9679;") -> str
     return f'<span style="color:#{rgb[0]:02x}{rgb[1]:02x}{rgb[2]:02x}">{glyph}</span> {text}'
 
 
+def _controller_rows() -> list[str]:
+    """The markers and obstacle rings the registered controllers declare, once each."""
+    marks: dict[str, str] = {}
+    rings: dict[str, str] = {}
+    for spec in CONTROLLERS.values():
+        for overlay in spec.overlays:
+            if isinstance(overlay, Marker):
+                ch = spec.channel(overlay.point, "point")
+                assert ch is not None
+                text = scene_label(ch.label)
+                marks.setdefault(text, _swatch(ch.rgb, text))
+            elif isinstance(overlay, ClearanceRings):
+                rings.setdefault(overlay.label, _swatch(overlay.color, overlay.label, "&#9675;"))
+    rows = [" · ".join(marks.values())] if marks else []
+    if rings:
+        rows.append(" · ".join(rings.values()) + " (dashed: where the switch reverts)")
+    return rows
+
+
 def legend() -> str:
-    """Every overlay with its colour (and glyph)."""
+    """Every overlay with its colour (and glyph); the controllers' from their specs."""
     rows = [
         _swatch((28, 78, 168), "→")
         + _swatch((226, 120, 60), "level curves of P (low → high)", "&#9644;"),
@@ -50,7 +72,7 @@ def legend() -> str:
         + _swatch(COLORS["stationary_max"], "maximum", "&#9650;")
         + " · ◯ kink",
         _swatch(COLORS["attraction"], "region of attraction M = {P < Pc}", "&#9632;"),
-        " · ".join(_swatch(v, k.replace("_", " ")) for k, v in TELEMETRY_COLORS.items()),
+        *_controller_rows(),
         _swatch(tint(ROBOT_COLORS[0], 0.25), "trail", "&#9644;")
         + " · "
         + _swatch(tint(ROBOT_COLORS[0], 0.45), "sensor range", "&#9675;")

@@ -1,8 +1,9 @@
 """Things that follow the robots: trails and telemetry markers.
 
-Telemetry is drawn generically: every ``points`` entry of a controller's
-telemetry (``planned_goal``, ``virtual_goal``, ...) becomes a labelled marker, and
-every ``segments`` entry (the links of S(t), Ch. 6) a set of line segments.
+Telemetry is drawn generically: whatever overlays a controller's spec declares
+(markers at its points, circles about them, its segments, rings about the
+obstacles: :mod:`sandbox.core.channels`) become the items of
+:class:`~sandbox.ui.overlay_source.OverlaySource`, one node per item.
 Trails are drawn in chunks of 256 points, each sent once when finished; the open
 chunk is drawn as 32-point pieces, so a frame re-sends at most 32 segments.
 """
@@ -12,22 +13,17 @@ from __future__ import annotations
 import numpy as np
 import viser
 
-from sandbox.core.types import Telemetry
 from sandbox.ui.history import Trail
-from sandbox.ui.meshes import circle_ring, polyline_segments
+from sandbox.ui.meshes import polyline_segments
+from sandbox.ui.overlay_source import Drawable, OverlaySource
 from sandbox.ui.state import SessionState
-from sandbox.ui.style import ROBOT_COLORS, Scale, telemetry_color, tint
+from sandbox.ui.style import ROBOT_COLORS, Scale, tint
 
 __all__ = ["TrackView"]
 
 ROOT = "/sandbox"
 _CHUNK = 256
 _PIECE = 32
-
-
-def _xyz(p: np.ndarray, z: float = 0.0) -> np.ndarray:
-    p = np.asarray(p, dtype=float)
-    return np.array([p[0], p[1], z]) if p.shape[0] == 2 else p[:3].copy()
 
 
 class TrackView:
@@ -37,10 +33,12 @@ class TrackView:
         self.scene = scene
         self.scale = Scale(1.0)
         self.dim = 2
-        self.markers: dict[tuple[int, str], viser.IcosphereHandle] = {}
-        self.ring_radius: dict[tuple[int, str], float] = {}
-        self.segment_nodes: dict[tuple[int, str], viser.LineSegmentsHandle] = {}
-        self.segment_drawn: dict[tuple[int, str], bytes] = {}
+        self.source = OverlaySource()
+        #: Overlay nodes by item key (``"0/planned_goal"``, ``"rings/0/3/1"``, ...).
+        self.nodes: dict[str, viser.IcosphereHandle | viser.LineSegmentsHandle] = {}
+        #: The points each line-segment node was last sent.
+        self.drawn: dict[str, bytes] = {}
+        self._shown: dict[str, bool] = {}
         #: Trail nodes by (robot, chunk size, chunk index) and the point count drawn.
         self.trail_nodes: dict[tuple[int, int, int], viser.LineSegmentsHandle] = {}
         self.trail_drawn: dict[tuple[int, int, int], int] = {}
@@ -50,116 +48,90 @@ class TrackView:
     def clear(self, scale: Scale, dim: int) -> None:
         """Forget every node (the scene root was removed) and set the world size."""
         self.scale, self.dim = scale, dim
-        self.markers, self.trail_nodes, self.trail_drawn = {}, {}, {}
-        self.ring_radius = {}
-        self.segment_nodes, self.segment_drawn = {}, {}
+        self.trail_nodes, self.trail_drawn = {}, {}
+        self.nodes, self.drawn, self._shown = {}, {}, {}
         self._reset_rev = -1
 
     def update(self, state: SessionState) -> None:
-        self._update_markers(state)
+        self._update_overlays(state)
         self._update_trails(state)
 
-    def _update_markers(self, state: SessionState) -> None:
-        show = state.overlays["telemetry"]
-        seen: set[tuple[int, str]] = set()
-        for i in range(len(state.trails)):
-            tel = state.telemetry_of(i)
-            if tel is None:
-                continue
-            telemetry, k = tel
-            points = telemetry.points
-            for slot, (name, pts) in enumerate(points.items()):
-                key = (i, name)
-                seen.add(key)
-                p = np.asarray(pts[k], dtype=float)
-                node = self.markers.get(key) or self._marker(i, name, slot)
-                self._ring(key, telemetry, k)
-                ok = bool(np.all(np.isfinite(p))) and show
-                node.visible = ok
-                if ok:
-                    xyz = _xyz(p, 2.5 * self.scale.lift if self.dim == 2 else 0.0)
-                    if tuple(node.position) != tuple(xyz):
-                        node.position = xyz
-            self._segments(i, telemetry, k, show, seen)
-        for key, node in self.markers.items():
-            if key not in seen:
+    def _update_overlays(self, state: SessionState) -> None:
+        """Draw the items of the controllers' declared overlays
+        (:class:`~sandbox.ui.overlay_source.OverlaySource`), whatever the controller:
+        a node per item key, moved or re-pointed only when it changed, hidden when
+        its item is absent."""
+        items = self.source.items(state, self.scale) if state.overlays["telemetry"] else []
+        seen: set[str] = set()
+        for item in items:
+            seen.add(item.key)
+            node = self.nodes.get(item.key)
+            node = (node or self._dot(item)) if item.kind == "dot" else self._lines(item, node)
+            position = np.asarray(item.position, dtype=float)
+            if tuple(node.position) != tuple(position):
+                node.position = position
+            if not self._shown.get(item.key, False):
+                node.visible = True
+                self._shown[item.key] = True
+        for key, node in self.nodes.items():
+            if key not in seen and self._shown.get(key, False):
                 node.visible = False
-        for key, seg_node in self.segment_nodes.items():
-            if key not in seen:
-                seg_node.visible = False
+                self._shown[key] = False
 
-    def _segments(
-        self, i: int, telemetry: object, k: int, show: bool, seen: set[tuple[int, str]]
-    ) -> None:
-        """Robot ``i``'s telemetry segments; absent ones (NaN) are drawn as points."""
-        z = 2.0 * self.scale.lift if self.dim == 2 else 0.0
-        for name, segs in getattr(telemetry, "segments", {}).items():
-            key = (i, f"segments/{name}")
-            seen.add(key)
-            s = np.asarray(segs[k], dtype=float)
-            ok = np.all(np.isfinite(s.reshape(len(s), -1)), axis=1)
-            pts = np.zeros((len(s), 2, 3), dtype=np.float32)
-            for j in np.flatnonzero(ok):
-                pts[j, 0], pts[j, 1] = _xyz(s[j, 0], z), _xyz(s[j, 1], z)
-            if np.any(ok):
-                first = pts[int(np.flatnonzero(ok)[0]), 0]
-                pts[~ok] = first  # a degenerate segment keeps the array's shape
-            node = self.segment_nodes.get(key)
-            if node is None:
-                node = self.scene.add_line_segments(
-                    f"{ROOT}/telemetry/{i}/{name}",
-                    pts,
-                    telemetry_color(name),
-                    thickness=2.0,
-                    thickness_units="screen",
-                )
-                self.segment_nodes[key] = node
-                self.segment_drawn[key] = pts.tobytes()
-            elif self.segment_drawn.get(key) != pts.tobytes():
+    def _lines(
+        self, item: Drawable, node: viser.IcosphereHandle | viser.LineSegmentsHandle | None
+    ) -> viser.IcosphereHandle | viser.LineSegmentsHandle:
+        """The line-segment node of ``item``: its points replaced when they changed, the
+        node made again when their count changed (its colours have that shape)."""
+        assert item.points is not None
+        pts = np.asarray(item.points, dtype=np.float32)
+        drawn = self.drawn.get(item.key)
+        if node is not None and drawn == pts.tobytes():
+            return node
+        if node is not None and isinstance(node, viser.LineSegmentsHandle):
+            if np.asarray(node.points).shape == pts.shape:
                 node.points = pts
-                self.segment_drawn[key] = pts.tobytes()
-            node.visible = show and bool(np.any(ok))
-
-    def _ring(self, key: tuple[int, str], telemetry: Telemetry, k: int) -> None:
-        """The circle a controller asks for about its point ``key[1]`` (a child node,
-        so it moves with the marker); redrawn only when its radius changes."""
-        rings = telemetry.rings
-        if key[1] not in rings:
-            return
-        radius = float(rings[key[1]][k])
-        if not np.isfinite(radius) or self.ring_radius.get(key) == radius:
-            return
-        self.ring_radius[key] = radius
-        self.scene.add_line_segments(
-            f"{ROOT}/telemetry/{key[0]}/{key[1]}/ring",
-            circle_ring(radius, 0.0, 96),
-            telemetry_color(key[1]),
-            thickness=1.5,
+                self.drawn[item.key] = pts.tobytes()
+                return node
+            node.remove()
+        node = self.scene.add_line_segments(
+            f"{ROOT}/telemetry/{item.key}",
+            pts,
+            item.color,
+            thickness=item.thickness,
             thickness_units="screen",
+            position=np.asarray(item.position, dtype=float),
         )
+        self.nodes[item.key] = node
+        self.drawn[item.key] = pts.tobytes()
+        self._shown[item.key] = True
+        return node
 
-    def _marker(self, i: int, name: str, slot: int) -> viser.IcosphereHandle:
-        """A telemetry point marker; ``slot`` picks the label corner (no overlaps)."""
+    def _dot(self, item: Drawable) -> viser.IcosphereHandle:
+        """A telemetry point marker; its ``slot`` picks the label corner (no overlaps)."""
         s = self.scale
         corners = [(1, 1, "bottom-left"), (-1, -1, "top-right"), (-1, 1, "bottom-right")]
+        slot = item.slot
         sx, sy, anchor = corners[slot % len(corners)] if slot < 3 else (1, -1, "top-left")
-        base = f"{ROOT}/telemetry/{i}/{name}"
+        base = f"{ROOT}/telemetry/{item.key}"
         node = self.scene.add_icosphere(
             base,
             radius=s.detail * 0.55,
-            color=telemetry_color(name),
+            color=item.color,
             subdivisions=1,
             flat_shading=True,
             cast_shadow=False,
+            position=np.asarray(item.position, dtype=float),
         )
         self.scene.add_label(
             f"{base}/label",
-            name.replace("_", " "),
+            item.label,
             position=(sx * s.detail * 0.8, sy * s.detail * 0.8, 0.0),
             anchor=anchor,  # type: ignore[arg-type]
             font_screen_scale=0.75,
         )
-        self.markers[(i, name)] = node
+        self.nodes[item.key] = node
+        self._shown[item.key] = True
         return node
 
     def _update_trails(self, state: SessionState) -> None:
