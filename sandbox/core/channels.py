@@ -162,10 +162,16 @@ class ClearanceRings:
 Overlay = Marker | CircleAbout | Links | LevelCurve | ClearanceRings
 
 
-def hysteresis_band(boundary: float, h: float, enter: str, leave: str) -> tuple[Ring, ...]:
-    """The rings of a switch with hysteresis: entry at clearance ``boundary`` (solid),
-    exit at ``boundary + h`` (dashed); one ring when ``h = 0`` (the literal rule)."""
-    entry = Ring(float(boundary), enter)
-    if h <= 0.0:
-        return (entry,)
-    return entry, Ring(float(boundary + h), leave, dashed=True)
+def hysteresis_band(label: str, boundary: str, color: RGB) -> ClearanceRings:
+    """The rings of a switch at the clearance gain ``boundary`` (``"D"``, ``"Do"``) with
+    the hysteresis gain ``hysteresis`` = h: entry at ``boundary`` (solid), exit at
+    ``boundary + h`` (dashed); one ring when ``h = 0`` (the thesis's literal rule)."""
+
+    def rings(params: Any) -> tuple[Ring, ...]:
+        at, h = float(getattr(params, boundary)), float(params.hysteresis)
+        entry = Ring(at, f"switch at clearance {boundary}")
+        if h <= 0.0:
+            return (entry,)
+        return entry, Ring(at + h, f"switch back at clearance {boundary} + h", dashed=True)
+
+    return ClearanceRings(label, rings, color)

@@ -88,7 +88,7 @@ class OverlaySource:
     """
 
     def __init__(self) -> None:
-        self._outlines: dict[tuple[Shape, float, float, float], Array] = {}
+        self._outlines: dict[tuple[Shape, float, float], Array] = {}
 
     def items(self, state: SessionState, scale: Scale) -> list[Drawable]:
         """Every item the current step's overlays draw (absent points are left out)."""
@@ -185,9 +185,8 @@ class OverlaySource:
             for j, obstacle in enumerate(world.obstacles):
                 where = xyz(np.asarray(placed[j].reference, dtype=float), 0.0)
                 for r, ring in enumerate(rings):
-                    # Dashes want evenly spaced vertices: the outline unsimplified.
-                    tolerance = 0.0 if ring.dashed else scale.span / 2000.0
-                    segs = self._outline(obstacle.shape, radius + ring.clearance, z, tolerance)
+                    # Unsimplified: a ring is sent once, and dashes want even vertices.
+                    segs = self._outline(obstacle.shape, radius + ring.clearance, z)
                     out.append(
                         Drawable(
                             f"rings/{n}/{j}/{r}",
@@ -200,12 +199,12 @@ class OverlaySource:
                     )
         return out
 
-    def _outline(self, shape: Shape, reach: float, z: float, tolerance: float) -> Array:
-        key = (shape, float(reach), float(z), tolerance)
+    def _outline(self, shape: Shape, reach: float, z: float) -> Array:
+        key = (shape, float(reach), float(z))
         segs = self._outlines.get(key)
         if segs is None:
             if len(self._outlines) > 512:  # edits leave old shapes behind
                 self._outlines.clear()
-            segs = region_outline(shape, reach, z, tolerance)
+            segs = region_outline(shape, reach, z)
             self._outlines[key] = segs
         return segs

@@ -74,15 +74,7 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from sandbox.core.channels import (
-    ClearanceRings,
-    Marker,
-    Ring,
-    event,
-    hysteresis_band,
-    point,
-    scalar,
-)
+from sandbox.core.channels import Marker, event, hysteresis_band, point, scalar
 from sandbox.core.controllers.common import default_field
 from sandbox.core.controllers.registry import (
     ControllerSpec,
@@ -293,14 +285,6 @@ def field(params: PolarParams) -> FieldSpec:
     return default_field(params.Do, "Do")
 
 
-def switch_band(params: PolarParams) -> tuple[Ring, ...]:
-    """Where the track/avoid switch of §5.3.3 happens: avoidance starts at clearance
-    ``Do`` and, with hysteresis ``h``, ends beyond ``Do + h``."""
-    return hysteresis_band(
-        params.Do, params.hysteresis, "avoid from clearance Do", "track again beyond Do + h"
-    )
-
-
 def design_5322(params: PolarParams, inputs: DesignInputs) -> PolarParams | None:
     """Theorem 5.3.2's example (5.3.22): ``ko = ω̄r/(2π)``, ``Do = (2 + 2π ln 3)(v̄r + voi)/ω̄r``.
 
@@ -349,6 +333,6 @@ SPEC = ControllerSpec(
     ),
     overlays=(
         Marker("nearest_obstacle_point"),
-        ClearanceRings("track/avoid switch and its hysteresis band", switch_band, ROSE),
+        hysteresis_band("track/avoid switch and its hysteresis band", "Do", ROSE),
     ),
 )

@@ -61,15 +61,7 @@ import numpy as np
 import numpy.typing as npt
 from pydantic import BaseModel, ConfigDict, Field
 
-from sandbox.core.channels import (
-    ClearanceRings,
-    Marker,
-    Ring,
-    event,
-    hysteresis_band,
-    point,
-    scalar,
-)
+from sandbox.core.channels import Marker, event, hysteresis_band, point, scalar
 from sandbox.core.controllers.common import POTENTIAL_CHANNELS, clip_norm
 from sandbox.core.controllers.registry import (
     ControllerSpec,
@@ -310,14 +302,6 @@ def field(params: TrackingParams) -> FieldSpec:
     return FieldSpec(0.5 * params.ka, params.kr, params.D, {"k1": "ka/2", "k2": "kr", "D": "D"})
 
 
-def switch_band(params: TrackingParams) -> tuple[Ring, ...]:
-    """Where the desired-point switch of Fig. 4.3 happens: the robot starts riding at
-    clearance ``D`` and, with hysteresis ``h``, stops at ``D + h``."""
-    return hysteresis_band(
-        params.D, params.hysteresis, "ride from clearance D", "track again at D + h"
-    )
-
-
 def critical_damping(params: TrackingParams, inputs: DesignInputs) -> TrackingParams:
     """``ξ = 2√ka``: ``Pa = (ka/2)‖s‖²`` critically damped (Lemma 3 of Ch. 6, (6.3.9))."""
     return TrackingParams(**{**params.model_dump(), "xi": 2.0 * math.sqrt(params.ka)})
@@ -360,6 +344,6 @@ SPEC = ControllerSpec(
     ),
     overlays=(
         Marker("desired_goal"),
-        ClearanceRings("desired-point switch and its hysteresis band", switch_band, ROSE),
+        hysteresis_band("desired-point switch and its hysteresis band", "D", ROSE),
     ),
 )
