@@ -11,6 +11,7 @@ import json
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -33,7 +34,8 @@ from sandbox.core.types import Command, Telemetry
 from sandbox.scenario.load import parse_scenario
 from sandbox.sim.engine import Simulation
 from sandbox.sim.setup import setup_from_scenario
-from sandbox.ui.loader import from_setup
+from sandbox.ui.fieldview import FieldView
+from sandbox.ui.loader import from_setup, load
 from sandbox.ui.overlay_source import OverlaySource, dashed
 from sandbox.ui.scene import SceneView
 from sandbox.ui.state import SessionState
@@ -304,3 +306,43 @@ def test_the_legend_lists_the_declared_markers_and_bands() -> None:
                 assert overlay.label in text
     level = [o for o in CONTROLLERS["switching"].overlays if isinstance(o, LevelCurve)]
     assert level == [LevelCurve("repulsive", "planned_goal")]
+
+
+class _RecordingScene:
+    """Stands in for ``viser.SceneApi``: records every call, returns plain handles."""
+
+    def __init__(self) -> None:
+        self.calls: list[tuple[str, tuple, dict]] = []
+
+    def __getattr__(self, name: str):  # type: ignore[no-untyped-def]
+        def record(*args, **kwargs):  # type: ignore[no-untyped-def]
+            self.calls.append((name, args, kwargs))
+            return SimpleNamespace(name=args[0] if args else None, visible=True)
+
+        return record
+
+
+def test_the_level_curve_overlay_follows_the_planned_goal_in_stage_b() -> None:
+    """Ch. 2 stage B: switching's LevelCurve("repulsive", "planned_goal") draws the level
+    of Pr the telemetry reports, the component through the planned goal qp (2.3.3)."""
+    loaded = load(ROOT / "scenarios" / "ch2_escape_2d.json")
+    one = replace(loaded.setup, robots=loaded.setup.robots[:1])  # r1 alone: a third of the work
+    state = SessionState([], replace(loaded, setup=one))
+    assert state.sim is not None
+    while state.sim.t < 12.5:  # r1 is trapped at t ≈ 11.7 s
+        state.sim.step()
+    tel = state.telemetry_of(0)
+    assert tel is not None
+    level = float(tel[0].contours["repulsive"][tel[1]])
+    qp = tel[0].points["planned_goal"][tel[1]]
+    assert np.isfinite(level) and np.all(np.isfinite(qp))
+    scene = _RecordingScene()
+    field = FieldView(scene)  # type: ignore[arg-type]
+    field.update(state)
+    drawn = [a for name, a, _ in scene.calls if name == "add_line_segments" and "highlight" in a[0]]
+    assert [a[0] for a in drawn] == ["/sandbox/field/highlight_repulsive"]
+    assert field._highlight == {"repulsive": level}
+    assert field.grid is not None
+    cell = float(field.grid.x[1] - field.grid.x[0])
+    pts = np.asarray(drawn[0][1], dtype=float)[:, :, :2].reshape(-1, 2)
+    assert np.min(np.linalg.norm(pts - qp, axis=1)) < cell
