@@ -195,6 +195,10 @@ class ControllerSpec:
             raise ValueError(f"controller {self.kind!r} declares a channel twice")
         if self.tracked is not None:
             self._need(self.tracked, "scalar")
+        if self.channels:  # a spec that declares channels declares what it monitors
+            for rule in self.monitors:
+                if rule.quantity != "lyapunov":
+                    self._need(rule.quantity, "scalar")
         for overlay in self.overlays:
             for name, kind in _references(overlay):
                 self._need(name, kind)
