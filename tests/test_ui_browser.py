@@ -120,7 +120,7 @@ def test_dragging_the_goal_through_the_queue_updates_the_level_curves(tab: Tab):
         what="goal moved in the session",
     )
     wait_for(lambda: curves_signature(tab) != sig0, what="level curves to change")
-    assert tab.session.field.grid.params.goal == tuple(new)
+    assert tuple(tab.session.field.grid.field.goal) == tuple(new)
     tab.page.wait_for_timeout(600)
     diff = np.abs(tab.canvas_pixels() - shot0).sum(axis=2)
     assert (diff > 60).mean() > 0.01, "the drawn curves did not change"
@@ -254,7 +254,7 @@ def test_gain_controls_reach_the_session(tab: Tab):
         what="gain typed in the box",
     )
     assert tab.session.state.controller_kind() == kind
-    wait_for(lambda: tab.session.field.grid.params.k_rep == 250.0, what="field with new k2")
+    wait_for(lambda: tab.session.field.grid.field.k2 == 250.0, what="field with new k2")
     # The (logarithmic) slider: keyboard steps on its thumb.
     thumb = tab.slider_thumb("log₁₀ k1")
     thumb.focus()
