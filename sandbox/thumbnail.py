@@ -18,9 +18,10 @@ import numpy as np
 import shapely
 
 from sandbox.core.geometry import Box, Shape, Sphere
+from sandbox.sim.batch import field_for_robot
 from sandbox.sim.engine import Setup
 from sandbox.ui.framing import world_extent
-from sandbox.ui.overlays import choose_levels, compute_field, field_params, level_sets
+from sandbox.ui.overlays import choose_levels, compute_field, level_sets
 from sandbox.ui.style import COLORS, ROBOT_COLORS, level_colors, tint
 
 __all__ = ["thumbnail_svg"]
@@ -94,11 +95,8 @@ def _shape_path(canvas: _Canvas, shape: Shape) -> str:
 
 def _field(canvas: _Canvas, setup: Setup) -> None:
     """A few composite level curves of the first robot's field (2-D)."""
-    robot = setup.robots[0]
-    goal = setup.world.targets[robot.target].at(0.0).position
-    params = field_params(robot.controller_params, float(robot.model_params.radius), goal)
-    shapes, _, _ = setup.world.shapes_at(0.0)
-    grid = compute_field(tuple(shapes), setup.world.bounds, params, resolution=90)
+    field, _ = field_for_robot(setup, setup.robots[0], 0.0)
+    grid = compute_field(field, resolution=90)
     levels = choose_levels(grid, "composite", count=10)
     levels, per_level = level_sets(grid, "composite", levels, tolerance=1.5 / canvas.k)
     colors = level_colors("composite", len(levels))

@@ -61,7 +61,8 @@ import numpy as np
 import numpy.typing as npt
 from pydantic import BaseModel, ConfigDict, Field
 
-from sandbox.core.controllers.common import clip_norm
+from sandbox.core.channels import Marker, event, hysteresis_band, point, scalar
+from sandbox.core.controllers.common import POTENTIAL_CHANNELS, clip_norm
 from sandbox.core.controllers.registry import (
     ControllerSpec,
     DesignInputs,
@@ -73,6 +74,7 @@ from sandbox.core.potentials import attractive, repulsive
 from sandbox.core.rows import row_dot, row_norm
 from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import WorldView
+from sandbox.palette import ROSE, TEAL
 
 __all__ = ["SPEC", "TrackingMemory", "TrackingParams", "boundary_point", "init", "step"]
 
@@ -328,4 +330,20 @@ SPEC = ControllerSpec(
     monitors=(MonitorRule("lyapunov", "(4.3.18): V̇1 = −ξ‖vr − v'g‖² ≤ 0 between switches"),),
     theorem_gains=GainDesign("ξ = 2√ka (Lemma 3 of Ch. 6)", critical_damping),
     conditions=("lemma-6.3", "assumption-7"),
+    tracked="tracking_error",
+    channels=(
+        point("desired_goal", "desired point q'g (Fig. 4.3)", TEAL),
+        *POTENTIAL_CHANNELS,
+        scalar("tracking_error", "distance to the target ‖qr − qg‖", "m"),
+        scalar("desired_error", "‖qr − q'g‖", "m"),
+        scalar("obstacle", "obstacle ridden with (−1: none)"),
+        scalar("switches", "region entries and exits so far"),
+        event("enter_region", "entered a repelling region"),
+        event("exit_region", "left a repelling region"),
+        event("target_in_region", "entered with the target inside the region"),
+    ),
+    overlays=(
+        Marker("desired_goal"),
+        hysteresis_band("desired-point switch and its hysteresis band", "D", ROSE),
+    ),
 )
