@@ -36,7 +36,7 @@ import numpy as np
 
 from sandbox.core import packed_jit
 from sandbox.scenario import load_scenario
-from sandbox.scenario.catalog import default_scenario_path, scenario_dir
+from sandbox.scenario.catalog import builtin_dir, default_scenario_path
 from sandbox.sim.engine import Setup, Simulation
 from sandbox.sim.setup import setup_from_scenario, with_controller
 
@@ -221,13 +221,13 @@ def bench(args: argparse.Namespace) -> int:
         for count in (1, 10, 50):
             scene = bench_scene(count, shape)
             results[f"engine_{count}_{shape}s"] = _against_reference(scene, steps, repeats)
-    escape = setup_from_scenario(load_scenario(scenario_dir() / "ch2_escape_2d.json"))
+    escape = setup_from_scenario(load_scenario(builtin_dir() / "ch2_escape_2d.json"))
     results["switching"] = {
         "scenario": "ch2_escape_2d",
         **_against_reference(escape, steps, repeats),
     }
     results["switching_stage_b"] = _stage_b_section(escape, steps, repeats)
-    setup = setup_from_scenario(load_scenario(scenario_dir() / "round_obstacle.json"))
+    setup = setup_from_scenario(load_scenario(builtin_dir() / "round_obstacle.json"))
     single = engine_rate(setup, steps, repeats)
     batch = engine_rate(_replicate(setup, 4096), 10 if quick else 50, 1)
     m = len(setup.world.obstacles)

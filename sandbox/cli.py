@@ -17,7 +17,6 @@ import sys
 import time
 import warnings
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 from sandbox.cli_io import Progress, UsageError, check_out, describe, silence_stdout, strict_dumps
@@ -30,8 +29,26 @@ TRACE_SUFFIXES = (".json", ".csv", ".npz")
 
 def _load(path: str) -> Any:
     from sandbox.scenario import load_scenario
+    from sandbox.scenario.catalog import resolve_scenario
 
-    return load_scenario(Path(path))
+    return load_scenario(resolve_scenario(path))
+
+
+def scenario_arg(text: str) -> str:
+    """A ``SCENARIO`` argument: a file, or a built-in scenario's name (``ch2_escape_2d``)."""
+    from sandbox.scenario.catalog import resolve_scenario
+
+    return str(resolve_scenario(text))
+
+
+def _not_found_hint(faults: Sequence[str]) -> list[str]:
+    """``file not found`` gains a pointer to the built-in names."""
+    return [
+        f"{f} (nor a built-in scenario: `reactive-sandbox list` shows their names)"
+        if f == "file not found"
+        else f
+        for f in faults
+    ]
 
 
 def _check_duration(duration: float | None, dt: float) -> None:
@@ -83,7 +100,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
             _load(path)
         except ScenarioError as e:
             bad += 1
-            for fault in e.faults:
+            for fault in _not_found_hint(e.faults):
                 print(f"{path}: {fault}", file=sys.stderr)
         else:
             print(f"{path}: ok")
@@ -101,15 +118,20 @@ def cmd_list(args: argparse.Namespace) -> int:
     from sandbox.core.controllers import CONTROLLERS
     from sandbox.core.models import MODELS
     from sandbox.scenario import ScenarioError
-    from sandbox.scenario.catalog import scenario_files
+    from sandbox.scenario.catalog import builtin_path, scenario_files
 
     scenarios = []
     for path in scenario_files():
+        # What ``run``/``serve`` accept: the bare name when it finds this very file.
+        found = builtin_path(path.stem)
+        accepts = path.stem if found is not None and found == path else str(path)
+        entry: dict[str, Any] = {"file": path.name, "path": str(path), "run": accepts}
         try:
             sc = _load(str(path))
-            scenarios.append({"file": path.name, "name": sc.name, "title": sc.title})
+            entry.update(name=sc.name, title=sc.title)
         except ScenarioError as e:
-            scenarios.append({"file": path.name, "error": e.faults[0] if e.faults else "invalid"})
+            entry["error"] = e.faults[0] if e.faults else "invalid"
+        scenarios.append(entry)
     controllers = [
         {"kind": c.kind, "title": c.title, "chapter": c.chapter, "output": c.output}
         for c in CONTROLLERS.values()
@@ -118,9 +140,18 @@ def cmd_list(args: argparse.Namespace) -> int:
     if args.json:
         print(strict_dumps({"scenarios": scenarios, "controllers": controllers, "models": models}))
         return 0
-    print("Scenarios:")
+    folder = scenario_files()[0].parent if scenarios else None
+    print(
+        f"Scenarios (in {folder}; run or serve them by the first column):"
+        if folder
+        else "Scenarios: none found"
+    )
+    width = max((len(s["run"]) for s in scenarios), default=0)
     for s in scenarios:
-        print(f"  {s['file']:<34} {s.get('title') or s.get('error', '')}")
+        label = s.get("title") or s.get("name") or ""
+        extra = f"  [{s['name']}]" if s.get("name") else ""
+        text = f"{label}{extra}" if "error" not in s else f"invalid: {s['error']}"
+        print(f"  {s['run']:<{width}}  {text}")
     print("Controllers:")
     for c in controllers:
         print(f"  {c['kind']:<14} {c['title']}  [{c['chapter']}]")
@@ -241,6 +272,34 @@ def cmd_basin(args: argparse.Namespace) -> int:
     return basin(args)
 
 
+def cmd_export(args: argparse.Namespace) -> int:
+    """``export SCENARIO --irsim OUT.yaml``: one output per flag given."""
+    if not args.irsim:
+        raise UsageError("export needs an output: --irsim OUT.yaml")
+    from sandbox.cli_irsim import export_irsim
+
+    return export_irsim(args)
+
+
+def cmd_import_irsim(args: argparse.Namespace) -> int:
+    from sandbox.cli_irsim import import_irsim
+
+    return import_irsim(args)
+
+
+def _add_export_parser(sub: Any) -> None:
+    """``export SCENARIO`` with one flag per output format (each optional)."""
+    e = sub.add_parser("export", help="write a scenario in another format (IR-SIM world YAML)")
+    e.add_argument("scenario", type=scenario_arg, help="scenario JSON or built-in name")
+    e.add_argument("--irsim", metavar="OUT.yaml", help="IR-SIM world YAML (2-D scenarios)")
+    e.set_defaults(func=cmd_export)
+
+    i = sub.add_parser("import-irsim", help="read an IR-SIM world YAML as a scenario")
+    i.add_argument("yaml", metavar="IN.yaml", help="IR-SIM world YAML")
+    i.add_argument("--out", metavar="OUT.json", help="write the scenario here (default: stdout)")
+    i.set_defaults(func=cmd_import_irsim)
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from sandbox.bench import bench
 
@@ -256,7 +315,12 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     s = sub.add_parser("serve", help="the sandbox in the browser")
-    s.add_argument("scenario", nargs="?", help="scenario JSON (default: the embedded one)")
+    s.add_argument(
+        "scenario",
+        nargs="?",
+        type=scenario_arg,
+        help="scenario JSON or built-in name (default: the embedded one)",
+    )
     s.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     s.add_argument("--port", type=_port, default=8080, help="port (default 8080)")
     s.add_argument(
@@ -270,7 +334,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_serve)
 
     r = sub.add_parser("run", help="run a scenario headless")
-    r.add_argument("scenario")
+    r.add_argument("scenario", type=scenario_arg, help="scenario JSON or built-in name")
     r.add_argument("--controller", help="replace every robot's controller kind")
     r.add_argument("--duration", type=float, help="simulated seconds (overrides sim.duration)")
     r.add_argument("--out", help="write the trace: TRACE.json, TRACE.csv or TRACE.npz")
@@ -281,7 +345,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=cmd_run)
 
     v = sub.add_parser("validate", help="check scenario files")
-    v.add_argument("scenarios", nargs="+")
+    v.add_argument("scenarios", nargs="+", help="scenario JSON files or built-in names")
     v.set_defaults(func=cmd_validate)
 
     sc = sub.add_parser("schema", help="print the JSON Schema of the scenario format")
@@ -290,13 +354,13 @@ def build_parser() -> argparse.ArgumentParser:
     a = sub.add_parser(
         "analyze", help="stationary points, region of attraction, theorem conditions"
     )
-    a.add_argument("scenario")
+    a.add_argument("scenario", type=scenario_arg, help="scenario JSON or built-in name")
     a.add_argument("--robot", help="robot id (default: the first)")
     a.add_argument("--json", action="store_true")
     a.set_defaults(func=cmd_analyze)
 
     bs = sub.add_parser("basin", help="basin map: the outcome of a grid of start points")
-    bs.add_argument("scenario")
+    bs.add_argument("scenario", type=scenario_arg, help="scenario JSON or built-in name")
     bs.add_argument("--controller", help="controller kind (default: the robot's)")
     bs.add_argument("--robot", help="robot id (default: the first)")
     bs.add_argument("--grid", type=int, default=64, help="grid points per axis (default 64)")
@@ -307,6 +371,8 @@ def build_parser() -> argparse.ArgumentParser:
     li = sub.add_parser("list", help="built-in scenarios and controllers")
     li.add_argument("--json", action="store_true")
     li.set_defaults(func=cmd_list)
+
+    _add_export_parser(sub)
 
     b = sub.add_parser("bench", help="measure throughput (robot-steps per second)")
     b.add_argument("--quick", action="store_true", help="fewer repetitions")
@@ -326,7 +392,7 @@ def _run(args: argparse.Namespace) -> int:
         sys.stdout.flush()
         return code
     except ScenarioError as e:
-        for fault in e.faults:
+        for fault in _not_found_hint(e.faults):
             print(f"{getattr(args, 'scenario', '')}: {fault}", file=sys.stderr)
         return 2
     except UsageError as e:

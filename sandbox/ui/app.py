@@ -20,6 +20,7 @@ from pathlib import Path
 
 import viser
 
+from sandbox.scenario.catalog import resolve_scenario
 from sandbox.ui.guard import (
     OriginPolicy,
     guarded_serve,
@@ -55,7 +56,7 @@ class SandboxApp:
         fps: float = 60.0,
         allow_origins: tuple[str, ...] = (),
     ) -> None:
-        self.scenario = Path(scenario) if scenario is not None else None
+        self.scenario = resolve_scenario(str(scenario)) if scenario is not None else None
         self.host = host
         self.requested_port = port
         self.fps = fps
@@ -144,7 +145,7 @@ def serve(
     Returns 0 after a clean stop, 2 when ``scenario`` cannot be loaded.
     """
     if scenario is not None:
-        path = Path(scenario)
+        path = resolve_scenario(scenario)
         try:
             load(path)
         except LoadError as e:

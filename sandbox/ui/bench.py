@@ -91,7 +91,7 @@ def _watch(app: object, page: object, timeout: float = 90.0) -> object:
 
 
 def bench_session(
-    scenario: str | None = "scenarios/ch2_escape_2d.json",
+    scenario: str | None = "ch2_escape_2d",
     *,
     speed: float = 10.0,
     seconds: float = 6.0,
@@ -216,7 +216,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "scenario",
         nargs="?",
-        default="scenarios/ch2_escape_2d.json",
+        default="ch2_escape_2d",
         help="scenario for the session benchmark (default: ch2_escape_2d)",
     )
     parser.add_argument("--speed", type=float, default=10.0, help="speed multiplier (10)")
