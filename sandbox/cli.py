@@ -7,6 +7,12 @@ a message on stderr naming the JSON path, gain or flag, and never a traceback.
 Imports are lazy per command: ``validate``, ``run``, ``list`` and ``schema``
 never import viser (``serve`` does) nor the analysis (``analyze``, ``basin``).
 A closed stdout (``schema | head``) ends the command quietly.
+
+A ``SCENARIO`` argument is a file or a built-in scenario's name (``run
+ch2_escape_2d`` from any folder; :func:`sandbox.scenario.catalog.resolve_scenario`).
+``export SCENARIO --irsim OUT.yaml`` and ``import-irsim IN.yaml`` live in
+:mod:`sandbox.cli_irsim`; the ``export`` parser is :func:`_add_export_parser`, one
+optional flag per output format.
 """
 
 from __future__ import annotations
@@ -115,50 +121,9 @@ def cmd_schema(args: argparse.Namespace) -> int:
 
 
 def cmd_list(args: argparse.Namespace) -> int:
-    from sandbox.core.controllers import CONTROLLERS
-    from sandbox.core.models import MODELS
-    from sandbox.scenario import ScenarioError
-    from sandbox.scenario.catalog import builtin_path, scenario_files
+    from sandbox.cli_list import list_command
 
-    scenarios = []
-    for path in scenario_files():
-        # What ``run``/``serve`` accept: the bare name when it finds this very file.
-        found = builtin_path(path.stem)
-        accepts = path.stem if found is not None and found == path else str(path)
-        entry: dict[str, Any] = {"file": path.name, "path": str(path), "run": accepts}
-        try:
-            sc = _load(str(path))
-            entry.update(name=sc.name, title=sc.title)
-        except ScenarioError as e:
-            entry["error"] = e.faults[0] if e.faults else "invalid"
-        scenarios.append(entry)
-    controllers = [
-        {"kind": c.kind, "title": c.title, "chapter": c.chapter, "output": c.output}
-        for c in CONTROLLERS.values()
-    ]
-    models = [{"kind": m.kind, "title": m.title} for m in MODELS.values()]
-    if args.json:
-        print(strict_dumps({"scenarios": scenarios, "controllers": controllers, "models": models}))
-        return 0
-    folder = scenario_files()[0].parent if scenarios else None
-    print(
-        f"Scenarios (in {folder}; run or serve them by the first column):"
-        if folder
-        else "Scenarios: none found"
-    )
-    width = max((len(s["run"]) for s in scenarios), default=0)
-    for s in scenarios:
-        label = s.get("title") or s.get("name") or ""
-        extra = f"  [{s['name']}]" if s.get("name") else ""
-        text = f"{label}{extra}" if "error" not in s else f"invalid: {s['error']}"
-        print(f"  {s['run']:<{width}}  {text}")
-    print("Controllers:")
-    for c in controllers:
-        print(f"  {c['kind']:<14} {c['title']}  [{c['chapter']}]")
-    print("Robot models:")
-    for m in models:
-        print(f"  {m['kind']:<20} {m['title']}")
-    return 0
+    return list_command(args)
 
 
 def _robot_names(setup: Any) -> str:
