@@ -78,7 +78,7 @@ def import_irsim(args: argparse.Namespace) -> int:
         for fault in e.faults:
             print(f"{source}: imported scenario: {fault}", file=sys.stderr)
         return 2
-    text_out = json.dumps(data, indent=2, allow_nan=False) + "\n"
+    text_out = json.dumps(data, indent=2, allow_nan=False, ensure_ascii=False) + "\n"
     if out is None:
         sys.stdout.write(text_out)
         return 0
