@@ -23,6 +23,7 @@ import sys
 import time
 import warnings
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 from sandbox.cli_io import Progress, UsageError, check_out, describe, silence_stdout, strict_dumps
@@ -217,6 +218,10 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
+    if args.scenario is not None and not Path(args.scenario).exists():
+        from sandbox.scenario import ScenarioError
+
+        raise ScenarioError(["file not found"], args.scenario)  # before viser loads
     _check_host(args.host)
     from sandbox.ui.app import serve
 

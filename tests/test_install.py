@@ -79,6 +79,8 @@ def test_validate_and_run_by_name_from_another_folder(tmp_path: Path, monkeypatc
     assert main(["validate", "no_such_scenario"]) == 2
     err = capsys.readouterr().err
     assert "no_such_scenario: file not found" in err and "reactive-sandbox list" in err
+    assert main(["serve", "no_such_scenario"]) == 2
+    assert "reactive-sandbox list" in capsys.readouterr().err
 
 
 def test_list_prints_name_title_and_what_run_accepts(capsys, monkeypatch) -> None:
