@@ -14,7 +14,7 @@ import yaml
 from sandbox.cli import main
 from sandbox.scenario import load_scenario, validate_scenario
 from sandbox.scenario.catalog import builtin_dir, scenario_files
-from sandbox.scenario.irsim import CUSTOM_KEY, dump_yaml, to_irsim
+from sandbox.scenario.irsim import CUSTOM_KEY, POINT_RADIUS, dump_yaml, to_irsim
 from sandbox.scenario.irsim_import import IrsimError, from_irsim, load_yaml
 
 TWO_D = [p for p in sorted(builtin_dir().glob("*.json")) if load_scenario(p).dimension == 2]
@@ -32,8 +32,11 @@ def _shape(ob) -> shapely.Geometry:
     return shapely.Polygon(ob.vertices)
 
 
-def _assert_same_world(a, b) -> None:
-    """Obstacles, robots and goals of scenarios ``a`` and ``b`` agree to 1e-12."""
+def _assert_same_world(a, b, point: float = 0.0) -> None:
+    """Obstacles, robots and goals of scenarios ``a`` and ``b`` agree to 1e-12.
+
+    ``point``: the radius ``a`` may give a point robot of ``b``.
+    """
     assert a.bounds.min == pytest.approx(b.bounds.min, abs=1e-12)
     assert a.bounds.max == pytest.approx(b.bounds.max, abs=1e-12)
     assert a.sim.dt == b.sim.dt and a.sim.goal_tolerance == b.sim.goal_tolerance
@@ -44,7 +47,7 @@ def _assert_same_world(a, b) -> None:
         assert ga.symmetric_difference(gb).area <= 1e-9 * max(ga.area, 1.0)
     assert [r.id for r in a.robots] == [r.id for r in b.robots]
     for ra, rb in zip(a.robots, b.robots, strict=True):
-        assert ra.model.radius == rb.model.radius
+        assert ra.model.radius == (rb.model.radius or point or 0.0)
         assert ra.model.max_speed == rb.model.max_speed
         assert np.allclose(ra.start.position, rb.start.position, atol=1e-12)
         if hasattr(rb.start, "heading"):
@@ -76,6 +79,15 @@ def test_the_export_is_irsim_world_yaml() -> None:
     assert cup["shape"]["vertices"][0] == [11.8969, 7.8196]
     assert by_name["twin_n"]["shape"] == {"name": "circle", "radius": 2.0}
     assert doc["custom"][CUSTOM_KEY]["robots"]["r1"]["controller"]["kind"] == "switching"
+    assert r1["behavior"] == {"name": "dash"} and "name" not in w  # IR-SIM names the world
+
+
+def test_a_point_robot_is_a_small_disc_in_irsim_and_a_point_again_on_import() -> None:
+    scenario = load_scenario(builtin_dir() / "ch2_example1_saddle.json")
+    assert scenario.robots[0].model.radius == 0.0
+    doc = to_irsim(scenario)
+    assert doc["robot"][0]["shape"] == {"name": "circle", "radius": POINT_RADIUS}
+    assert validate_scenario(from_irsim(doc)[0]).robots[0].model.radius == 0.0
 
 
 def test_a_unicycle_exports_as_diff_with_heading_and_turn_rate() -> None:
@@ -101,7 +113,7 @@ def test_round_trip_of_every_2d_scenario(path: Path) -> None:
     }
     doc.pop("custom")
     bare = validate_scenario(from_irsim(doc, path.stem)[0])
-    _assert_same_world(bare, scenario)
+    _assert_same_world(bare, scenario, point=POINT_RADIUS)
     assert all(r.controller.kind in ("switching", "polar") for r in bare.robots)
 
 
@@ -224,3 +236,31 @@ def test_every_listed_scenario_is_exportable_or_refused_with_a_reason(tmp_path: 
                 to_irsim(scenario)
         else:
             assert len(to_irsim(scenario)["robot"]) == len(scenario.robots)
+
+
+@pytest.mark.parametrize("path", TWO_D, ids=lambda p: p.stem)
+def test_irsim_itself_builds_the_exported_world(path: Path, tmp_path: Path, monkeypatch) -> None:
+    """Where IR-SIM is installed (``pip install ir-sim``; not a dependency): it loads
+    the export and places robots, goals and obstacles where the scenario has them."""
+    irsim = pytest.importorskip("irsim", reason="IR-SIM is not installed")
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    scenario = load_scenario(path)
+    world = tmp_path / f"{path.stem}.yaml"
+    world.write_text(dump_yaml(to_irsim(scenario)))
+    env = irsim.make(str(world))
+    try:
+        assert [r.name for r in env.robot_list] == [r.id for r in scenario.robots]
+        for robot, mine in zip(env.robot_list, scenario.robots, strict=True):
+            assert np.allclose(robot.state.ravel()[:2], mine.start.position, atol=1e-12)
+            goal = np.asarray(robot.goal, dtype=float).ravel()[:2]
+            assert np.allclose(goal, scenario.target(mine.target).position, atol=1e-12)
+        assert len(env.obstacle_list) == len(scenario.obstacles)
+        for theirs, ob in zip(env.obstacle_list, scenario.obstacles, strict=True):
+            region = shapely.Polygon(np.asarray(theirs.vertices, dtype=float).T)
+            ours = _shape(ob)
+            # IR-SIM draws a circle as a polygon: compare within its chord error.
+            assert region.symmetric_difference(ours).area <= 0.02 * ours.area
+    finally:
+        import matplotlib.pyplot as plt
+
+        plt.close("all")  # not env.end(): it waits for the window to be closed

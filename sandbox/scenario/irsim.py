@@ -12,7 +12,9 @@ What maps (both ways): the bounds (``offset`` = ``bounds.min``, ``width`` and
 ``height``), ``sim.dt`` = ``step_time``, circle, rectangle (``angle`` = θ) and
 polygon obstacles at their t = 0 pose, each robot's start position, heading,
 speed or velocity, radius, speed (and turn-rate) bound and its target's t = 0
-position as its ``goal``, ``goal_tolerance`` = ``goal_threshold``.  Kinematics:
+position as its ``goal``, ``goal_tolerance`` = ``goal_threshold``.  A point robot
+(radius 0) becomes a disc of :data:`POINT_RADIUS`; robots get IR-SIM's ``dash``
+behaviour (straight at the goal) so that the world runs there as it is.  Kinematics:
 ``double_integrator`` ↔ ``omni``; ``unicycle``, ``dynamic_unicycle`` and
 ``differential_drive`` → ``diff`` → ``unicycle``.
 
@@ -31,10 +33,13 @@ from typing import Any
 
 from sandbox.scenario.models import Scenario
 
-__all__ = ["CUSTOM_KEY", "KINEMATICS", "dump_yaml", "obstacle_name", "to_irsim"]
+__all__ = ["CUSTOM_KEY", "KINEMATICS", "POINT_RADIUS", "dump_yaml", "obstacle_name", "to_irsim"]
 
 #: The key under IR-SIM's ``custom`` section that carries what IR-SIM cannot say.
 CUSTOM_KEY = "reactive_sandbox"
+
+#: The disc a point robot (radius 0) becomes: IR-SIM cannot build an empty shape.
+POINT_RADIUS = 0.01
 
 #: Robot model kind → IR-SIM kinematics name (export).  Import maps ``diff`` and
 #: ``acker`` to ``unicycle``, ``omni`` and ``omni_angular`` to ``double_integrator``.
@@ -81,7 +86,7 @@ def _robot(robot: Any, goal: tuple[float, ...], tolerance: float) -> dict[str, A
     entry: dict[str, Any] = {
         "name": robot.id,
         "kinematics": {"name": kinematics},
-        "shape": {"name": "circle", "radius": float(model.radius)},
+        "shape": {"name": "circle", "radius": float(model.radius) or POINT_RADIUS},
     }
     x, y = (float(c) for c in start.position)
     if kinematics == "omni":
@@ -99,6 +104,7 @@ def _robot(robot: Any, goal: tuple[float, ...], tolerance: float) -> dict[str, A
         entry["vel_min"] = [-vmax, -wmax]
     entry["goal"] = [float(goal[0]), float(goal[1]), 0.0]
     entry["goal_threshold"] = float(tolerance)
+    entry["behavior"] = {"name": "dash"}  # IR-SIM's own: straight at the goal
     entry["plot"] = {"show_trajectory": True, "show_goal": True}
     return entry
 
@@ -144,8 +150,7 @@ def to_irsim(scenario: Scenario) -> dict[str, Any]:
     if scenario.dimension != 2:
         raise ValueError(f"IR-SIM is 2-D; scenario {scenario.name!r} has dimension 3")
     lo, hi = scenario.bounds.min, scenario.bounds.max
-    world = {
-        "name": scenario.name,
+    world = {  # no ``name``: IR-SIM names the world after the file (and refuses both)
         "width": float(hi[0] - lo[0]),
         "height": float(hi[1] - lo[1]),
         "offset": [float(lo[0]), float(lo[1])],

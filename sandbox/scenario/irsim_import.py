@@ -22,7 +22,7 @@ from typing import Any
 
 import shapely
 
-from sandbox.scenario.irsim import CUSTOM_KEY
+from sandbox.scenario.irsim import CUSTOM_KEY, POINT_RADIUS
 
 __all__ = ["IrsimError", "from_irsim", "load_yaml"]
 
@@ -232,7 +232,9 @@ def _robot(
     same = model.get("kind") == kind or (kind == "unicycle" and model.get("kind") in _DIFF_MODELS)
     if not same:
         model = {"kind": kind}
-    model["radius"] = _robot_radius(path, obj, notes)
+    radius = _robot_radius(path, obj, notes)
+    point = same and model.get("radius") == 0 and radius == POINT_RADIUS
+    model["radius"] = 0.0 if point else radius  # the stand-in disc of a point robot
     # A finite vel_max is the bound; .inf leaves the model's own (or its default).
     if bounds is not None and math.isfinite(bounds[0]):
         model["max_speed"] = bounds[0]
@@ -247,14 +249,11 @@ def _robot(
     controller = (
         mine.get("controller") if same and isinstance(mine.get("controller"), dict) else None
     )
-    controller = controller or {"kind": law}
     behavior = obj.get("behavior")
-    if behavior:
+    if behavior and controller is None:
         name = behavior.get("name") if isinstance(behavior, dict) else behavior
-        notes.append(
-            f"{path}.behavior: {name!r} is replaced by the {controller['kind']} controller"
-        )
-    entry = {"id": rid, "model": model, "start": start, "controller": controller}
+        notes.append(f"{path}.behavior: {name!r} is replaced by the {law} controller")
+    entry = {"id": rid, "model": model, "start": start, "controller": controller or {"kind": law}}
     threshold = obj.get("goal_threshold")
     tol = float(threshold) if isinstance(threshold, int | float) and threshold > 0 else None
     return entry, goal_xy, tol
