@@ -39,11 +39,16 @@ def _positive(flag: str) -> Any:
 
 def add_export_parser(sub: Any) -> argparse.ArgumentParser:
     """The ``export`` subcommand (``sub`` is the parser's subparsers action)."""
-    e = sub.add_parser("export", help="export a run: an offline HTML replay")
-    e.add_argument("scenario")
+    from sandbox.cli import scenario_arg
+
+    e = sub.add_parser(
+        "export", help="export a run as an offline HTML replay, or the scene as IR-SIM YAML"
+    )
+    e.add_argument("scenario", type=scenario_arg, help="scenario JSON or built-in name")
     e.add_argument(
         "--html", metavar="OUT.html", help="write a self-contained HTML replay of the run"
     )
+    e.add_argument("--irsim", metavar="OUT.yaml", help="IR-SIM world YAML (2-D scenarios)")
     e.add_argument("--controller", help="replace every robot's controller kind")
     e.add_argument("--duration", type=float, help="simulated seconds (overrides sim.duration)")
     e.add_argument(
@@ -118,9 +123,17 @@ def _loaded(args: argparse.Namespace) -> Any:
 
 
 def cmd_export(args: argparse.Namespace) -> int:
+    """One output per flag given: ``--irsim`` (the scene), then ``--html`` (a run)."""
+    if not (args.html or args.irsim):
+        raise UsageError("export needs an output: --html OUT.html or --irsim OUT.yaml")
     out = check_out(args.html, (".html", ".htm"), "--html")
-    if out is None:
-        raise UsageError("export needs an output: --html OUT.html")
+    if args.irsim:
+        from sandbox.cli_irsim import export_irsim
+
+        code = export_irsim(args)
+        if out is None or code:
+            return code
+    assert out is not None
     loaded = _loaded(args)
     from sandbox.ui.replay import ReplayOptions, record_replay
 

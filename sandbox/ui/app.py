@@ -20,6 +20,7 @@ from pathlib import Path
 
 import viser
 
+from sandbox.scenario.catalog import resolve_scenario
 from sandbox.ui.guard import (
     OriginPolicy,
     guarded_serve,
@@ -59,7 +60,7 @@ class SandboxApp:
         allow_origins: tuple[str, ...] = (),
         workdir: str | Path | None = None,
     ) -> None:
-        self.scenario = Path(scenario) if scenario is not None else None
+        self.scenario = resolve_scenario(str(scenario)) if scenario is not None else None
         self.workdir = Path(workdir) if workdir is not None else None
         self.host = host
         self.requested_port = port
@@ -151,7 +152,7 @@ def serve(
     Returns 0 after a clean stop, 2 when ``scenario`` cannot be loaded.
     """
     if scenario is not None:
-        path = Path(scenario)
+        path = resolve_scenario(scenario)
         try:
             load(path)
         except LoadError as e:
