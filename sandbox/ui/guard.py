@@ -9,7 +9,7 @@
   message is counted (per connection and in :data:`FRAMES`) and dropped; the
   connection is closed after :data:`MAX_MALFORMED` of them.  Nothing is logged
   per frame.
-- :func:`log_once`: an exception in one session's handler is logged once per
+- :class:`OnceLog`: an exception in one session's handler is logged once per
   session and place, as one line naming the session.
 
 GUI values are validated by :mod:`sandbox.ui.inputs`.
@@ -33,31 +33,40 @@ __all__ = [
     "FRAMES",
     "MAX_MALFORMED",
     "FrameCounts",
+    "OnceLog",
     "OriginPolicy",
     "guarded_serve",
     "install_frame_guard",
     "is_loopback",
-    "log_once",
     "quiet_loop_errors",
     "reachable_hosts",
 ]
 
 #: Malformed frames tolerated from one connection before it is closed.
 MAX_MALFORMED = 100
-_LOGGED: set[tuple[str, str]] = set()
-_LOG_LOCK = threading.Lock()
 
 
-def log_once(session: str, where: str, message: str) -> bool:
-    """Print ``message``'s last line once per ``(session, where)``; True if printed."""
-    key = (session, where)
-    with _LOG_LOCK:
-        if key in _LOGGED:
-            return False
-        _LOGGED.add(key)
-    lines = message.strip().splitlines() or ["error"]
-    print(f"[{session}] error in {where}: {lines[-1]}", file=sys.stderr, flush=True)
-    return True
+class OnceLog:
+    """Logs each place's errors of one session (or of the server) once.
+
+    Owned by what it logs for, so its memory of what was logged goes with it (a
+    process-wide set would grow with every session ever opened).
+    """
+
+    def __init__(self, session: str) -> None:
+        self.session = session
+        self._seen: set[str] = set()
+        self._lock = threading.Lock()
+
+    def __call__(self, where: str, message: str) -> bool:
+        """Print ``message``'s last line once per ``where``; True if printed."""
+        with self._lock:
+            if where in self._seen:
+                return False
+            self._seen.add(where)
+        lines = message.strip().splitlines() or ["error"]
+        print(f"[{self.session}] error in {where}: {lines[-1]}", file=sys.stderr, flush=True)
+        return True
 
 
 def is_loopback(host: str) -> bool:
@@ -241,10 +250,12 @@ def install_frame_guard() -> None:
 def quiet_loop_errors(loop: Any) -> None:
     """Log exceptions of tasks on viser's event loop as one line each, once per kind."""
 
+    log_once = OnceLog("server")
+
     def handler(loop: Any, context: dict[str, Any]) -> None:
         exc = context.get("exception")
         what = type(exc).__name__ if exc is not None else "error"
         text = f"{what}: {exc}" if exc is not None else str(context.get("message"))
-        log_once("server", f"event loop ({what})", text)
+        log_once(f"event loop ({what})", text)
 
     loop.set_exception_handler(handler)

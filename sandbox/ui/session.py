@@ -33,7 +33,7 @@ from sandbox.sim.engine import Setup
 from sandbox.ui import commands as c
 from sandbox.ui.analysisview import AnalysisView
 from sandbox.ui.fieldview import FieldView, LatestWorker
-from sandbox.ui.guard import log_once
+from sandbox.ui.guard import OnceLog
 from sandbox.ui.inputs import install_gui_guard
 from sandbox.ui.loader import Loaded, ScenarioChoice
 from sandbox.ui.pacing import Pacer
@@ -45,7 +45,10 @@ from sandbox.ui.teach import AnalysisPanel, add_shortcuts
 from sandbox.ui.watchdog import Heartbeat
 from sandbox.ui.wire import WireMeter
 
-__all__ = ["Session", "frame_camera", "keep_top_down", "world_extent"]
+__all__ = ["MAX_ERRORS_KEPT", "Session", "frame_camera", "keep_top_down", "world_extent"]
+
+#: Tracebacks a session keeps (:attr:`Session.errors`).
+MAX_ERRORS_KEPT = 50
 
 
 def world_extent(setup: Setup, samples: int = 200) -> tuple[np.ndarray, np.ndarray]:
@@ -153,7 +156,10 @@ class Session:
         self.name = f"session-{cid}"
         self.frames = 0
         self.latencies: collections.deque[float] = collections.deque(maxlen=300)
-        self.errors: list[str] = []
+        #: The latest tracebacks of this session's loop (bounded: a frame that fails
+        #: every time must not grow the session without end).
+        self.errors: collections.deque[str] = collections.deque(maxlen=MAX_ERRORS_KEPT)
+        self.log_once = OnceLog(self.name)
         self.ready = threading.Event()
         self._stop = threading.Event()
         self._worker: LatestWorker | None = None
@@ -233,7 +239,7 @@ class Session:
         install_gui_guard(
             client,
             lambda message: self.put(c.Refused(message)),
-            lambda tb: log_once(self.name, "gui input check", tb),
+            lambda tb: self.log_once("gui input check", tb),
         )
 
     def _run(self) -> None:
@@ -242,7 +248,7 @@ class Session:
                 self._build()
         except Exception:
             self.errors.append(traceback.format_exc())
-            log_once(self.name, "build", self.errors[-1])
+            self.log_once("build", self.errors[-1])
         self.ready.set()
         last = time.perf_counter()
         while not self._stop.is_set():
@@ -269,7 +275,7 @@ class Session:
             except Exception:  # never let one bad frame kill the tab
                 msg = traceback.format_exc()
                 self.errors.append(msg)
-                log_once(self.name, "frame", msg)
+                self.log_once("frame", msg)
                 self.state.playing = False
                 self._notify("Internal error", msg.strip().splitlines()[-1])
             idle = not self.state.playing
