@@ -25,6 +25,7 @@ error or a session not freed, else 0.
 from __future__ import annotations
 
 import argparse
+import collections
 import contextlib
 import gc
 import io
@@ -43,6 +44,7 @@ from sandbox.ui.app import SandboxApp
 from sandbox.ui.bench import CHROMIUM, CHROMIUM_ARGS
 from sandbox.ui.guard import FRAMES
 from sandbox.ui.loadtabs import PageTab, Tab, WsTab
+from sandbox.ui.memtrace import MemoryTrace, census, census_growth, malloc_stats
 from sandbox.ui.session import Session
 
 __all__ = ["main", "rss_mb", "run"]
@@ -51,11 +53,12 @@ FREE_S = 20.0  #: a closed tab's session must be gone within this many seconds
 OPEN_S = 180.0  #: a new tab must show its panel within this many seconds
 
 
-def rss_mb() -> float:
-    """This process's resident set size (MB), from ``/proc/self/status``."""
+def rss_mb(field: str = "VmRSS") -> float:
+    """This process's resident set size (MB), from ``/proc/self/status``: ``VmRSS``
+    (all), ``RssAnon`` (heap, stacks) or ``RssFile`` (mapped files: shared libraries)."""
     with open("/proc/self/status") as f:
         for line in f:
-            if line.startswith("VmRSS:"):
+            if line.startswith(f"{field}:"):
                 return int(line.split()[1]) / 1024.0
     return math.nan
 
@@ -86,7 +89,7 @@ class ErrTap:
         self.inner.flush()
 
 
-def _growth(samples: list[dict[str, float]]) -> float:
+def _growth(samples: list[dict[str, Any]]) -> float:
     """RSS growth (MB/min) over the second half of the samples: least-squares slope."""
     half = [s for s in samples if s["t_s"] >= samples[-1]["t_s"] / 2.0]
     if len(half) < 2:
@@ -173,8 +176,10 @@ def run(
     scenario: str | None = None,
     seed: int = 0,
     log: Any = None,
+    trace_memory: bool = False,
 ) -> dict[str, Any]:
     """The load test; returns its summary (see the module docstring)."""
+    trace = MemoryTrace() if trace_memory else None
     tap = ErrTap(sys.stderr)
     sys.stderr = tap
     app = SandboxApp(scenario, host="127.0.0.1", port=free_port()).start()
@@ -183,12 +188,15 @@ def run(
     slots = [Slot(k, app, seed + i, stop) for i, k in enumerate(kinds)]
     # Every session by name: its error list, frames and when first seen (no reference
     # to the session itself, so a closed one can be collected).
-    seen: dict[str, tuple[list[str], list[float]]] = {}
-    samples: list[dict[str, float]] = []
+    seen: dict[str, tuple[collections.deque[str], list[float]]] = {}
+    samples: list[dict[str, Any]] = []
     try:
         for slot in slots:
             slot.start()
             slot.up.wait(OPEN_S)
+        census0 = census()
+        if trace is not None:
+            trace.mark()
         t0 = time.time()
         end = t0 + 60.0 * minutes
         next_sample, next_close, victim = t0, t0 + close_every_s, 0
@@ -197,8 +205,13 @@ def run(
             for s in app.session_list():
                 seen.setdefault(s.name, (s.errors, [0.0, now]))[1][0] = s.frames
             if now >= next_sample or now >= end:
+                heap = malloc_stats() or {}
                 samples.append({
                     "t_s": now - t0, "rss_mb": rss_mb(), "sessions": len(app.session_list()),
+                    "rss_anon_mb": rss_mb("RssAnon"), "rss_file_mb": rss_mb("RssFile"),
+                    "malloc_in_use_mb": heap.get("in_use_mb"),
+                    "malloc_free_mb": heap.get("free_mb"),
+                    "threads": threading.active_count(),
                     "open_tabs": sum(bool(x.tab and not x.tab.closed) for x in slots),
                     "errors": sum(len(e) for e, _ in seen.values()) + len(tap.lines),
                     "frames": sum(f[0] for _, f in seen.values()),
@@ -230,6 +243,8 @@ def run(
         leaked = held()
         gc.collect()
         collected = sum(r() is None for r, _, _ in closed)
+        objects = census_growth(census0, census())["watched"]
+        memory = trace.report() if trace is not None else None
         now = time.time()
         errors = [e.strip().splitlines()[-1] for errs, _ in seen.values() for e in errs]
         errors += tap.lines
@@ -258,7 +273,9 @@ def run(
         "frames_per_s_per_session": {
             "mean": float(np.mean(fps)) if fps else None, "min": min(fps) if fps else None,
         },
+        "live_objects_start_end": objects,
         "frames_total": samples[-1]["frames"], "samples": samples,
+        **({"memory_trace": memory} if memory is not None else {}),
     }  # fmt: skip
 
 
@@ -272,6 +289,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--scenario", default=None, help="scenario each tab opens (catalog default)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument(
+        "--trace-memory", action="store_true",
+        help="tracemalloc from the first sample (all tabs up) to the end: what grew, by line and traceback (slows the run)",
+    )  # fmt: skip
     a = p.parse_args(argv)
     if a.pages > 0 and not CHROMIUM.exists():
         print(f"error: {CHROMIUM} not found (use --pages 0)", file=sys.stderr)
@@ -279,7 +300,7 @@ def main(argv: list[str] | None = None) -> int:
     out = run(
         sessions=a.sessions, pages=min(a.pages, a.sessions), minutes=a.minutes,
         sample_s=a.sample, close_every_s=a.close_every, scenario=a.scenario, seed=a.seed,
-        log=sys.stderr,
+        log=sys.stderr, trace_memory=a.trace_memory,
     )  # fmt: skip
     if a.json:
         print(json.dumps(out, indent=2))
