@@ -8,10 +8,12 @@ that are not messages at all.  No browser needed.
 
 from __future__ import annotations
 
+import gc
 import math
 import socket
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -181,10 +183,9 @@ def test_an_error_in_one_session_is_logged_once_with_its_session(app: SandboxApp
             real(command)
 
         a.session.state.apply = broken  # type: ignore[method-assign]
-        for _ in range(3):
+        for k in range(1, 4):  # one at a time: a frame stops at its first failing command
             a.session.put(c.ResetView())
-            time.sleep(0.15)
-        wait_for(lambda: len(a.session.errors) >= 3, what="three errors")
+            wait_for(lambda k=k: len(a.session.errors) >= k, what=f"error {k}")
         a.session.put(c.Play())
         b.session.put(c.Play())
         wait_for(lambda: a.session.state.sim.t > 0.2 and b.session.state.sim.t > 0.2, what="both")
@@ -267,3 +268,71 @@ def test_levels_are_one_node_each_and_publish_only_what_changed(app: SandboxApp)
         assert np.allclose(s.state.setup.world.obstacles[0].shape.reference, [11.0, 9.0])
     finally:
         cl.close()
+
+
+def live(kind: type) -> int:
+    gc.collect()
+    return sum(isinstance(o, kind) for o in gc.get_objects())
+
+
+def test_closed_protocol_sessions_are_freed(app: SandboxApp):
+    """Sessions opened and closed leave nothing behind: Session and viser ClientHandle
+    objects, their scene-node handles and threads all return to their counts before
+    (counted with gc, not by memory size)."""
+    from viser._scene_handles import SceneNodeHandle
+
+    def session_threads() -> list[str]:
+        return [t.name for t in threading.enumerate() if t.name.startswith("session-")]
+
+    wait_for(lambda: not app.session_list() and not session_threads(), what="earlier sessions")
+    before = (live(Session), live(viser.ClientHandle), live(SceneNodeHandle))
+
+    def threads() -> set[str]:  # viser's thread pool grows to its bound, then stays
+        return {
+            t.name for t in threading.enumerate() if not t.name.startswith("ThreadPoolExecutor")
+        }
+
+    threads0 = threads()
+    for _ in range(2):
+        open_play_close(app, 2)
+    assert (live(Session), live(viser.ClientHandle), live(SceneNodeHandle)) == before
+    assert threads() == threads0
+
+
+def open_play_close(app: SandboxApp, n: int) -> None:
+    """``n`` protocol tabs that play (one sent ``"nan×"``), closed; waits for their
+    sessions and threads to end."""
+    clients = [Client(app) for _ in range(n)]
+    for cl in clients:
+        cl.session.put(c.Play())
+        cl.set_value(cl.session.panel.speed, "nan×")  # type: ignore[union-attr]
+    wait_for(lambda: all(cl.session.state.sim.t > 0.1 for cl in clients), what="play")
+    names = {cl.session.name for cl in clients}
+    for cl in clients:
+        cl.close()
+    wait_for(lambda: not app.session_list(), what="the closed tabs' sessions to end")
+    wait_for(
+        lambda: not [t for t in threading.enumerate() for n in names if t.name.startswith(n)],
+        what="the sessions' threads to end",
+    )
+
+
+@pytest.mark.parametrize(
+    "gains, path",
+    [({"D": 1e-200}, "robots[0].controller.D"), ({"k1": 1e-12, "k2": 1e-12}, "controller.k2")],
+)
+def test_unusable_gains_tell_the_analysis_panel_why(tmp_path: Path, gains, path):
+    """D = 1e-200 or k1 = k2 = 1e-12: the tab's analysis reports the gain at fault
+    (shown as "Analysis failed: …") instead of silently showing no stationary points."""
+    import json
+
+    from sandbox.ui.analysisview import analysis_job
+    from sandbox.ui.loader import load
+
+    doc = json.loads((ROOT / "scenarios" / "round_obstacle.json").read_text())
+    doc["robots"][0]["controller"].update(gains)
+    (tmp_path / "s.json").write_text(json.dumps(doc))
+    setup = load(tmp_path / "s.json").setup
+    result = analysis_job(setup, 0)()
+    assert result.error is not None and path in result.error, result.error
+    assert "cannot be analysed" in result.error and result.doc == {}
