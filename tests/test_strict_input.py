@@ -225,3 +225,10 @@ def test_schema_states_the_limits() -> None:
     polygon = schema["$defs"]["PolygonObstacle"]["properties"]
     assert polygon["vertices"]["maxItems"] == MAX_POLYGON_VERTICES
     assert "polygon vertices in all 100000" in schema["description"]
+
+
+def test_a_run_of_more_than_1e7_steps_is_refused() -> None:
+    """``dt = 1e-5`` with a long duration once ran for hours; the file is refused."""
+    assert faults_of(lambda d: d["sim"].update(dt=1e-5, duration=1000.0)) == [
+        "sim.duration: duration/dt is 1e+08 steps; at most 1e+07 are allowed"
+    ]
