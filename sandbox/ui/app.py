@@ -29,6 +29,7 @@ from sandbox.ui.guard import (
     reachable_hosts,
 )
 from sandbox.ui.loader import LoadError, catalog, default_path, load
+from sandbox.ui.memtrace import malloc_trim
 from sandbox.ui.session import Session
 from sandbox.ui.wire import meter_client
 
@@ -116,6 +117,9 @@ class SandboxApp:
             session = self.sessions.pop(client.client_id, None)
         if session is not None:
             session.stop()
+            # glibc keeps the freed heap of a closed tab's frames, fields and analyses
+            # (RSS that only ever grows to the peak); hand its free pages back.
+            malloc_trim()
 
     def session_list(self) -> list[Session]:
         with self._lock:

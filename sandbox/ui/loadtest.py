@@ -13,13 +13,17 @@ gain, ``"nan×"``, an unknown controller, bytes that are no message).  Every
 new one of its kind opened: its session must leave
 :meth:`~sandbox.ui.app.SandboxApp.session_list` and stop within 20 s.
 
-Every ``--sample`` seconds it records the process's RSS (``VmRSS``; the
-protocol clients and Playwright's Python side live in this process too), live
+Every ``--sample`` seconds it records the process's RSS (``VmRSS``, split into
+``RssAnon`` and ``RssFile``; the protocol clients and Playwright's Python side
+live in this process too), glibc's heap in use and held free, threads, live
 sessions vs open tabs, errors and frames.  The summary: errors (count, first
 lines; session errors and error lines on stderr), sessions freed vs closed, RSS
 start / peak / end and its growth per minute over the second half (a linear fit,
-so warm-up is not taken for a leak), frames/s per session.  Exit code 1 on any
-error or a session not freed, else 0.
+so warm-up is not taken for a leak), frames/s per session, and ``live_objects``:
+sessions, viser client and scene-node handles, connections and threads counted
+with gc before the first session and after the last one ended (see
+:mod:`sandbox.ui.memtrace`; ``--trace-memory`` adds tracemalloc's view of what
+grew).  Exit code 1 on any error or a session not freed, else 0.
 """
 
 from __future__ import annotations
@@ -44,7 +48,7 @@ from sandbox.ui.app import SandboxApp
 from sandbox.ui.bench import CHROMIUM, CHROMIUM_ARGS
 from sandbox.ui.guard import FRAMES
 from sandbox.ui.loadtabs import PageTab, Tab, WsTab
-from sandbox.ui.memtrace import MemoryTrace, census, census_growth, malloc_stats
+from sandbox.ui.memtrace import MemoryTrace, census, census_growth, malloc_stats, malloc_trim
 from sandbox.ui.session import Session
 
 __all__ = ["main", "rss_mb", "run"]
@@ -190,11 +194,12 @@ def run(
     # to the session itself, so a closed one can be collected).
     seen: dict[str, tuple[collections.deque[str], list[float]]] = {}
     samples: list[dict[str, Any]] = []
+    census0 = census()  # before any session: census() must not run beside them
+    before = {"rss_mb": rss_mb(), **(malloc_stats() or {})}
     try:
         for slot in slots:
             slot.start()
             slot.up.wait(OPEN_S)
-        census0 = census()
         if trace is not None:
             trace.mark()
         t0 = time.time()
@@ -202,8 +207,9 @@ def run(
         next_sample, next_close, victim = t0, t0 + close_every_s, 0
         while True:
             now = time.time()
-            for s in app.session_list():
-                seen.setdefault(s.name, (s.errors, [0.0, now]))[1][0] = s.frames
+            for live in app.session_list():
+                seen.setdefault(live.name, (live.errors, [0.0, now]))[1][0] = live.frames
+            live = None  # type: ignore[assignment]  # no reference kept between samples
             if now >= next_sample or now >= end:
                 heap = malloc_stats() or {}
                 samples.append({
@@ -243,7 +249,6 @@ def run(
         leaked = held()
         gc.collect()
         collected = sum(r() is None for r, _, _ in closed)
-        objects = census_growth(census0, census())["watched"]
         memory = trace.report() if trace is not None else None
         now = time.time()
         errors = [e.strip().splitlines()[-1] for errs, _ in seen.values() for e in errs]
@@ -253,6 +258,17 @@ def run(
         with contextlib.redirect_stdout(io.StringIO()):  # viser says "Server stopped"
             app.stop()
         sys.stderr = tap.inner
+    for slot in slots:
+        slot.tab = None  # the driver's last tabs hold their sessions
+    deadline = time.time() + FREE_S
+    while any(t.name.startswith("session-") for t in threading.enumerate()):
+        if time.time() > deadline:
+            break
+        time.sleep(0.2)
+    objects = census_growth(census0, census())  # every session has ended
+    after = {"rss_mb": rss_mb(), **(malloc_stats() or {})}
+    malloc_trim()
+    trimmed = {"rss_mb": rss_mb(), **(malloc_stats() or {})}
     rss = [s["rss_mb"] for s in samples]
     hiccups = [h for slot in slots for h in slot.hiccups]
     growth = _growth(samples)
@@ -273,7 +289,9 @@ def run(
         "frames_per_s_per_session": {
             "mean": float(np.mean(fps)) if fps else None, "min": min(fps) if fps else None,
         },
-        "live_objects_start_end": objects,
+        "live_objects": objects,
+        "heap_before_sessions": before, "heap_after_sessions": after,
+        "heap_after_malloc_trim": trimmed,
         "frames_total": samples[-1]["frames"], "samples": samples,
         **({"memory_trace": memory} if memory is not None else {}),
     }  # fmt: skip

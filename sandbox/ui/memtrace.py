@@ -9,6 +9,9 @@ Three views, each answering a different question about RSS growth:
 - :func:`census`: live objects the garbage collector tracks, by type: sessions,
   viser client handles, scene-node and GUI handles, threads.  A leak of
   per-session objects shows as counts that grow with the sessions opened.
+  Take it only while no session runs: ``gc.get_objects()`` hands out tuples
+  other threads are still building, and CPython then fails their
+  ``tuple(...)`` with ``SystemError: … bad argument to internal function``.
 - :class:`MemoryTrace`: :mod:`tracemalloc` snapshots (start, end) and the
   allocations that grew most between them, by source line and by traceback.
 """
@@ -22,7 +25,7 @@ import tracemalloc
 from collections import Counter
 from typing import Any
 
-__all__ = ["WATCHED", "MemoryTrace", "census", "census_growth", "malloc_stats"]
+__all__ = ["WATCHED", "MemoryTrace", "census", "census_growth", "malloc_stats", "malloc_trim"]
 
 #: Type names :func:`census` always reports (per-session objects and threads).
 WATCHED = (
@@ -64,6 +67,15 @@ def malloc_stats() -> dict[str, float] | None:
     }
 
 
+def malloc_trim() -> bool:
+    """Hand the heap's free pages back to the system (glibc ``malloc_trim(0)``);
+    False off glibc.  What RSS drops by is memory that was free, not live."""
+    try:
+        return bool(ctypes.CDLL("libc.so.6").malloc_trim(0))
+    except (OSError, AttributeError):
+        return False
+
+
 def census() -> Counter[str]:
     """Live gc-tracked objects by type name (after a full collection; a watched
     name counts its subclasses too, e.g. every scene-node handle), plus
@@ -90,13 +102,12 @@ def census_growth(start: Counter[str], end: Counter[str], top: int = 12) -> dict
 
 
 class MemoryTrace:
-    """:mod:`tracemalloc` from :meth:`start` on; :meth:`mark` takes the reference
-    snapshot, :meth:`report` compares the end with it."""
+    """:mod:`tracemalloc` from :meth:`start` (or :meth:`mark`) on; :meth:`mark`
+    takes the reference snapshot, :meth:`report` compares the end with it."""
 
     def __init__(self, frames: int = 6) -> None:
         self.frames = frames
         self.base: tracemalloc.Snapshot | None = None
-        self.base_census: Counter[str] | None = None
 
     def start(self) -> MemoryTrace:
         """Start tracing; allocations from now on are traced (slows the process)."""
@@ -104,9 +115,8 @@ class MemoryTrace:
         return self
 
     def mark(self) -> None:
-        """The reference point: the census now and a snapshot (starts tracing if
-        :meth:`start` was not called, so warm-up runs at full speed)."""
-        self.base_census = census()
+        """The reference snapshot (starts tracing if :meth:`start` was not called,
+        so warm-up runs at full speed)."""
         if not tracemalloc.is_tracing():
             self.start()
         self.base = self._snapshot()
@@ -119,9 +129,8 @@ class MemoryTrace:
 
     def report(self, top: int = 15) -> dict[str, Any]:
         """Traced MB at the mark and now, the top growth by line and by traceback
-        (innermost frames of the sandbox, viser and websockets shown), the census."""
-        assert self.base is not None and self.base_census is not None, "mark() first"
-        end_census = census()
+        (innermost frames of the sandbox, viser and websockets shown)."""
+        assert self.base is not None, "mark() first"
         end = self._snapshot()
         mb = 1024.0 * 1024.0
         by_line = end.compare_to(self.base, "lineno")[:top]
@@ -140,7 +149,6 @@ class MemoryTrace:
                 {"mb": s.size_diff / mb, "blocks": s.count_diff, "stack": _stack(s.traceback)}
                 for s in by_tb
             ],
-            "objects": census_growth(self.base_census, end_census),
         }
         tracemalloc.stop()
         return out
