@@ -29,7 +29,7 @@ from sandbox.ui.guard import (
     reachable_hosts,
 )
 from sandbox.ui.loader import LoadError, catalog, default_path, load
-from sandbox.ui.memtrace import malloc_trim
+from sandbox.ui.memtrace import malloc_trim, pin_mmap_threshold
 from sandbox.ui.session import Session
 from sandbox.ui.wire import meter_client
 
@@ -84,6 +84,7 @@ class SandboxApp:
     def start(self) -> SandboxApp:
         """Start serving (returns at once; the server runs on viser's threads)."""
         install_frame_guard()
+        pin_mmap_threshold()  # large temporaries mapped whole: no heap fragmentation
         with contextlib.redirect_stdout(io.StringIO()), guarded_serve(self.policy):
             server = viser.ViserServer(
                 host=self.host, port=self.requested_port, label="Reactive Control Sandbox",

@@ -25,7 +25,20 @@ import tracemalloc
 from collections import Counter
 from typing import Any
 
-__all__ = ["WATCHED", "MemoryTrace", "census", "census_growth", "malloc_stats", "malloc_trim"]
+__all__ = [
+    "MMAP_THRESHOLD",
+    "WATCHED",
+    "MemoryTrace",
+    "census",
+    "census_growth",
+    "malloc_stats",
+    "malloc_trim",
+    "pin_mmap_threshold",
+]
+
+#: Blocks from this size up get their own mapping, returned to the system on free.
+MMAP_THRESHOLD = 128 * 1024
+_M_MMAP_THRESHOLD = -3  # mallopt parameter (malloc.h)
 
 #: Type names :func:`census` always reports (per-session objects and threads).
 WATCHED = (
@@ -51,8 +64,9 @@ class _Mallinfo2(ctypes.Structure):
 
 
 def malloc_stats() -> dict[str, float] | None:
-    """glibc heap (MB): ``in_use`` (handed out, mmapped blocks included) and ``free``
-    (held in arenas, not returned to the system); ``None`` off glibc."""
+    """glibc heap (MB): ``in_use`` (handed out, mmapped blocks included), ``free``
+    (held in arenas, not returned to the system), ``arena`` (the arenas' size) and
+    ``mapped`` (blocks in their own mappings); ``None`` off glibc."""
     try:
         fn = ctypes.CDLL("libc.so.6").mallinfo2
     except (OSError, AttributeError):
@@ -64,6 +78,7 @@ def malloc_stats() -> dict[str, float] | None:
         "in_use_mb": (m.uordblks + m.hblkhd) / mb,
         "free_mb": m.fordblks / mb,
         "arena_mb": m.arena / mb,
+        "mapped_mb": m.hblkhd / mb,
     }
 
 
@@ -72,6 +87,22 @@ def malloc_trim() -> bool:
     False off glibc.  What RSS drops by is memory that was free, not live."""
     try:
         return bool(ctypes.CDLL("libc.so.6").malloc_trim(0))
+    except (OSError, AttributeError):
+        return False
+
+
+def pin_mmap_threshold(size: int = MMAP_THRESHOLD) -> bool:
+    """Keep glibc's mmap threshold at ``size`` (``mallopt(M_MMAP_THRESHOLD)``, as
+    ``MALLOC_MMAP_THRESHOLD_`` would); False off glibc.
+
+    glibc raises the threshold each time a mapped block is freed (up to 32 MB), after
+    which the server's large temporaries (field grids, level sets, frames) come from
+    the heap arenas; freed between long-lived small objects they fragment it, and
+    the free memory held grew by ≈ 18 MB/min under the load test with the live heap
+    flat.  Pinned, they are mapped and unmapped whole.
+    """
+    try:
+        return bool(ctypes.CDLL("libc.so.6").mallopt(_M_MMAP_THRESHOLD, int(size)))
     except (OSError, AttributeError):
         return False
 
