@@ -30,6 +30,7 @@ from sandbox.ui.guard import (
     reachable_hosts,
 )
 from sandbox.ui.loader import LoadError, catalog, default_path, load
+from sandbox.ui.memtrace import malloc_trim, pin_mmap_threshold
 from sandbox.ui.savefiles import DEFAULT_WORKDIR
 from sandbox.ui.session import Session
 from sandbox.ui.wire import meter_client
@@ -89,6 +90,7 @@ class SandboxApp:
     def start(self) -> SandboxApp:
         """Start serving (returns at once; the server runs on viser's threads)."""
         install_frame_guard()
+        pin_mmap_threshold()  # large temporaries mapped whole: no heap fragmentation
         with contextlib.redirect_stdout(io.StringIO()), guarded_serve(self.policy):
             server = viser.ViserServer(
                 host=self.host, port=self.requested_port, label="Reactive Control Sandbox",
@@ -123,6 +125,9 @@ class SandboxApp:
             session = self.sessions.pop(client.client_id, None)
         if session is not None:
             session.stop()
+            # glibc keeps the freed heap of a closed tab's frames, fields and analyses
+            # (RSS that only ever grows to the peak); hand its free pages back.
+            malloc_trim()
 
     def session_list(self) -> list[Session]:
         with self._lock:
