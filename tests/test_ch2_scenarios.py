@@ -11,6 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from sandbox.cli_analysis import condition_inputs
+from sandbox.core.analysis.conditions import check_conditions
 from sandbox.core.controllers.switching import SwitchingParams, delta_bound
 from sandbox.core.geometry import stack_distances
 from sandbox.core.potentials import repulsive
@@ -18,6 +20,7 @@ from sandbox.scenario import load_scenario
 from sandbox.sim.engine import Simulation
 from sandbox.sim.setup import setup_from_scenario, with_controller
 from sandbox.sim.trace import summary
+from tests.runs import ScenarioRuns
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 CH2 = sorted(SCENARIOS.glob("ch2_*.json"))
@@ -82,6 +85,55 @@ def test_ch2_scenarios_load(path: Path) -> None:
     sc = load_scenario(path)
     assert sc.version == 1 and sc.description and sc.title
     assert len(CH2) == 5
+
+
+# -- Assumption 2 and Lemma 2.3.1: ‖u1‖ ≤ ār --------------------------------------
+
+#: ār per scenario (m/s²): the round value just above (ka + ξ)·v̄r of Lemma 2.3.1 (1)
+#: with the §2.4 gains, 18.32 (v̄r = 2 m/s) and 0.916 (§2.5, V̄ = 0.1 m/s).
+A_BAR = {
+    "ch2_escape_2d": 20.0,
+    "ch2_escape_3d": 20.0,
+    "ch2_example1_saddle": 20.0,
+    "ch2_example2_local_min": 20.0,
+    "ch2_experiment_unicycle": 1.0,
+}
+
+
+@pytest.mark.parametrize("path", CH2, ids=[p.stem for p in CH2])
+def test_ch2_scenarios_respect_the_acceleration_bound(path: Path, runs: ScenarioRuns) -> None:
+    """Every step: ``max_accel`` of ``run --json`` ≤ ār, and the bound is reached."""
+    sc = load_scenario(path)
+    assert {r.model.max_accel for r in sc.robots} == {A_BAR[path.stem]}
+    for robot in runs[path.stem].summary()["robots"]:
+        # measured: exactly ār to rounding (the start's ‖u1‖ was 44–89 m/s² unclipped)
+        assert robot["max_accel"] <= A_BAR[path.stem] * (1 + 1e-12), robot
+        assert robot["max_accel"] >= A_BAR[path.stem] * (1 - 1e-9), robot
+        assert robot["limit_steps"]["accel"] > 0 and not robot["collided"], robot
+
+
+@pytest.mark.parametrize("path", CH2, ids=[p.stem for p in CH2])
+def test_lemma_2_3_1_is_checked_against_the_scenario_bound(path: Path) -> None:
+    """(1) (ka + ξ)v̄ < ār holds with the numbers; (2) Fa + Fr ≤ min(ξv̄, ār − ξv̄) fails."""
+    setup = setup_from_scenario(load_scenario(path))
+    inputs = condition_inputs(setup, 0)
+    a_bar = A_BAR[path.stem]
+    vbar = setup.robots[0].model_params.max_speed
+    kind = setup.robots[0].controller.kind
+    ids = ["lemma-2.3.1-1", "lemma-2.3.1-2"] if kind == "switching" else ["lemma-2.3.1-2"]
+    got = {c.id: c for c in check_conditions(inputs, ids)}
+    assert set(got) == set(ids)
+    if kind == "switching":
+        one = got["lemma-2.3.1-1"]
+        assert one.holds, one.detail
+        assert one.values["lhs"] == pytest.approx((6.0 + 3.16) * vbar)
+        assert f"< ā = {a_bar:g}" in one.detail
+    two = got["lemma-2.3.1-2"]
+    # Fa alone exceeds ξv̄ (the attraction over the workspace): the bound is active
+    assert not two.holds and two.values["rhs"] == pytest.approx(
+        min(3.16 * vbar, a_bar - 3.16 * vbar)
+    )
+    assert two.values["Fa"] > two.values["rhs"]
 
 
 # -- Fig. 2.9 / 2.10 ------------------------------------------------------------
