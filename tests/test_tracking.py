@@ -50,21 +50,7 @@ def test_figures_collision_free_and_tracking_at_the_end(
     assert sim.reached()[0]  # stayed 2 s within 0.5 m (from t ≈ 14 s / 20 s)
 
 
-@pytest.mark.parametrize(("which", "passed"), [("fig47", 3), ("fig48", 6)])
-def test_figures_within_the_wheel_limits_without_chattering(
-    which: str, passed: int, request: pytest.FixtureRequest
-) -> None:
-    sim: Simulation = request.getfixturevalue(which)
-    p = sim.setup.robots[0].model_params
-    big, r, L = p.max_wheel_speed, p.wheel_radius, p.axle_length  # type: ignore[attr-defined]
-    assert (big, r, L) == (50 / 3, 0.6, 1.821)  # §4.4.2
-    # every step: the peaks over the run (the engine measures each step)
-    assert sim.stats.max_wheel_speed[0] <= big * (1 + 1e-9)
-    assert sim.stats.max_turn_rate[0] <= 2 * r * big / L * (1 + 1e-9)  # ≈ 10.98 rad/s
-    assert sim.max_speed[0] <= 3.0 + 1e-9
-    # hysteresis h = 0.3 m: measured 15 (4.7) / 20 (4.8) entries; h = 0 gave 82 / 106
-    entries = sim.telemetry[0].scalars["switches"][0] / 2  # type: ignore[union-attr]
-    assert entries <= 6 * passed
+# Wheel speeds, turn rates and region entries of both figures: tests/test_ch4_ch5_runs.py
 
 
 def _point_mass_world(obstacles: tuple[Obstacle, ...]) -> World:
