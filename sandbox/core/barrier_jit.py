@@ -8,6 +8,11 @@ they replace stays the reference in the tests.
   clearances ``(N, M)`` and their normals, as :func:`sandbox.core.potentials.repulsive`
   computes them, to the last bit (numpy's logarithms, the sum over obstacles in
   numpy's pairwise order).
+- :func:`field_values`: ``P = Pa + Pr`` (2.1.7), ``∇P`` and the smallest clearance
+  of each point in one kernel, as :meth:`~sandbox.core.analysis.field.PotentialField.sample`
+  computes them through :func:`~sandbox.core.potentials.attractive`, the barrier sum
+  and :func:`~sandbox.core.potentials.composite` (the many small batches of the
+  kink-minimum descent pay for every numpy call).
 - :func:`newton_rows`: one Newton step of
   :func:`sandbox.core.controllers.switching_plan.project_to_level` for the rows
   still iterating.
@@ -23,7 +28,7 @@ from sandbox.core.constants import BARRIER_FLOOR, TINY
 from sandbox.core.packed_jit import kernel
 from sandbox.core.types import Array
 
-__all__ = ["log_barrier_sum", "newton_rows"]
+__all__ = ["field_values", "log_barrier_sum", "newton_rows"]
 
 _FLOOR = BARRIER_FLOOR
 _TINY = TINY
@@ -94,6 +99,36 @@ def _barrier_sum(value, normal, shift, D, kr, logs):  # type: ignore[no-untyped-
                 terms[j] = np.inf
         total[i] = _pairwise(terms) if m <= 128 else np.sum(terms)
     return total, grad
+
+
+def field_values(
+    q: Array, goal: Array, k1: float, value: Array, normal: Array, D: float, kr: float
+) -> tuple[Array, Array, Array]:
+    """``(P (N,), ∇P (N, dim), min clearance (N,))`` from the clearances ``value (N, M)``."""
+    logs = np.log(D / np.maximum(value, _FLOOR * D))
+    return _field_values(q, goal, k1, value, normal, D, kr, logs)  # type: ignore[no-any-return]
+
+
+@kernel
+def _field_values(q, goal, k1, value, normal, D, kr, logs):  # type: ignore[no-untyped-def]
+    pr, grad = _barrier_sum(value, normal, 0.0, D, kr, logs)
+    n, dim = q.shape
+    m = value.shape[1]
+    dk = 2.0 * k1
+    dmin = np.full(n, np.inf)
+    for i in range(n):
+        s = 0.0
+        for k in range(dim):
+            e = q[i, k] - goal[k]
+            s = s + e * e if k else e * e
+            grad[i, k] = dk * e + grad[i, k]
+        pr[i] = k1 * s + pr[i]
+        if m:
+            c = value[i, 0]
+            for j in range(1, m):
+                c = min(c, value[i, j])
+            dmin[i] = c
+    return pr, grad, dmin
 
 
 @kernel

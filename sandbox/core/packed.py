@@ -268,6 +268,13 @@ class PackedObstacles:
 
     def _box_fill(self, q: Array, cutoff: float, hessian: bool, out: Distance) -> BoolArray:
         """Box distances into ``out`` for non-ball columns; ``(N, M)`` pairs within cutoff."""
+        if packed_jit.AVAILABLE:
+            close = np.empty((q.shape[0], self.m), dtype=bool)
+            packed_jit.box_fill(
+                q, self.lo, self.hi, self._fill_columns(), cutoff,
+                out.value, out.normal, out.nearest, close,
+            )  # fmt: skip
+            return close
         rel = q[:, None, :] - np.clip(q[:, None, :], self.lo[None], self.hi[None])
         value = np.sqrt(np.einsum("nmk,nmk->nm", rel, rel))
         normal = rel / np.maximum(value, _TINY)[..., None]
@@ -278,6 +285,16 @@ class PackedObstacles:
         out.normal[:, cols] = normal[:, cols]
         out.nearest[:, cols] = (q[:, None, :] - rel)[:, cols]
         return value <= cutoff
+
+    def _fill_columns(self) -> BoolArray:
+        """``(M,)``: the columns :meth:`_box_fill` answers (every kind but balls)."""
+        cols = self.__dict__.get("_fill")
+        if cols is None:
+            cols = np.ones(self.m, dtype=bool)
+            if self.balls is not None:
+                cols[self.balls.index] = False
+            object.__setattr__(self, "_fill", cols)
+        return cols  # type: ignore[no-any-return]
 
     def _balls(self, q: Array, hessian: bool, out: Distance) -> None:
         b = self.balls

@@ -17,7 +17,7 @@ import numpy as np
 
 from sandbox.core.constants import TINY
 
-__all__ = ["AVAILABLE", "balls", "boxes", "kernel", "rings"]
+__all__ = ["AVAILABLE", "balls", "box_fill", "boxes", "kernel", "rings"]
 
 _TINY = TINY  # a global: numba freezes it into the compiled code
 
@@ -153,3 +153,32 @@ def boxes(q, center, half, index, close, use_close, value, normal, nearest, hess
                     for c in range(3):
                         m = 1.0 if (r == c and a[c] > 0.0) else 0.0
                         hess[i, col, r, c] = (m - normal[i, col, r] * normal[i, col, c]) * inv
+
+
+@_jit
+def box_fill(q, lo, hi, fill, cutoff, value, normal, nearest, close):  # type: ignore[no-untyped-def]
+    """``PackedObstacles._box_fill``: bounding-box distances of every pair.
+
+    Writes value, normal and nearest point of the box into the columns ``j`` with
+    ``fill[j]`` (every kind but balls) and ``close[i, j] = box distance ≤ cutoff``.
+    """
+    n, dim = q.shape
+    rel = np.empty(dim)
+    for i in range(n):
+        for j in range(lo.shape[0]):
+            for k in range(dim):
+                rel[k] = q[i, k] - min(max(q[i, k], lo[j, k]), hi[j, k])
+            s = rel[0] * rel[0]
+            if dim == 3:  # numpy's einsum adds the three squares in this order
+                s = (s + rel[2] * rel[2]) + rel[1] * rel[1]
+            else:
+                for k in range(1, dim):
+                    s = s + rel[k] * rel[k]
+            v = math.sqrt(s)
+            close[i, j] = v <= cutoff
+            if fill[j]:
+                den = max(v, _TINY)
+                value[i, j] = v
+                for k in range(dim):
+                    normal[i, j, k] = rel[k] / den
+                    nearest[i, j, k] = q[i, k] - rel[k]

@@ -21,6 +21,8 @@ from functools import cached_property
 import numpy as np
 from pydantic import ValidationError
 
+from sandbox.core import packed_jit
+from sandbox.core.barrier_jit import field_values
 from sandbox.core.controllers import CONTROLLERS, ControllerSpec
 from sandbox.core.controllers.common import FieldGains
 from sandbox.core.controllers.registry import FieldSpec
@@ -211,6 +213,21 @@ class PotentialField:
         pa = attractive(q, self.goal, self.k1, hessian=hessian)
         pr = repulsive(dist, self.D, self.k2, hessian=hessian)
         return FieldSample(q, pa, pr, composite(pa, pr), dist.value, self.D)
+
+    def values(self, q: Array) -> tuple[Array, Array, Array]:
+        """``(P, ∇P, min clearance)`` at ``q``: :meth:`sample`'s numbers, leaner.
+
+        Compiled in one kernel when numba is available (the same bits as
+        :meth:`sample`, which stays the reference); for the many small batches of
+        the kink-minimum descent.
+        """
+        q = np.asarray(q, dtype=float)
+        if not packed_jit.AVAILABLE:
+            s = self.sample(q)
+            return s.total.value, s.total.gradient, s.min_clearance
+        dist = self.distances(q)
+        goal = np.asarray(self.goal, dtype=float)
+        return field_values(q, goal, self.k1, dist.value, dist.normal, self.D, self.k2)
 
     def potential(self, q: Array) -> Array:
         """``P(q)`` ``(N,)``; ``+∞`` inside obstacles."""

@@ -56,7 +56,7 @@ from typing import Literal
 import numpy as np
 
 from sandbox.core.analysis.field import PotentialField
-from sandbox.core.analysis.stationary_kinks import dedupe, kink_minima, search_length
+from sandbox.core.analysis.stationary_kinks import dedupe, first_rows, kink_minima, search_length
 from sandbox.core.geometry import Shape
 from sandbox.core.types import Array
 
@@ -210,8 +210,7 @@ def seed_points(
     pts = np.concatenate(parts)
     if not field.shapes:
         return pts[:0]
-    _, first = np.unique(np.round(pts / (h / 3.0)).astype(np.int64), axis=0, return_index=True)
-    pts = pts[np.sort(first)]
+    pts = pts[first_rows(np.round(pts / (h / 3.0)).astype(np.int64))]
     # Where repelling regions overlap the single-obstacle balance is only a guess:
     # keep the raw grid seeds there too.
     raw = np.concatenate(multi) if multi else np.zeros((0, dim))
@@ -291,9 +290,8 @@ def find_stationary_points(
             if np.any(done):
                 converged.append(q[done])
             # Seeds that met another one follow the same path from now on.
-            _, first = np.unique(np.round(q / merge).astype(np.int64), axis=0, return_index=True)
             keep = np.zeros(q.shape[0], dtype=bool)
-            keep[first] = True
+            keep[first_rows(np.round(q / merge).astype(np.int64))] = True
             keep &= ~done
             q, g, gn, hess, slow = q[keep], g[keep], gn[keep], hess[keep], slow[keep]
             if q.shape[0] == 0:
@@ -301,7 +299,7 @@ def find_stationary_points(
             step = _newton_step(g, hess, floor, cap)
             accepted = np.zeros(q.shape[0], dtype=bool)
             new_q, new_g, new_gn = q.copy(), g.copy(), gn.copy()
-            new_h = hess.copy()
+            new_h = hess.copy()  # rows without a step keep theirs
             new_d = np.zeros(q.shape[0])
             todo = np.arange(q.shape[0])
             # Backtracking, several step lengths per field evaluation (the per-call
@@ -311,23 +309,27 @@ def find_stationary_points(
                 trial = (q[todo, None, :] + alphas[None, :, None] * step[todo, None, :]).reshape(
                     -1, q.shape[1]
                 )
-                ts = field.sample(trial, hessian=True)
-                assert ts.total.hessian is not None
-                tgn = np.linalg.norm(ts.total.gradient, axis=1).reshape(-1, m)
-                td = ts.min_clearance.reshape(-1, m)
+                _, t_grad, t_clear = field.values(trial)
+                tgn = np.linalg.norm(t_grad, axis=1).reshape(-1, m)
+                td = t_clear.reshape(-1, m)
                 good = (td > 0.0) & (tgn < gn[todo, None]) & np.isfinite(tgn)
                 ok = good.any(axis=1)
                 pick = np.argmax(good, axis=1)  # the longest acceptable step
                 flat = np.arange(todo.size) * m + pick
                 idx = todo[ok]
                 sel = flat[ok]
-                new_q[idx], new_g[idx] = trial[sel], ts.total.gradient[sel]
+                new_q[idx], new_g[idx] = trial[sel], t_grad[sel]
                 new_gn[idx], new_d[idx] = tgn.ravel()[sel], td.ravel()[sel]
-                new_h[idx] = ts.total.hessian[sel]
                 accepted[idx] = True
                 todo = todo[~ok]
                 if todo.size == 0:
                     break
+            # Hessians only where a step was taken (the trials need ‖∇P‖ alone).
+            took = np.flatnonzero(accepted)
+            if took.size:
+                hs = field.sample(new_q[took], hessian=True).total.hessian
+                assert hs is not None
+                new_h[took] = hs
             # A seed that cannot improve but is within 1000·gtol is at round-off level.
             stalled = ~accepted & (gn <= 1e3 * gtol)
             if np.any(stalled):

@@ -4,16 +4,39 @@ The clearance of one polygon is a minimum over its edges; on its medial axis
 (behind a sharp concave corner) it is not differentiable and ``P = Pa + Pr(d)``
 has a V-shaped valley.  :func:`kink_minima` descends from the seeds Newton gave up
 on (see :mod:`sandbox.core.analysis.stationary`) by two-sided gradient sampling.
+
+All seeds descend at once, one array per quantity; a seed leaves the batch as soon
+as it converged, met another or left the repelling regions.  One iteration is two
+field evaluations (the trial points, then the side samples of the seeds that moved)
+and two steps of per-seed arithmetic, :func:`plan_step` and :func:`accept_step`.
+Those are numpy here (the reference) and compiled loops in
+:mod:`sandbox.core.analysis.kink_jit` when numba is available; both perform the same
+floating-point operations in the same order, so the descent is the same to the
+last bit on either path.
 """
 
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
+from sandbox.core import packed_jit
 from sandbox.core.analysis.field import PotentialField
-from sandbox.core.types import Array
+from sandbox.core.types import Array, BoolArray
 
-__all__ = ["dedupe", "directions", "kink_minima", "search_length"]
+IntArray = npt.NDArray[np.intp]
+
+__all__ = [
+    "accept_step",
+    "dedupe",
+    "descend",
+    "directions",
+    "first_rows",
+    "kink_minima",
+    "plan_step",
+    "search_length",
+    "side_points",
+]
 
 
 def search_length(field: PotentialField) -> float:
@@ -37,8 +60,146 @@ def directions(dim: int) -> Array:
     return grid / np.linalg.norm(grid, axis=1, keepdims=True)
 
 
+def first_rows(keys: npt.NDArray[np.int64]) -> IntArray:
+    """Ascending indices of the first occurrence of each distinct row of ``keys`` ``(N, k)``.
+
+    The set ``np.unique(keys, axis=0, return_index=True)[1]`` gives, by one stable
+    ``lexsort`` instead of ``unique``'s sort of a structured view (≈ 20× the cost
+    on the few dozen rows of a descent step).
+    """
+    n = keys.shape[0]
+    if n <= 1:
+        return np.arange(n)
+    order = np.lexsort(keys.T[::-1])
+    sk = keys[order]
+    start = np.empty(n, dtype=bool)
+    start[0] = True
+    np.any(sk[1:] != sk[:-1], axis=1, out=start[1:])
+    return np.sort(order[start])
+
+
+def _unit(x: Array) -> Array:
+    return x / np.maximum(np.linalg.norm(x, axis=1, keepdims=True), 1e-300)
+
+
+def side_points(points: Array, grads: Array, e: Array) -> Array:
+    """``points ± e·∇P/‖∇P‖`` stacked ``(2N, dim)``: one sample on each side of a kink."""
+    step = e[:, None] * _unit(grads)
+    return np.concatenate([points + step, points - step])
+
+
+def plan_step(
+    q: Array,
+    g: Array,
+    gp: Array,
+    gm: Array,
+    alpha: Array,
+    known: Array,
+    scale: float,
+    near: float,
+    merge: float,
+    active: BoolArray,
+    kink: BoolArray,
+) -> tuple[Array, Array, Array]:
+    """The active seeds that move this step: ``(j, trial points, ‖w‖)``.
+
+    Drops the seeds that met an earlier one (the same cell of side ``merge``: they
+    follow the same valley to the same end), those at a smooth stationary point
+    (``‖∇P‖ ≤ 1e-6·scale`` or within ``near`` of a ``known`` one), and marks those
+    where the minimum-norm point ``w`` of the two side gradients vanishes as kinks
+    (``active``/``kink`` in place).
+    """
+    idx = np.flatnonzero(active)
+    first = first_rows(np.round(q[idx] / merge).astype(np.int64))
+    if first.size < idx.size:
+        active[idx] = False
+        idx = idx[first]
+        active[idx] = True
+    gn = np.linalg.norm(g[idx], axis=1)
+    smooth_min = gn <= 1e-6 * scale  # a smooth stationary point: Newton's business
+    if known.shape[0]:
+        dist = np.linalg.norm(q[idx, None, :] - known[None, :, :], axis=2).min(axis=1)
+        smooth_min |= dist < near
+    active[idx[smooth_min]] = False
+    idx, gn = idx[~smooth_min], gn[~smooth_min]
+    # Minimum-norm point of the segment between the two side gradients.
+    a_, b_ = gp[idx], gm[idx]
+    diff = b_ - a_
+    dd = np.einsum("ij,ij->i", diff, diff)
+    t = np.clip(-np.einsum("ij,ij->i", a_, diff) / np.maximum(dd, 1e-300), 0.0, 1.0)
+    w = a_ + t[:, None] * diff
+    wn = np.linalg.norm(w, axis=1)
+    # w ≈ 0 while ∇P is not: both sides of the kink push against each other.
+    fine = wn <= 1e-7 * gn
+    kink[idx[fine]] = True
+    active[idx[fine]] = False
+    mv = ~fine
+    j = idx[mv]
+    trial = q[j] - alpha[j, None] * (w[mv] / wn[mv, None])
+    return j, trial, wn[mv]
+
+
+def accept_step(
+    q: Array,
+    P: Array,
+    g: Array,
+    alpha: Array,
+    eps: Array,
+    active: BoolArray,
+    kink: BoolArray,
+    j: Array,
+    trial: Array,
+    wn: Array,
+    tv: Array,
+    tg: Array,
+    tc: Array,
+    eps_end: float,
+    D: float,
+) -> tuple[Array, Array]:
+    """Armijo test of the trial steps; ``(seeds to resample, their side points)``.
+
+    Accepted steps grow ``α`` by 1.5, rejected ones halve it; when ``α`` falls
+    below ``ε/100`` the side samples are too far apart to describe the kink there
+    and ``ε`` is halved (the seed ends as a kink once ``ε < eps_end``).  A seed
+    whose accepted step left the repelling regions is going to the goal.
+    """
+    ok = (tv < P[j] - 1e-4 * alpha[j] * wn) & (tc > 0.0)
+    acc = j[ok]
+    q[acc], P[acc], g[acc] = trial[ok], tv[ok], tg[ok]
+    alpha[acc] *= 1.5
+    rej = j[~ok]
+    alpha[rej] *= 0.5
+    # Steps far below ε fail: the samples are too far apart to describe the
+    # kink here; sample closer.
+    stuck = rej[alpha[rej] < 1e-2 * eps[rej]]
+    eps[stuck] *= 0.5
+    alpha[stuck] = eps[stuck]
+    ended = stuck[eps[stuck] < eps_end]
+    kink[ended] = True
+    active[ended] = False
+    gone = tc[ok] >= D  # left the repelling regions: going to the goal
+    active[acc[gone]] = False
+    upd = np.concatenate([acc, stuck])
+    return upd, side_points(q[upd], g[upd], eps[upd])
+
+
+def _steps(compiled: bool | None) -> tuple[object, object]:
+    use = packed_jit.AVAILABLE if compiled is None else compiled
+    if use:
+        from sandbox.core.analysis import kink_jit
+
+        return kink_jit.plan_step, kink_jit.accept_step
+    return plan_step, accept_step
+
+
 def kink_minima(
-    field: PotentialField, q0: Array, scale: float, known: Array, iters: int = 200
+    field: PotentialField,
+    q0: Array,
+    scale: float,
+    known: Array,
+    iters: int = 200,
+    *,
+    compiled: bool | None = None,
 ) -> Array:
     """Kink minima reached by a descent from ``q0`` (two-sided gradient sampling).
 
@@ -51,89 +212,14 @@ def kink_minima(
     two small spheres of directions around it (radii ``1e-4·ℓ`` and ``1e-2·ℓ``).
     Points coming within ``ℓ/20`` of a ``known`` smooth stationary point stop (a
     smooth minimum attracts a descent slowly, and Newton has it already).
+
+    ``compiled``: force the numpy (``False``) or compiled (``True``) steps; by
+    default compiled when numba is available.
     """
     ell = search_length(field)
     if q0.shape[0] == 0:
         return q0
-    h = ell / 8.0
-    _, first = np.unique(np.round(q0 / h).astype(np.int64), axis=0, return_index=True)
-    q = q0[np.sort(first)].copy()
-    n = q.shape[0]
-
-    def unit(x: Array) -> Array:
-        return x / np.maximum(np.linalg.norm(x, axis=1, keepdims=True), 1e-300)
-
-    def sides(points: Array, grads: Array, e: Array) -> tuple[Array, Array]:
-        """``∇P`` at ``points ± e·∇P/‖∇P‖``: one sample on each side of a kink."""
-        step = e[:, None] * unit(grads)
-        gs = field.sample(np.concatenate([points + step, points - step])).total.gradient
-        return gs[: points.shape[0]], gs[points.shape[0] :]
-
-    s = field.sample(q)
-    P, g = s.total.value.copy(), s.total.gradient.copy()
-    eps = np.full(n, 0.05 * ell)
-    alpha = np.full(n, 0.05 * ell)
-    gp, gm = sides(q, g, eps)
-    active = np.isfinite(P)
-    kink = np.zeros(n, dtype=bool)
-    merge = 1e-3 * ell
-    for _ in range(iters):
-        idx = np.flatnonzero(active)
-        if idx.size == 0:
-            break
-        # Points that met follow the same valley to the same end.
-        _, first = np.unique(np.round(q[idx] / merge).astype(np.int64), axis=0, return_index=True)
-        dup = np.ones(idx.size, dtype=bool)
-        dup[first] = False
-        active[idx[dup]] = False
-        idx = idx[~dup]
-        gn = np.linalg.norm(g[idx], axis=1)
-        smooth_min = gn <= 1e-6 * scale  # a smooth stationary point: Newton's business
-        if known.shape[0]:
-            near = np.linalg.norm(q[idx, None, :] - known[None, :, :], axis=2).min(axis=1)
-            smooth_min |= near < ell / 20.0
-        active[idx[smooth_min]] = False
-        idx, gn = idx[~smooth_min], gn[~smooth_min]
-        if idx.size == 0:
-            break
-        # Minimum-norm point of the segment between the two side gradients.
-        a_, b_ = gp[idx], gm[idx]
-        diff = b_ - a_
-        dd = np.einsum("ij,ij->i", diff, diff)
-        t = np.clip(-np.einsum("ij,ij->i", a_, diff) / np.maximum(dd, 1e-300), 0.0, 1.0)
-        w = a_ + t[:, None] * diff
-        wn = np.linalg.norm(w, axis=1)
-        # w ≈ 0 while ∇P is not: both sides of the kink push against each other.
-        fine = wn <= 1e-7 * gn
-        kink[idx[fine]] = True
-        active[idx[fine]] = False
-        mv = ~fine
-        if not np.any(mv):
-            continue
-        j = idx[mv]
-        m = j.size
-        trial = q[j] - alpha[j, None] * (w[mv] / wn[mv, None])
-        ts = field.sample(trial)
-        tv, tg, tc = ts.total.value, ts.total.gradient, ts.min_clearance
-        ok = (tv < P[j] - 1e-4 * alpha[j] * wn[mv]) & (tc > 0.0)
-        acc = j[ok]
-        q[acc], P[acc], g[acc] = trial[ok], tv[ok], tg[ok]
-        alpha[acc] *= 1.5
-        rej = j[~ok]
-        alpha[rej] *= 0.5
-        # Steps far below ε fail: the samples are too far apart to describe the
-        # kink here; sample closer.
-        stuck = rej[alpha[rej] < 1e-2 * eps[rej]]
-        eps[stuck] *= 0.5
-        alpha[stuck] = eps[stuck]
-        ended = stuck[eps[stuck] < 1e-9 * ell]
-        kink[ended] = True
-        active[ended] = False
-        gone = tc[ok] >= field.D  # left the repelling regions: going to the goal
-        active[acc[gone]] = False
-        upd = np.concatenate([acc, stuck])
-        if upd.size and m:
-            gp[upd], gm[upd] = sides(q[upd], g[upd], eps[upd])
+    q, kink = descend(field, q0, scale, known, iters, compiled=compiled)
     cand = q[kink]
     if cand.shape[0] == 0:
         return cand
@@ -150,12 +236,57 @@ def kink_minima(
     return cand[(d > 0.0) & (d < field.D)]
 
 
+def descend(
+    field: PotentialField,
+    q0: Array,
+    scale: float,
+    known: Array,
+    iters: int = 200,
+    *,
+    compiled: bool | None = None,
+) -> tuple[Array, BoolArray]:
+    """The descent of :func:`kink_minima`: final points and which ended as kinks.
+
+    ``q0`` is thinned to one seed per cell of side ``ℓ/8`` first.
+    """
+    ell = search_length(field)
+    plan, accept = _steps(compiled)
+    h = ell / 8.0
+    q = q0[first_rows(np.round(q0 / h).astype(np.int64))].copy()
+    n = q.shape[0]
+    known = np.ascontiguousarray(known, dtype=float).reshape(-1, q.shape[1])
+
+    def gradients(points: Array) -> Array:
+        return field.values(points)[1]
+
+    P, g, _ = field.values(q)
+    eps = np.full(n, 0.05 * ell)
+    alpha = np.full(n, 0.05 * ell)
+    gs = gradients(side_points(q, g, eps))
+    gp, gm = gs[:n].copy(), gs[n:].copy()
+    active = np.isfinite(P)
+    kink = np.zeros(n, dtype=bool)
+    merge = 1e-3 * ell
+    near, eps_end = ell / 20.0, 1e-9 * ell
+    for _ in range(iters):
+        j, trial, wn = plan(q, g, gp, gm, alpha, known, scale, near, merge, active, kink)  # type: ignore[operator]
+        if j.size == 0:  # every active seed stopped
+            break
+        tv, tg, tc = field.values(trial)
+        upd, sides = accept(  # type: ignore[operator]
+            q, P, g, alpha, eps, active, kink, j, trial, wn, tv, tg, tc, eps_end, field.D
+        )
+        if upd.size:
+            gs = gradients(sides)
+            gp[upd], gm[upd] = gs[: upd.size], gs[upd.size :]
+    return q, kink
+
+
 def dedupe(pts: Array, tol: float) -> Array:
     if pts.shape[0] == 0:
         return pts
     keys = np.round(pts / max(tol, 1e-300)).astype(np.int64)
-    _, first = np.unique(keys, axis=0, return_index=True)
-    cand = pts[np.sort(first)]
+    cand = pts[first_rows(keys)]
     out: list[Array] = []
     for p in cand:
         if all(np.linalg.norm(p - o) > 10.0 * tol for o in out):

@@ -1,0 +1,158 @@
+"""The fast paths of the stationary-point search give the reference's numbers (issue #9).
+
+- :func:`~sandbox.core.analysis.stationary_kinks.first_rows` is the index set of
+  ``np.unique(axis=0, return_index=True)``;
+- the compiled kink-descent steps (:mod:`sandbox.core.analysis.kink_jit`) descend to
+  the same points as the numpy steps, to the last bit (2-D and 3-D);
+- :meth:`PotentialField.values` is :meth:`PotentialField.sample` to the last bit;
+- the compiled bounding-box cull (``packed_jit.box_fill``) writes what the numpy
+  one writes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sandbox.core import packed_jit
+from sandbox.core.analysis.field import PotentialField
+from sandbox.core.analysis.stationary import find_stationary_points
+from sandbox.core.analysis.stationary_kinks import (
+    descend,
+    first_rows,
+    kink_minima,
+    search_length,
+)
+from sandbox.core.geometry import Box, Circle, Polygon, Rectangle, Sphere
+from sandbox.core.packed import PackedObstacles, _empty
+from tests.test_geometry import _compiled
+
+needs_numba = pytest.mark.skipif(not packed_jit.AVAILABLE, reason="numba is not installed")
+
+L_SHAPE = Polygon(
+    ((35.0, 30.0), (42.0, 30.0), (42.0, 32.0), (37.0, 32.0), (37.0, 40.0), (35.0, 40.0))
+)
+
+
+def _l_field() -> PotentialField:
+    return PotentialField.of(
+        [L_SHAPE, Circle((30.0, 40.0), 1.0)],
+        (27.5, 28.0),
+        k1=1,
+        k2=100,
+        D=1.5,
+        radius=0.5,
+        bounds=((25, 25), (45, 45)),
+    )
+
+
+def _l_field_3d() -> PotentialField:
+    # Two boxes meeting at a right angle: a concave edge along z, a kink valley behind it.
+    shapes = [Box((38.5, 31.0, 0.0), (3.5, 1.0, 4.0)), Box((36.0, 35.0, 0.0), (1.0, 5.0, 4.0))]
+    return PotentialField.of(
+        [*shapes, Sphere((30.0, 40.0, 0.0), 1.0)],
+        (27.5, 28.0, 0.0),
+        k1=1,
+        k2=100,
+        D=1.5,
+        radius=0.5,
+        bounds=((25, 25, -6), (45, 45, 6)),
+    )
+
+
+def test_first_rows_is_uniques_index_set() -> None:
+    rng = np.random.default_rng(0)
+    for cols in (2, 3):
+        for n in (0, 1, 2, 7, 300):
+            keys = rng.integers(-3, 4, (n, cols)).astype(np.int64)
+            got = first_rows(keys)
+            if n == 0:
+                assert got.size == 0
+                continue
+            _, want = np.unique(keys, axis=0, return_index=True)
+            np.testing.assert_array_equal(got, np.sort(want))
+            assert got.size < n or n < 300  # the large case has duplicates to drop
+
+
+def _seeds(field: PotentialField, n: int = 60) -> np.ndarray:
+    """Seeds in the repelling band of the concave corner (where Newton gives up)."""
+    rng = np.random.default_rng(1)
+    pts = np.column_stack([rng.uniform(36.0, 41.0, (n * 4, 2)), np.zeros((n * 4, field.dim - 2))])
+    d = field.clearance(pts)
+    return pts[(d > 0) & (d < field.D)][:n]
+
+
+@needs_numba
+@pytest.mark.parametrize("make", [_l_field, _l_field_3d], ids=["2d", "3d"])
+def test_compiled_kink_descent_matches_numpy_bit_for_bit(make: object) -> None:
+    field = make()  # type: ignore[operator]
+    q0 = _seeds(field)
+    scale = 1.0 + 2.0 * field.k1 * float(np.linalg.norm(field.bounds[1] - field.bounds[0]))
+    known = np.zeros((0, field.dim))
+    with _compiled(False):
+        ref_q, ref_kink = descend(field, q0, scale, known, compiled=False)
+        ref = kink_minima(field, q0, scale, known, compiled=False)
+    fast_q, fast_kink = descend(field, q0, scale, known, compiled=True)
+    np.testing.assert_array_equal(fast_q, ref_q)
+    np.testing.assert_array_equal(fast_kink, ref_kink)
+    start = q0[first_rows(np.round(q0 / (search_length(field) / 8.0)).astype(np.int64))]
+    assert np.abs(ref_q - start).max() > 0.1  # the seeds did move
+    np.testing.assert_array_equal(kink_minima(field, q0, scale, known, compiled=True), ref)
+    if field.dim == 2:  # the L's kink minimum, on its corner's diagonal x − y = 5
+        assert ref.shape[0] == 1
+        np.testing.assert_allclose(ref[0, 0] - ref[0, 1], 5.0, atol=1e-6 * search_length(field))
+
+
+@needs_numba
+def test_search_is_the_same_with_and_without_the_compiled_kernels() -> None:
+    field = _l_field()
+    fast = find_stationary_points(field)
+    with _compiled(False):
+        ref = find_stationary_points(PotentialField.of(
+            field.shapes, field.goal, k1=1, k2=100, D=1.5, radius=0.5, bounds=field.bounds
+        ))  # fmt: skip
+    assert [p.kind for p in fast.points] == [p.kind for p in ref.points]
+    assert any(not p.smooth for p in fast.points)
+    for a, b in zip(fast.points, ref.points, strict=True):
+        np.testing.assert_array_equal(a.position, b.position)
+        np.testing.assert_array_equal(a.eigenvalues, b.eigenvalues)
+        assert a.potential == b.potential
+
+
+@pytest.mark.parametrize("make", [_l_field, _l_field_3d], ids=["2d", "3d"])
+def test_values_are_sample_bit_for_bit(make: object) -> None:
+    field = make()  # type: ignore[operator]
+    rng = np.random.default_rng(2)
+    lo, hi = field.bounds
+    q = rng.uniform(lo, hi, (4000, field.dim))  # some inside obstacles (P = +inf)
+    for on in (True, False):
+        with _compiled(on):
+            s = field.sample(q)
+            p, g, c = field.values(q)
+        np.testing.assert_array_equal(p, s.total.value)
+        np.testing.assert_array_equal(g, s.total.gradient)
+        np.testing.assert_array_equal(c, s.min_clearance)
+        assert np.isinf(p).any() and np.isfinite(p).any()
+
+
+@needs_numba
+@pytest.mark.parametrize("dim", [2, 3])
+def test_compiled_box_cull_matches_numpy(dim: int) -> None:
+    shapes = (
+        [Circle((0, 0), 1), L_SHAPE, Rectangle((5, 5), (2, 1), 0.3)]
+        if dim == 2
+        else [Sphere((0, 0, 0), 1), Box((3, 0, 0), (1, 2, 1)), Box((-3, 1, 0), (0.5, 0.5, 2))]
+    )
+    packed = PackedObstacles.from_shapes(shapes, dim)
+    q = np.random.default_rng(3).uniform(-8, 45, (3000, dim))
+    answers = []
+    for on in (True, False):
+        with _compiled(on):
+            out = _empty(q.shape[0], packed.m, dim, False)
+            for arr in (out.value, out.normal, out.nearest):
+                arr.fill(7.0)  # untouched columns (balls) must stay so on both paths
+            close = packed._box_fill(q, 1.3, False, out)
+            answers.append((close, out.value, out.normal, out.nearest))
+    for a, b in zip(*answers, strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert answers[0][0].any() and not answers[0][0].all()
