@@ -56,18 +56,22 @@ def random_polygons(n: int = 10, *, extent: float = 45.0, seed: int = 0) -> list
 def bench_field(
     n_obstacles: int = 10, resolution: int = 200, repeats: int = 30
 ) -> dict[str, float]:
-    """Median and p90 ms of :func:`compute_field` + level curves of every potential."""
+    """Median and p90 ms of :func:`compute_field` + level curves of every potential.
+
+    CPU time of this process (``time.process_time``), as ``reactive-sandbox bench``
+    measures: other load on the machine inflates it less than the wall clock.
+    """
     shapes = tuple(random_polygons(n_obstacles))
     bounds = (np.zeros(2), np.full(2, 45.0))
     params = FieldParams(1.0, 100.0, 1.5, 0.5, (27.5, 28.0))
     times, field_ms = [], []
     segments = 0
     for _ in range(repeats):
-        start = time.perf_counter()
+        start = time.process_time()
         grid = compute_field(shapes, bounds, params, resolution=resolution)
-        mid = time.perf_counter()
+        mid = time.process_time()
         segments = sum(level_curves(grid, p).count for p in POTENTIALS)
-        end = time.perf_counter()
+        end = time.process_time()
         times.append((end - start) * 1e3)
         field_ms.append((mid - start) * 1e3)
     return {

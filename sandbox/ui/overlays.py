@@ -18,15 +18,17 @@ Levels are chosen so the curves read well:
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
-from typing import Literal
+from functools import cached_property
+from typing import Literal, cast
 
 import contourpy
 import numpy as np
 import shapely
 
 from sandbox.core.analysis.field import field_gains
-from sandbox.core.geometry import Shape, stack_distances
+from sandbox.core.geometry import Shape
 from sandbox.core.potentials import log_barrier_profile
 from sandbox.core.types import Array
 
@@ -41,6 +43,7 @@ __all__ = [
     "level_curves",
     "level_sets",
     "nearest_curve",
+    "simplify_combined",
     "simplify_lines",
 ]
 
@@ -52,6 +55,9 @@ STEEP = 0.2
 #: (the repulsive overlay's rings show the barrier there).
 DRAWN_STEEP = 0.5
 POTENTIALS: tuple[Potential, ...] = ("attractive", "repulsive", "composite")
+#: contourpy's output: per level one array of points and one of line offsets (no
+#: Python list of arrays, one array per line, to build and walk).
+LINE_TYPE = contourpy.LineType.ChunkCombinedOffset
 
 
 @dataclass(frozen=True)
@@ -122,7 +128,7 @@ class FieldGrid:
             return self.clearance < steep * self.params.D
         return self.blocked
 
-    @property
+    @cached_property
     def composite(self) -> Array:
         return self.pa + self.pr
 
@@ -136,9 +142,10 @@ class FieldGrid:
             z = self.values(potential)
             mask = self.mask(potential, steep)
             if mask is not None and mask.any():
-                z = np.ma.masked_array(z, mask=mask)
+                # NaN is masked as np.ma's mask is, and costs contourpy no mask copy.
+                z = np.where(mask, np.nan, z)
             gen = contourpy.contour_generator(
-                self.x, self.y, z, name="serial", line_type="Separate", corner_mask=True
+                self.x, self.y, z, name="serial", line_type=LINE_TYPE, corner_mask=True
             )
             self._gens[f"{potential}@{steep}"] = gen
         return gen
@@ -189,7 +196,7 @@ def compute_field(
         pts = np.column_stack([gx.ravel(), gy.ravel()])
         if z is not None and shape.dim == 3:
             pts = np.column_stack([pts, np.full(len(pts), z)])
-        d = stack_distances((shape,), pts, cutoff=params.D + params.radius).value[:, 0]
+        d = shape.distance(pts, cutoff=params.D + params.radius).value  # packed once per shape
         d = d.reshape(gx.shape) - params.radius
         value, _, _ = log_barrier_profile(d, params.D, params.k_rep)
         pr[j0:j1, i0:i1] += value
@@ -240,21 +247,73 @@ def _segments(lines: list[Array]) -> Array:
     return np.concatenate(parts) if parts else np.zeros((0, 2, 2))
 
 
+def _combined(answer: object) -> tuple[Array, Array]:
+    """One level's ``ChunkCombinedOffset`` answer as ``(points (P, 2), offsets (L + 1,))``."""
+    chunks = cast("tuple[list[Array | None], list[Array | None]]", answer)
+    points, offsets = chunks[0][0], chunks[1][0]
+    if points is None or offsets is None:  # no line at this level
+        return np.zeros((0, 2)), np.zeros(1, dtype=np.intp)
+    return points, offsets
+
+
+def _combined_segments(points: Array, offsets: Array) -> Array:
+    """``(S, 2, 2)`` segments of the lines ``points[offsets[i]:offsets[i + 1]]``."""
+    if points.shape[0] < 2:
+        return np.zeros((0, 2, 2))
+    inside = np.ones(points.shape[0] - 1, dtype=bool)
+    inside[offsets[1:-1].astype(np.intp) - 1] = False  # no segment from one line to the next
+    return np.stack([points[:-1][inside], points[1:][inside]], axis=1)
+
+
+def _lines(points: Array, offsets: Array) -> list[Array]:
+    """The lines of a combined answer, one array each (``Separate``'s form)."""
+    return [points[a:b] for a, b in itertools.pairwise(offsets)]
+
+
 def level_curves(grid: FieldGrid, potential: Potential, levels: Array | None = None) -> LevelCurves:
-    """The curves of ``potential`` at ``levels`` (default :func:`choose_levels`)."""
+    """The curves of ``potential`` at ``levels`` (default :func:`choose_levels`).
+
+    One contourpy call for every level (``multi_lines``), segments built from its
+    combined arrays without a Python loop over lines.
+    """
     if levels is None:
         levels = choose_levels(grid, potential)
     levels = np.asarray(levels, dtype=float)
-    gen = grid.generator(potential)
-    segs: list[Array] = []
-    idx: list[np.ndarray] = []
-    for i, level in enumerate(levels):
-        s = _segments(gen.lines(float(level)))  # type: ignore[arg-type]
-        segs.append(s)
-        idx.append(np.full(len(s), i, dtype=np.int32))
-    if not segs:
+    if levels.size == 0:
         return LevelCurves(potential, levels, np.zeros((0, 2, 2)), np.zeros(0, dtype=np.int32))
-    return LevelCurves(potential, levels, np.concatenate(segs), np.concatenate(idx))
+    answers = [_combined(a) for a in grid.generator(potential).multi_lines(levels)]
+    # Every level's lines as one combined answer: one pass builds all segments.
+    sizes = np.array([p.shape[0] for p, _ in answers], dtype=np.intp)
+    shift = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    points = np.concatenate([p for p, _ in answers])
+    offsets = np.concatenate(
+        [[0]] + [o[1:].astype(np.intp) + s for (_, o), s in zip(answers, shift, strict=True)]
+    )
+    segs = _combined_segments(points, offsets)
+    per_level = [int(np.maximum(np.diff(o.astype(np.intp)) - 1, 0).sum()) for _, o in answers]
+    idx = np.repeat(np.arange(levels.size, dtype=np.int32), per_level)
+    return LevelCurves(potential, levels, segs, idx)
+
+
+def simplify_combined(points: Array, offsets: Array, tolerance: float) -> Array:
+    """:func:`simplify_lines` of the lines of one combined contourpy answer."""
+    if tolerance <= 0:
+        return _combined_segments(points, offsets)
+    counts = np.diff(offsets.astype(np.intp)).astype(np.intp)
+    use = counts >= 2
+    if not use.any():
+        return np.zeros((0, 2, 2))
+    if not use.all():
+        return simplify_lines(_lines(points, offsets), tolerance)
+    geoms = shapely.linestrings(points, indices=np.repeat(np.arange(counts.size), counts))
+    return _simplified_segments(geoms, tolerance)
+
+
+def _simplified_segments(geoms: object, tolerance: float) -> Array:
+    simple = shapely.simplify(geoms, tolerance, preserve_topology=False)
+    coords, index = shapely.get_coordinates(simple, return_index=True)
+    same = index[1:] == index[:-1]
+    return np.stack([coords[:-1][same], coords[1:][same]], axis=1)
 
 
 def simplify_lines(lines: list[Array], tolerance: float) -> Array:
@@ -273,10 +332,7 @@ def simplify_lines(lines: list[Array], tolerance: float) -> Array:
     geoms = shapely.linestrings(
         np.concatenate(kept), indices=np.repeat(np.arange(len(kept)), counts)
     )
-    simple = shapely.simplify(geoms, tolerance, preserve_topology=False)
-    coords, index = shapely.get_coordinates(simple, return_index=True)
-    same = index[1:] == index[:-1]
-    return np.stack([coords[:-1][same], coords[1:][same]], axis=1)
+    return _simplified_segments(geoms, tolerance)
 
 
 def level_sets(
@@ -290,9 +346,10 @@ def level_sets(
     if levels is None:
         levels = choose_levels(grid, potential)
     levels = np.asarray(levels, dtype=float)
-    gen = grid.generator(potential, DRAWN_STEEP)
-    out = [simplify_lines(gen.lines(float(v)), tolerance) for v in levels]  # type: ignore[arg-type]
-    return levels, out
+    if levels.size == 0:
+        return levels, []
+    answers = grid.generator(potential, DRAWN_STEEP).multi_lines(levels)
+    return levels, [simplify_combined(*_combined(a), tolerance) for a in answers]
 
 
 def nearest_curve(grid: FieldGrid, potential: Potential, level: float, point: Array) -> Array:
@@ -302,7 +359,7 @@ def nearest_curve(grid: FieldGrid, potential: Potential, level: float, point: Ar
     following one (the planned goal of stage B) follows the one it stands on.
     Returns segments ``(S, 2, 2)`` (empty when the level does not occur).
     """
-    raw: list[Array] = grid.generator(potential).lines(float(level))  # type: ignore[assignment]
+    raw = _lines(*_combined(grid.generator(potential).lines(float(level))))
     lines = [np.asarray(ln, dtype=float) for ln in raw if len(ln) >= 2]
     if not lines:
         return np.zeros((0, 2, 2))
