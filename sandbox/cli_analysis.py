@@ -31,7 +31,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-from sandbox.cli_io import UsageError, describe, memory_ceiling, strict_dumps
+from sandbox.cli_io import Progress, UsageError, describe, memory_ceiling, strict_dumps
 from sandbox.core.analysis.attraction import (
     attraction_obstruction,
     centripetal_threshold,
@@ -212,7 +212,11 @@ def analyze_setup(setup: Any, robot: str | None = None) -> dict[str, Any]:
 def _analysis(setup: Any, idx: int, field: Any, defaulted: tuple[str, ...]) -> dict[str, Any]:
     """The body of :func:`analyze_setup`, once the field's numbers are usable."""
     r = setup.robots[idx]
-    search = find_stationary_points(field)
+    bar = Progress(f"stationary points of {setup.name}")
+    try:
+        search = find_stationary_points(field, progress=bar)
+    finally:
+        bar.close()
     points = []
     for p in search.points:
         c = curvature_test(p, field.goal)

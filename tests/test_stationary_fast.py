@@ -156,3 +156,82 @@ def test_compiled_box_cull_matches_numpy(dim: int) -> None:
     for a, b in zip(*answers, strict=True):
         np.testing.assert_array_equal(a, b)
     assert answers[0][0].any() and not answers[0][0].all()
+
+
+# -- memory bounded in the number of obstacles (issue #15) ------------------------------
+
+
+def _circles(n: int) -> PotentialField:
+    """``n`` circles of radius 0.3 on a jittered 2.6 m lattice (the #15 density)."""
+    k = int(np.ceil(np.sqrt(n)))
+    side = 2.6 * k
+    rng = np.random.default_rng(0)
+    cells = np.arange(n)
+    centres = (np.column_stack([cells % k, cells // k]) + 0.5) * 2.6 + rng.uniform(
+        -0.5, 0.5, (n, 2)
+    )
+    return PotentialField.of(
+        [Circle(tuple(c), 0.3) for c in centres],
+        (side - 2.6, side - 2.6),
+        k1=1,
+        k2=100,
+        D=1.5,
+        radius=0.5,
+        bounds=((0, 0), (side, side)),
+    )
+
+
+def _pair_counts(monkeypatch: pytest.MonkeyPatch) -> list[int]:
+    """Point-obstacle pairs of every packed distance call from now on.
+
+    The seeding's per-obstacle grid calls (one obstacle, at most 48² points: the
+    ``seeds_per_axis`` cap) are bounded by construction and left out.
+    """
+    counts: list[int] = []
+    original = PackedObstacles.distance
+
+    def counted(self: PackedObstacles, points: np.ndarray, **kw: object) -> object:
+        n = int(np.asarray(points).shape[0])
+        if self.m > 1 or n > 48 * 48:
+            counts.append(n * self.m)
+        return original(self, points, **kw)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(PackedObstacles, "distance", counted)
+    return counts
+
+
+def test_search_memory_is_bounded_in_the_obstacles(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Seeds × obstacles never meet in one array: every call holds ≤ PAIR_BLOCK pairs."""
+    from sandbox.core.analysis import field as field_module
+
+    n = 81
+    assert n >= field_module.LOCAL_FROM
+    ref = find_stationary_points(_circles(n))
+    monkeypatch.setattr(field_module, "PAIR_BLOCK", 2048)
+    counts = _pair_counts(monkeypatch)
+    fast = find_stationary_points(_circles(n))
+    seeds_times_obstacles = fast.seeds * n
+    assert seeds_times_obstacles > 50 * 2048  # the old search's (seeds, M) arrays
+    assert max(counts) <= 2048
+    assert len(counts) > 100  # many bounded blocks, not one call
+    # The same points: the tiles' sub-fields sum fewer zeros, so to rounding.
+    assert [p.kind for p in fast.points] == [p.kind for p in ref.points]
+    for a, b in zip(fast.points, ref.points, strict=True):
+        np.testing.assert_allclose(a.position, b.position, rtol=1e-12, atol=1e-12)
+        assert a.active == b.active
+
+
+def test_row_blocks_of_a_small_scene_change_no_bit(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Below LOCAL_FROM obstacles the blocks are rows of the same field: the same bits."""
+    from sandbox.core.analysis import field as field_module
+
+    ref = find_stationary_points(_l_field())
+    monkeypatch.setattr(field_module, "PAIR_BLOCK", 16)
+    counts = _pair_counts(monkeypatch)
+    fast = find_stationary_points(_l_field())
+    assert max(counts) <= 16 and len(counts) > 100
+    assert len(fast.points) == len(ref.points)
+    for a, b in zip(fast.points, ref.points, strict=True):
+        np.testing.assert_array_equal(a.position, b.position)
+        np.testing.assert_array_equal(a.eigenvalues, b.eigenvalues)
+        assert (a.potential, a.smooth, a.active) == (b.potential, b.smooth, b.active)

@@ -3,7 +3,8 @@
 - :mod:`~sandbox.core.analysis.field`: the composite potential one robot sees, and
   :func:`field_gains`, the one rule for which controller gains define it.
 - :mod:`~sandbox.core.analysis.stationary`: stationary points (Definition 4);
-  kink minima in :mod:`~sandbox.core.analysis.stationary_kinks`.
+  kink minima in :mod:`~sandbox.core.analysis.stationary_kinks`, seeds in
+  :mod:`~sandbox.core.analysis.stationary_seeds`.
 - :mod:`~sandbox.core.analysis.curvature`: Theorem 2.2.1's curvature test.
 - :mod:`~sandbox.core.analysis.attraction`: Pc and the region M of Lemma 2.3.3.
 - :mod:`~sandbox.core.analysis.conditions`: the theorem-condition registry; the

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+import numpy.typing as npt
 from pydantic import ValidationError
 
 from sandbox.core import packed_jit
@@ -34,6 +35,8 @@ from sandbox.core.world import World
 
 __all__ = [
     "FIELD_DEFAULTS",
+    "LOCAL_FROM",
+    "PAIR_BLOCK",
     "FieldSample",
     "PotentialField",
     "controller_field",
@@ -41,6 +44,19 @@ __all__ = [
     "field_gain_sources",
     "field_gains",
 ]
+
+IntArray = npt.NDArray[np.intp]
+
+#: Point-obstacle pairs per block of the per-point queries (:meth:`PotentialField.values`,
+#: :meth:`~PotentialField.potential`, :meth:`~PotentialField.clearance`,
+#: :meth:`~PotentialField.parts`): their ``(N, M)`` work arrays stay a few MB
+#: whatever the number of points and obstacles (issue #15: 10,000 circles once
+#: asked for seeds × obstacles at once).
+PAIR_BLOCK = 1 << 18
+#: From this many obstacles on, the per-point queries evaluate each tile of points
+#: against the obstacles within ``D + R`` of the tile only (the others add nothing
+#: to ``P``); below it, every query is one call over every obstacle, as before.
+LOCAL_FROM = 64
 
 #: The §2.4 values (pfm's defaults, :class:`FieldGains`), for a controller without a field.
 FIELD_DEFAULTS: dict[str, float] = {
@@ -214,14 +230,74 @@ class PotentialField:
         pr = repulsive(dist, self.D, self.k2, hessian=hessian)
         return FieldSample(q, pa, pr, composite(pa, pr), dist.value, self.D)
 
+    def parts(self, q: Array) -> list[tuple[IntArray | slice, PotentialField, IntArray | None]]:
+        """``(rows, field, columns)``: ``q[rows]`` evaluated by ``field`` gives their answers.
+
+        Each part holds at most :data:`PAIR_BLOCK` point-obstacle pairs, so memory
+        stays bounded whatever the number of points and obstacles.  Below
+        :data:`LOCAL_FROM` obstacles the parts are row blocks of this field (one
+        part when ``N·M`` fits: a small scene is one call, as before); from it on,
+        points are grouped by tiles of side ``2(D + R)`` and each tile is answered by
+        the sub-field of the obstacles within ``D + R`` of it, whose ``columns`` are
+        their indices here.  ``P``, ``∇P`` and ``∇²P`` then agree to rounding (the
+        barrier sums fewer zeros) and clearances are exact below ``D`` (beyond, a
+        point may see ``+∞``).
+        """
+        n = q.shape[0]
+        if len(self.shapes) < LOCAL_FROM:
+            rows = max(1, PAIR_BLOCK // max(len(self.shapes), 1))
+            if n <= rows:
+                return [(slice(0, n), self, None)]
+            return [(slice(s, min(s + rows, n)), self, None) for s in range(0, n, rows)]
+        side = 2.0 * (self.D + self.radius)
+        keys = np.floor((q - self.bounds[0]) / side).astype(np.int64)
+        order = np.lexsort(keys.T[::-1])
+        sk = keys[order]
+        cut = np.flatnonzero(np.any(sk[1:] != sk[:-1], axis=1)) + 1
+        out: list[tuple[IntArray | slice, PotentialField, IntArray | None]] = []
+        for group in np.split(order, cut):
+            sub, cols = self._tile(tuple(int(k) for k in keys[group[0]]), side)
+            rows = max(1, PAIR_BLOCK // max(len(sub.shapes), 1))
+            out.extend((group[s : s + rows], sub, cols) for s in range(0, group.size, rows))
+        return out
+
+    def _tile(self, key: tuple[int, ...], side: float) -> tuple[PotentialField, IntArray]:
+        """The sub-field of the obstacles within ``D + R`` of tile ``key`` (cached)."""
+        cache: dict[tuple[int, ...], tuple[PotentialField, IntArray]] = self.__dict__.setdefault(
+            "_tiles", {}
+        )
+        hit = cache.get(key)
+        if hit is None:
+            reach = self.D + self.radius
+            lo = self.bounds[0] + np.asarray(key, dtype=float) * side - reach
+            hi = lo + side + 2.0 * reach
+            near = np.all((self.packed.lo <= hi) & (self.packed.hi >= lo), axis=1)
+            cols = np.flatnonzero(near)
+            sub = PotentialField(
+                tuple(self.shapes[j] for j in cols),
+                self.goal, self.k1, self.k2, self.D, self.radius, self.bounds,
+            )  # fmt: skip
+            hit = cache[key] = (sub, cols)
+        return hit  # type: ignore[no-any-return]
+
     def values(self, q: Array) -> tuple[Array, Array, Array]:
         """``(P, ∇P, min clearance)`` at ``q``: :meth:`sample`'s numbers, leaner.
 
         Compiled in one kernel when numba is available (the same bits as
         :meth:`sample`, which stays the reference); for the many small batches of
-        the kink-minimum descent.
+        the kink-minimum descent.  Evaluated in :meth:`parts`.
         """
         q = np.asarray(q, dtype=float)
+        parts = self.parts(q)
+        if len(parts) == 1 and parts[0][1] is self:
+            return self._values(q)
+        value, grad = np.empty(q.shape[0]), np.empty_like(q)
+        clear = np.empty(q.shape[0])
+        for rows, sub, _ in parts:
+            value[rows], grad[rows], clear[rows] = sub._values(q[rows])
+        return value, grad, clear
+
+    def _values(self, q: Array) -> tuple[Array, Array, Array]:
         if not packed_jit.AVAILABLE:
             s = self.sample(q)
             return s.total.value, s.total.gradient, s.min_clearance
@@ -230,14 +306,17 @@ class PotentialField:
         return field_values(q, goal, self.k1, dist.value, dist.normal, self.D, self.k2)
 
     def potential(self, q: Array) -> Array:
-        """``P(q)`` ``(N,)``; ``+∞`` inside obstacles."""
-        return self.sample(q).total.value
+        """``P(q)`` ``(N,)``; ``+∞`` inside obstacles (in :meth:`parts`)."""
+        return self.values(q)[0]
 
     def clearance(self, q: Array) -> Array:
-        """``(N,)`` robot clearance to the nearest obstacle (exact below ``D``)."""
-        if not self.shapes:
-            return np.full(np.asarray(q).shape[0], np.inf)
-        return self.distances(np.asarray(q, dtype=float)).value.min(axis=1)
+        """``(N,)`` robot clearance to the nearest obstacle (exact below ``D``; in :meth:`parts`)."""
+        q = np.asarray(q, dtype=float)
+        out = np.full(q.shape[0], np.inf)
+        for rows, sub, _ in self.parts(q) if self.shapes else []:
+            if sub.shapes:
+                out[rows] = sub.distances(q[rows]).value.min(axis=1)
+        return out
 
     def grid(self, resolution: int | Sequence[int]) -> tuple[list[Array], Array]:
         """Axes and ``(n1·…·nd, dim)`` points of a regular grid over ``bounds``.

@@ -50,14 +50,16 @@ of a repelling region (``d = D``, where ``P`` is only C¹).
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+import numpy.typing as npt
 
 from sandbox.core.analysis.field import PotentialField
 from sandbox.core.analysis.stationary_kinks import dedupe, first_rows, kink_minima, search_length
-from sandbox.core.geometry import Shape
+from sandbox.core.analysis.stationary_seeds import seed_points, seed_spacing
 from sandbox.core.types import Array
 
 __all__ = [
@@ -150,83 +152,6 @@ def classify(eigenvalues: Array) -> StationaryKind:
     return "saddle"
 
 
-def seed_spacing(field: PotentialField, shape: Shape) -> float:
-    """Seed spacing around one obstacle: ``min(D, 2·size, ℓ)/4``.
-
-    ``size`` is the largest side of the obstacle's bounding box and ``ℓ`` the
-    search length (:func:`~sandbox.core.analysis.stationary_kinks.search_length`).
-    ``D/4`` alone fails for a large ``D``: the stationary points' Newton basins
-    scale with the obstacles and their gaps, not with the repelling range, and a
-    ``D = 1000`` field on a 20 m scene would get a single seed.
-    """
-    lo, hi = shape.bounds()
-    size = float(np.max(np.asarray(hi, float) - np.asarray(lo, float)))
-    ell = search_length(field)
-    return min(field.D, 2.0 * size, ell) / 4.0 if size > 0.0 else ell / 4.0
-
-
-def seed_points(
-    field: PotentialField, *, spacing: float | None = None, seeds_per_axis: int | None = None
-) -> Array:
-    """Newton seeds ``(N, dim)`` around every obstacle (see the module doc)."""
-    dim = field.dim
-    cap = seeds_per_axis if seeds_per_axis is not None else (48 if dim == 2 else 20)
-    lo_b, hi_b = field.bounds
-    spacings = [
-        seed_spacing(field, shape) if spacing is None else spacing for shape in field.shapes
-    ]
-    h = min(spacings, default=spacing or search_length(field) / 4.0)
-    grow = field.D + field.radius
-    goal = np.asarray(field.goal, dtype=float)
-    k1, k2, D, R = field.k1, field.k2, field.D, field.radius
-    parts = [goal[None, :]]
-    multi: list[Array] = []
-    for shape, hs in zip(field.shapes, spacings, strict=True):
-        lo, hi = shape.bounds()
-        lo = np.maximum(lo - grow, lo_b)
-        hi = np.minimum(hi + grow, hi_b)
-        if np.any(hi <= lo):
-            continue
-        axes = []
-        for k in range(dim):
-            n = int(np.clip(np.ceil((hi[k] - lo[k]) / hs) + 1, 2, cap))
-            # Half a cell inset: seeds never sit exactly on a symmetry line.
-            step = (hi[k] - lo[k]) / n
-            axes.append(lo[k] + step * (np.arange(n) + 0.5))
-        mesh = np.meshgrid(*axes, indexing="ij")
-        grid = np.stack([m.ravel() for m in mesh], axis=1)
-        dist = shape.distance(grid, cutoff=grow)
-        d = dist.value - R
-        band = (d > 0.0) & (d < D)
-        foot, normal = dist.nearest[band], dist.normal[band]
-        # Slide along the normal to where the normal components balance,
-        # 2k1(a + R + d) = k2(1/d − 1/D) with a = ⟨foot − qg, n⟩: a quadratic in d.
-        a = np.einsum("ij,ij->i", foot - goal, normal)
-        bq = k2 / D + 2.0 * k1 * (a + R)
-        ds = (-bq + np.sqrt(bq * bq + 8.0 * k1 * k2)) / (4.0 * k1)
-        ok = ds < D
-        parts.append(foot[ok] + (R + ds[ok])[:, None] * normal[ok])
-        multi.append(grid[band])
-    pts = np.concatenate(parts)
-    if not field.shapes:
-        return pts[:0]
-    pts = pts[first_rows(np.round(pts / (h / 3.0)).astype(np.int64))]
-    # Where repelling regions overlap the single-obstacle balance is only a guess:
-    # keep the raw grid seeds there too.
-    raw = np.concatenate(multi) if multi else np.zeros((0, dim))
-    if raw.shape[0]:
-        active = (field.distances(raw).value < D).sum(axis=1)
-        pts = np.concatenate([pts, raw[active >= 2]])
-    s = field.sample(pts)
-    d = s.min_clearance
-    # At q* the forces balance, ∇Pa = −∇Pr; where they point 90° or more apart
-    # from that (⟨∇Pa, −∇Pr⟩ ≤ 0) no stationary point is near.
-    facing = np.einsum("ij,ij->i", s.attractive.gradient, -s.repulsive.gradient) > 0.0
-    keep = (d > 0.0) & (d < D) & facing
-    keep[0] = True  # the goal
-    return pts[keep]
-
-
 #: Line-search step lengths, one field evaluation per group.
 _ALPHAS = (np.ones(1), 0.5 ** np.arange(1, 4), 0.5 ** np.arange(4, 10))
 _PATIENCE = 4  # iterations without halving ‖∇P‖ before a seed is dropped
@@ -241,6 +166,22 @@ def _newton_step(grad: Array, hess: Array, floor: float, cap: float) -> Array:
     return step * np.minimum(1.0, cap / np.maximum(norm, 1e-300))
 
 
+def _with_hessian(field: PotentialField, q: Array) -> tuple[Array, Array]:
+    """``(∇P, ∇²P)`` at ``q``, in the field's bounded :meth:`~PotentialField.parts`."""
+    parts = field.parts(q)
+    if len(parts) == 1 and parts[0][1] is field:
+        s = field.sample(q, hessian=True)
+        assert s.total.hessian is not None
+        return s.total.gradient, s.total.hessian
+    n, dim = q.shape
+    grad, hess = np.empty((n, dim)), np.empty((n, dim, dim))
+    for rows, sub, _ in parts:
+        s = sub.sample(q[rows], hessian=True)
+        assert s.total.hessian is not None
+        grad[rows], hess[rows] = s.total.gradient, s.total.hessian
+    return grad, hess
+
+
 def find_stationary_points(
     field: PotentialField,
     *,
@@ -250,12 +191,17 @@ def find_stationary_points(
     max_iter: int = 60,
     gtol: float | None = None,
     nonsmooth: bool = True,
+    progress: Callable[[float], None] | None = None,
 ) -> StationarySearch:
     """All stationary points of ``field`` inside its bounds (see the module doc).
 
     ``gtol`` is the convergence threshold on ``‖∇P‖``; by default
     ``1e-9·(1 + 2k1·extent)`` with ``extent`` the diagonal of the bounds.
     ``nonsmooth``: also look for kink minima from the seeds Newton gave up on.
+    ``progress`` is called with the fraction done (0.1 once seeded, then the
+    share of seeds Newton finished, 1.0 at the end).  Every evaluation runs in the field's
+    :meth:`~PotentialField.parts`, so memory stays bounded whatever the number of
+    seeds and obstacles.
     """
     start = time.perf_counter()
     lo_b, hi_b = field.bounds
@@ -275,14 +221,14 @@ def find_stationary_points(
         else np.asarray(seeds, dtype=float)
     )
     n_seeds = q.shape[0]
+    if progress is not None:
+        progress(0.1)
     converged: list[Array] = []
     suspects: list[Array] = []
     it = 0
     merge = 1e-4 * ell
     if n_seeds:
-        s = field.sample(q, hessian=True)
-        assert s.total.hessian is not None
-        g, hess = s.total.gradient, s.total.hessian
+        g, hess = _with_hessian(field, q)
         gn = np.linalg.norm(g, axis=1)
         slow = np.zeros(n_seeds, dtype=np.int64)
         for it in range(1, max_iter + 1):  # noqa: B007
@@ -327,9 +273,9 @@ def find_stationary_points(
             # Hessians only where a step was taken (the trials need ‖∇P‖ alone).
             took = np.flatnonzero(accepted)
             if took.size:
-                hs = field.sample(new_q[took], hessian=True).total.hessian
-                assert hs is not None
-                new_h[took] = hs
+                new_h[took] = _with_hessian(field, new_q[took])[1]
+            if progress is not None:  # the share of seeds done; the kink search last
+                progress(0.1 + 0.8 * (1.0 - q.shape[0] / n_seeds))
             # A seed that cannot improve but is within 1000·gtol is at round-off level.
             stalled = ~accepted & (gn <= 1e3 * gtol)
             if np.any(stalled):
@@ -361,6 +307,8 @@ def find_stationary_points(
         points = tuple(
             sorted(points + _describe(field, kinks, smooth=False), key=lambda p: p.potential)
         )
+    if progress is not None:
+        progress(1.0)
     return StationarySearch(
         points=points,
         goal=goal,
@@ -376,6 +324,17 @@ def _describe(
 ) -> tuple[StationaryPoint, ...]:
     if pts.shape[0] == 0:
         return ()
+    out: list[StationaryPoint] = []
+    for rows, sub, cols in field.parts(pts):
+        out.extend(_describe_block(sub, pts[rows], smooth, cols))
+    out.sort(key=lambda p: p.potential)
+    return tuple(out)
+
+
+def _describe_block(
+    field: PotentialField, pts: Array, smooth: bool, cols: npt.NDArray[np.intp] | None
+) -> list[StationaryPoint]:
+    """:class:`StationaryPoint` of ``pts`` (``cols``: the obstacles' indices in the full field)."""
     s = field.sample(pts, hessian=True)
     assert s.total.hessian is not None and s.attractive.hessian is not None
     assert s.repulsive.hessian is not None
@@ -400,9 +359,11 @@ def _describe(
                 hessian_repulsive=s.repulsive.hessian[i].copy(),
                 residual=float(np.linalg.norm(s.total.gradient[i])),
                 clearance=float(s.min_clearance[i]),
-                active=tuple(int(k) for k in np.flatnonzero(s.clearance[i] < field.D)),
+                active=tuple(
+                    int(k if cols is None else cols[k])
+                    for k in np.flatnonzero(s.clearance[i] < field.D)
+                ),
                 smooth=smooth,
             )
         )
-    out.sort(key=lambda p: p.potential)
-    return tuple(out)
+    return out

@@ -287,8 +287,10 @@ def dedupe(pts: Array, tol: float) -> Array:
         return pts
     keys = np.round(pts / max(tol, 1e-300)).astype(np.int64)
     cand = pts[first_rows(keys)]
-    out: list[Array] = []
-    for p in cand:
-        if all(np.linalg.norm(p - o) > 10.0 * tol for o in out):
-            out.append(p)
-    return np.array(out).reshape(-1, pts.shape[1])
+    out = np.empty_like(cand)
+    count = 0
+    for p in cand:  # one numpy call per candidate against all kept so far
+        if count == 0 or np.all(np.linalg.norm(out[:count] - p, axis=1) > 10.0 * tol):
+            out[count] = p
+            count += 1
+    return out[:count].copy()
