@@ -265,7 +265,7 @@ def test_a_failing_stationary_search_exits_2_naming_the_gains(
 def test_an_analysis_out_of_memory_exits_2(monkeypatch: pytest.MonkeyPatch) -> None:
     import sandbox.cli_analysis as analysis
 
-    def hungry(field: object) -> None:
+    def hungry(field: object, **_: object) -> None:
         raise MemoryError("Unable to allocate 298. GiB")
 
     monkeypatch.setattr(analysis, "find_stationary_points", hungry)
