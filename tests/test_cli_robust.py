@@ -249,7 +249,7 @@ def test_a_failing_stationary_search_exits_2_naming_the_gains(
 ) -> None:
     import sandbox.cli_analysis as analysis
 
-    def broken(field: object) -> None:
+    def broken(field: object, **_: object) -> None:
         raise ZeroDivisionError("float division by zero")
 
     monkeypatch.setattr(analysis, "find_stationary_points", broken)
