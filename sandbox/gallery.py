@@ -87,7 +87,9 @@ def look_for(description: str) -> str:
         if p.lower().startswith("what to watch:"):
             watch = p.split(":", 1)[1].strip()
             return _shorten(watch[:1].upper() + watch[1:])
-    bold = [b.strip() for b in re.findall(r"\*\*(.+?)\*\*", text, flags=re.S)]
+    # A bold phrase opening a paragraph is its heading ("**Departures from the thesis**").
+    inline = re.sub(r"(^|\n\s*\n)\s*\*\*[^*]+?\*\*", r"\1", text)
+    bold = [b.strip() for b in re.findall(r"\*\*(.+?)\*\*", inline, flags=re.S)]
     claims = [b for b in bold if len(b.split()) >= 5 and not b.endswith(":")]
     if claims:
         return _shorten(" ".join(claims))

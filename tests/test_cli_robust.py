@@ -249,7 +249,7 @@ def test_a_failing_stationary_search_exits_2_naming_the_gains(
 ) -> None:
     import sandbox.cli_analysis as analysis
 
-    def broken(field: object) -> None:
+    def broken(field: object, **_: object) -> None:
         raise ZeroDivisionError("float division by zero")
 
     monkeypatch.setattr(analysis, "find_stationary_points", broken)
@@ -265,7 +265,7 @@ def test_a_failing_stationary_search_exits_2_naming_the_gains(
 def test_an_analysis_out_of_memory_exits_2(monkeypatch: pytest.MonkeyPatch) -> None:
     import sandbox.cli_analysis as analysis
 
-    def hungry(field: object) -> None:
+    def hungry(field: object, **_: object) -> None:
         raise MemoryError("Unable to allocate 298. GiB")
 
     monkeypatch.setattr(analysis, "find_stationary_points", hungry)

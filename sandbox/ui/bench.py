@@ -57,7 +57,11 @@ def random_polygons(n: int = 10, *, extent: float = 45.0, seed: int = 0) -> list
 def bench_field(
     n_obstacles: int = 10, resolution: int = 200, repeats: int = 30
 ) -> dict[str, float]:
-    """Median and p90 ms of :func:`compute_field` + level curves of every potential."""
+    """Median and p90 ms of :func:`compute_field` + level curves of every potential.
+
+    CPU time of this process (``time.process_time``), as ``reactive-sandbox bench``
+    measures: other load on the machine inflates it less than the wall clock.
+    """
     shapes = tuple(random_polygons(n_obstacles))
     field = PotentialField.of(
         shapes, (27.5, 28.0), k1=1.0, k2=100.0, D=1.5, radius=0.5, bounds=((0.0, 0.0), (45.0, 45.0))
@@ -65,11 +69,11 @@ def bench_field(
     times, field_ms = [], []
     segments = 0
     for _ in range(repeats):
-        start = time.perf_counter()
+        start = time.process_time()
         grid = compute_field(field, resolution=resolution)
-        mid = time.perf_counter()
+        mid = time.process_time()
         segments = sum(level_curves(grid, p).count for p in POTENTIALS)
-        end = time.perf_counter()
+        end = time.process_time()
         times.append((end - start) * 1e3)
         field_ms.append((mid - start) * 1e3)
     return {
