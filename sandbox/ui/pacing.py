@@ -60,7 +60,7 @@ class Pacer:
         min_fps: the lowest frame rate the interval may stretch to.
     """
 
-    def __init__(self, fps: float = 60.0, min_fps: float = 20.0) -> None:
+    def __init__(self, fps: float = 60.0, min_fps: float = 12.0) -> None:
         self.base = 1.0 / fps
         self.longest = 1.0 / min(min_fps, fps)
         self.interval = self.base
