@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -322,7 +321,7 @@ def step(
     )  # fmt: skip
     if not (memory.stage == 1).any() and not trapped.any():
         return stage_a(memory, world, params, u_v if vel_cmd else u_std, pa, pr, V, trapped)  # type: ignore[no-any-return]
-    m = {k: np.array(getattr(memory, k), copy=True) for k in _FIELDS}
+    m = {k: getattr(memory, k).copy() for k in _FIELDS}
     closed_before = m["closed"].copy()
     sign = 1.0 if params.direction == "ccw" else -1.0
     rows = np.flatnonzero(m["stage"] == 1)
@@ -375,4 +374,4 @@ def step(
             "level_set_closed": m["closed"] & ~closed_before,
         },
     )
-    return Command("accel", u), replace(memory, **m), telemetry
+    return Command("accel", u), type(memory)(**m), telemetry
