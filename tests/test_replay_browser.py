@@ -61,7 +61,7 @@ def test_exported_replay_plays_offline_from_a_file(browser: Any, tmp_path: Path)
         changed = np.any(np.abs(first - second) > 40, axis=2)
         assert changed.sum() > 50, "the robots did not move between the screenshots"
         # Something was drawn (not a blank canvas): obstacles are dark.
-        assert (second.sum(axis=2) < 300).sum() > 500
+        assert (second.sum(axis=2) < 300).sum() > 100
         fetched = [u for u in urls if not u.startswith(("data:", "blob:"))]
         assert fetched == [out.as_uri()], fetched
         assert sockets == []

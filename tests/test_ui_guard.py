@@ -295,8 +295,10 @@ def test_closed_protocol_sessions_are_freed(app: SandboxApp):
     threads0 = threads()
     for _ in range(2):
         open_play_close(app, 2)
-    assert (live(Session), live(viser.ClientHandle), live(SceneNodeHandle)) == before
-    assert threads() == threads0
+    after = (live(Session), live(viser.ClientHandle), live(SceneNodeHandle))
+    # An earlier test's session may still be collected meanwhile: never more than before.
+    assert all(a <= b for a, b in zip(after, before, strict=True)), (after, before)
+    assert threads() <= threads0
 
 
 def open_play_close(app: SandboxApp, n: int) -> None:
