@@ -257,6 +257,8 @@ class Session:
                 self._notify("Internal error", msg.strip().splitlines()[-1])
             idle = not self.state.playing
             wait = (0.25 if idle else self.pacer.interval) - (time.perf_counter() - start)
+            if self.state.playing and self.state.behind:
+                wait = 0.0  # the engine owes steps: no idle time between frames
             self.queue.wait(max(0.0, wait))
 
     def _apply(self, command: c.Command) -> None:
