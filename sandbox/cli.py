@@ -143,12 +143,11 @@ def _nonfinite(result: dict[str, Any]) -> str | None:
     return None
 
 
-def cmd_run(args: argparse.Namespace) -> int:
-    from sandbox.sim.engine import Simulation, SimulationError
+def load_run(args: argparse.Namespace) -> tuple[Any, Any]:
+    """``(scenario, setup)`` of ``args.scenario`` with ``--duration`` and ``--controller``
+    applied; every fault a :class:`UsageError` (``run`` and ``export`` share it)."""
     from sandbox.sim.setup import setup_from_scenario, with_controller
-    from sandbox.sim.trace import summary, write_trace
 
-    out = check_out(args.out, TRACE_SUFFIXES)
     scenario = _load(args.scenario)
     _check_duration(args.duration, scenario.sim.dt)
     try:
@@ -160,6 +159,15 @@ def cmd_run(args: argparse.Namespace) -> int:
             setup = with_controller(setup, args.controller)
         except (KeyError, ValueError) as e:
             raise UsageError(str(e).strip("'\"")) from None
+    return scenario, setup
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from sandbox.sim.engine import Simulation, SimulationError
+    from sandbox.sim.trace import summary, write_trace
+
+    out = check_out(args.out, TRACE_SUFFIXES)
+    _, setup = load_run(args)
     start = time.perf_counter()
     bar = Progress(f"run {setup.name}", enabled=not args.json)
     sim = None

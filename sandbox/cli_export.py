@@ -19,7 +19,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from sandbox.cli_io import Progress, UsageError, check_out, describe
+from sandbox.cli_io import Progress, UsageError, check_out
 
 __all__ = ["add_export_parser", "add_gallery_parser", "cmd_export", "cmd_gallery", "write_atomic"]
 
@@ -102,21 +102,10 @@ def write_atomic(path: Path, data: bytes) -> None:
 
 def _loaded(args: argparse.Namespace) -> Any:
     """The scenario of ``args`` as the UI loads it, with ``--duration``/``--controller``."""
-    from sandbox.cli import _check_duration, _load
-    from sandbox.sim.setup import setup_from_scenario, with_controller
+    from sandbox.cli import load_run
     from sandbox.ui.loader import Loaded
 
-    scenario = _load(args.scenario)
-    _check_duration(args.duration, scenario.sim.dt)
-    try:
-        setup = setup_from_scenario(scenario, duration=args.duration)
-    except (ValueError, ArithmeticError) as e:
-        raise UsageError(f"cannot set up the run: {describe(e)}") from None
-    if args.controller:
-        try:
-            setup = with_controller(setup, args.controller)
-        except (KeyError, ValueError) as e:
-            raise UsageError(str(e).strip("'\"")) from None
+    scenario, setup = load_run(args)
     path = Path(args.scenario)
     title = scenario.title or scenario.name
     return Loaded(path, scenario.name, title, scenario.description or "", setup)
