@@ -63,6 +63,7 @@ class Panel:
         self.gui = gui
         self.enqueue = enqueue
         self._controller_rev = -1
+        self._gains_rev = -1
         self._scene_rev = -1
         self._choices_rev = 0
         self._gains: GainControls | None = None
@@ -182,10 +183,17 @@ class Panel:
             rid = state.setup.robots[state.robot].id
             if self.robot.value != rid:
                 self.robot.value = rid  # type: ignore[misc]
-        if state.controller_rev != self._controller_rev:
+        rebuilt = state.controller_rev != self._controller_rev
+        if rebuilt:
             self._controller_rev = state.controller_rev
             self._rebuild_gains(state)
-        if self._gains is not None and state.setup is not None and state.setup.robots:
+        if (
+            self._gains is not None
+            and state.setup is not None
+            and state.setup.robots
+            and (rebuilt or state.gains_rev != self._gains_rev)
+        ):
+            self._gains_rev = state.gains_rev
             self._gains.sync(state.setup.robots[state.robot].controller_params)
         speed = f"{state.speed:g}×"
         if speed in self.speed.options and self.speed.value != speed:

@@ -13,7 +13,9 @@ renderers read it.  Revision counters tell renderers what to redraw:
 - ``reset_rev``: the run restarted (clear trails and plots);
 - ``view_rev``: the user asked to frame the camera again;
 - ``frame_rev``: a scenario was loaded (frame the camera on it);
-- ``choices_rev``: the scenario catalog changed (a file was saved).
+- ``choices_rev``: the scenario catalog changed (a file was saved);
+- ``gains_rev``: a gain was set or refused (show the values in force in the gain
+  controls; between changes the boxes are left to the user's typing).
 
 The scenario document the author edits is :attr:`SessionState.document`
 (:class:`~sandbox.ui.document.Document`); its accepted edits come back here through
@@ -98,7 +100,7 @@ class SessionState:
         self.robot = 0
         self.overlays = dict(OVERLAYS)
         self.scene_rev = self.world_rev = self.controller_rev = self.reset_rev = 0
-        self.view_rev = self.frame_rev = self.choices_rev = 0
+        self.view_rev = self.frame_rev = self.choices_rev = self.gains_rev = 0
         self.notices: list[Notice] = []
         self._last_notice: tuple[Notice, float] | None = None
         self.events: list[str] = []
@@ -367,6 +369,7 @@ class SessionState:
     def _set_gain(self, name: str, value: object) -> None:
         assert self.setup is not None
         why = gain_refusal(self.setup.robots[self.robot].controller_params, name, value)
+        self.gains_rev += 1
         if why is not None:  # refused: the gain controls show the value in force again
             self.notify(Notice("Gain refused", why, "yellow"))
             return
