@@ -15,6 +15,7 @@ from sandbox.core.analysis.conditions import (
     Outcome,
     applicable_conditions,
     check_conditions,
+    close_pairs,
     register,
     safety_degree,
     shape_gap,
@@ -303,6 +304,39 @@ def test_shape_gaps():
     assert shape_gap(Sphere((5, 0, 0), 1), Box((0, 0, 0), (2, 2, 2))) == pytest.approx(3.0)
     assert shape_gap(Rectangle((0, 0), (2, 2)), Rectangle((5, 0), (2, 2))) == pytest.approx(3.0)
     assert shape_gap(Rectangle((0, 0), (2, 2)), Circle((4, 0), 1)) == pytest.approx(2.0, abs=1e-3)
+
+
+def _brute_pairs(shapes, need):
+    gaps = [
+        (i, j, shape_gap(shapes[i], shapes[j]))
+        for i in range(len(shapes))
+        for j in range(i + 1, len(shapes))
+    ]
+    return [p for p in gaps if p[2] <= need], min(g for _, _, g in gaps)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_close_pairs_are_every_pairs_answer(dim):
+    """The box-pruned search finds the pairs and the smallest gap that all pairs give."""
+    rng = np.random.default_rng(dim)
+    shapes = []
+    for k in range(120):
+        c = rng.uniform(0.0, 40.0, dim)
+        if dim == 2:
+            kind = k % 2
+            shapes.append(Circle(tuple(c), 0.5) if kind else Rectangle(tuple(c), (1.0, 0.6)))
+        else:
+            shapes.append(Sphere(tuple(c), 0.5) if k % 2 else Box(tuple(c), (1.0, 0.6, 0.8)))
+    for need in (0.0, 0.7, 2.5):
+        got, worst = close_pairs(tuple(shapes), need)
+        want, want_worst = _brute_pairs(shapes, need)
+        assert [(i, j) for i, j, _ in got] == [(i, j) for i, j, _ in want]
+        np.testing.assert_allclose([g for *_, g in got], [g for *_, g in want], rtol=0, atol=0)
+        assert worst == want_worst
+    # Far apart: no pair within ``need``, the smallest gap is still found (by widening).
+    far = (Circle((0.0, 0.0), 1.0), Circle((100.0, 0.0), 1.0), Circle((0.0, 30.0), 1.0))
+    assert close_pairs(far, 1.0) == ([], pytest.approx(28.0))
+    assert close_pairs(far[:1], 1.0) == ([], math.inf)
 
 
 def test_registry_selects_by_controller_model_and_gains(monkeypatch):

@@ -18,9 +18,12 @@ from sandbox.core import packed_jit
 from sandbox.core.analysis.field import PotentialField
 from sandbox.core.analysis.stationary import find_stationary_points
 from sandbox.core.analysis.stationary_kinks import (
+    active_firsts,
+    dedupe,
     descend,
     first_rows,
     kink_minima,
+    near_known,
     search_length,
 )
 from sandbox.core.geometry import Box, Circle, Polygon, Rectangle, Sphere
@@ -235,3 +238,59 @@ def test_row_blocks_of_a_small_scene_change_no_bit(monkeypatch: pytest.MonkeyPat
         np.testing.assert_array_equal(a.position, b.position)
         np.testing.assert_array_equal(a.eigenvalues, b.eigenvalues)
         assert (a.potential, a.smooth, a.active) == (b.potential, b.smooth, b.active)
+
+
+def _dedupe_reference(pts: np.ndarray, tol: float) -> np.ndarray:
+    """The greedy thinning of ``dedupe`` against every kept point (quadratic)."""
+    keys = np.round(pts / tol).astype(np.int64)
+    cand = pts[first_rows(keys)]
+    kept: list[np.ndarray] = []
+    for p in cand:
+        if not kept or np.all(np.linalg.norm(np.array(kept) - p, axis=1) > 10.0 * tol):
+            kept.append(p)
+    return np.array(kept).reshape(-1, pts.shape[1])
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_near_known_and_dedupe_are_the_quadratic_answers(dim: int) -> None:
+    rng = np.random.default_rng(dim)
+    # Clusters, so that close pairs, far pairs and ties across cell borders all occur.
+    centres = rng.uniform(-5.0, 5.0, (40, dim))
+    pts = (centres[rng.integers(0, 40, 900)] + rng.normal(0.0, 0.05, (900, dim))).copy()
+    known = centres[:25] + rng.normal(0.0, 0.05, (25, dim))
+    near = 0.08
+    brute = (np.linalg.norm(pts[:, None, :] - known[None], axis=2) < near).any(axis=1)
+    got = near_known(pts, known, near)
+    np.testing.assert_array_equal(got, brute)
+    assert 50 < got.sum() < 850  # both answers occur
+    assert not near_known(pts, known[:0], near).any()
+    for tol in (1e-3, 4e-3):
+        np.testing.assert_array_equal(dedupe(pts, tol), _dedupe_reference(pts, tol))
+
+
+def test_the_kink_descent_is_near_linear_in_seeds_and_known_points() -> None:
+    # 4,000 seeds against 3,000 known points: the old per-step tables were 12e6 pairs
+    # and 16e6 seed pairs; the hashed tests compare only neighbours (counted here).
+    rng = np.random.default_rng(7)
+    pts = rng.uniform(0.0, 100.0, (4000, 2))
+    known = rng.uniform(0.0, 100.0, (3000, 2))
+    got = near_known(pts, known, 0.5)
+    brute = np.zeros(pts.shape[0], dtype=bool)
+    for i in range(0, pts.shape[0], 500):
+        d = np.linalg.norm(pts[i : i + 500, None, :] - known[None], axis=2)
+        brute[i : i + 500] = (d < 0.5).any(axis=1)
+    np.testing.assert_array_equal(got, brute)
+    active = np.ones(pts.shape[0], dtype=bool)
+    q = np.round(pts / 2.0) * 2.0  # many seeds share a cell of side 1
+    idx = active_firsts(q, 1.0, active)
+    assert idx.size == np.unique(q, axis=0).shape[0] == np.count_nonzero(active)
+
+
+def test_a_tiled_field_answers_no_points_with_nothing() -> None:
+    """An empty batch (a descent whose seeds all stopped) on a tiled field: empty answers."""
+    from sandbox.core.analysis import field as field_module
+
+    field = _circles(81)
+    assert len(field.shapes) >= field_module.LOCAL_FROM
+    value, grad, clear = field.values(np.zeros((0, 2)))
+    assert value.shape == (0,) and grad.shape == (0, 2) and clear.shape == (0,)

@@ -52,13 +52,18 @@ import math
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
-from itertools import combinations
 from typing import Any
 
 import numpy as np
 
-from sandbox.core.analysis.field import PotentialField, controller_spec, field_gains
-from sandbox.core.geometry import Box, Circle, Shape, Sphere, stack_distances
+from sandbox.core.analysis.field import (
+    PAIR_BLOCK,
+    PotentialField,
+    controller_spec,
+    field_gains,
+)
+from sandbox.core.analysis.gaps import close_pairs, shape_gap
+from sandbox.core.geometry import Shape
 from sandbox.core.types import Array
 
 __all__ = [
@@ -69,9 +74,9 @@ __all__ = [
     "Outcome",
     "applicable_conditions",
     "check_conditions",
+    "close_pairs",
     "disjoint_repelling",
     "fmt",
-    "pair_gaps",
     "register",
     "safety_degree",
     "shape_gap",
@@ -283,36 +288,6 @@ def check_conditions(
 # -- geometry helpers ------------------------------------------------------------
 
 
-def shape_gap(a: Shape, b: Shape) -> float:
-    """Distance between two obstacles (0 when they touch or overlap).
-
-    Exact for circle/sphere pairs, boxes and sphere–box; other 2-D pairs through
-    shapely (circles as 256-gons, within ``1e-4·r``).
-    """
-    if isinstance(a, Circle | Sphere) and isinstance(b, Circle | Sphere):
-        ca, cb = np.asarray(a.center, float), np.asarray(b.center, float)
-        return max(0.0, float(np.linalg.norm(ca - cb)) - a.radius - b.radius)
-    if isinstance(a, Box) and isinstance(b, Box):
-        (la, ha), (lb, hb) = a.bounds(), b.bounds()
-        gap = np.maximum(0.0, np.maximum(la - hb, lb - ha))
-        return float(np.linalg.norm(gap))
-    if isinstance(a, Sphere | Box) and isinstance(b, Sphere | Box):
-        if isinstance(a, Sphere) and isinstance(b, Box):
-            s, box = a, b
-        elif isinstance(a, Box) and isinstance(b, Sphere):
-            s, box = b, a
-        else:  # pragma: no cover - the cases above cover Sphere | Box pairs
-            raise TypeError((a, b))
-        d = float(box.distance(np.asarray(s.center, float)[None, :]).value[0])
-        return max(0.0, d - s.radius)
-    return float(a.to_shapely().distance(b.to_shapely()))
-
-
-def pair_gaps(shapes: tuple[Shape, ...]) -> list[tuple[int, int, float]]:
-    """``(i, j, gap)`` for every pair of obstacles."""
-    return [(i, j, shape_gap(shapes[i], shapes[j])) for i, j in combinations(range(len(shapes)), 2)]
-
-
 def safety_degree(field: PotentialField, start: Array, *, resolution: int | None = None) -> float:
     """``τ`` of Definition 3 from ``start`` to the goal, as a widest path on a grid.
 
@@ -331,10 +306,12 @@ def safety_degree(field: PotentialField, start: Array, *, resolution: int | None
         res = [int(resolution)] * dim
     axes, pts = field.grid(res)
     shape = tuple(len(a) for a in axes)
-    if field.shapes:
-        clear = stack_distances(field.shapes, pts).value.min(axis=1) - field.radius
-    else:
-        clear = np.full(pts.shape[0], INF)
+    clear = np.full(pts.shape[0], INF)
+    if field.shapes:  # exact at every distance (no cutoff), a bounded block of rows at a time
+        rows = max(1, PAIR_BLOCK // len(field.shapes))
+        for a in range(0, pts.shape[0], rows):
+            d = field.packed.distance(pts[a : a + rows]).value
+            clear[a : a + rows] = d.min(axis=1) - field.radius
     c = np.minimum(clear, float(np.linalg.norm(hi - lo))).reshape(shape)
 
     def cell(p: Array) -> tuple[int, ...]:
@@ -378,12 +355,12 @@ def disjoint_repelling(inputs: ConditionInputs, D: float) -> tuple[bool, list[st
     Returns ``(disjoint, the offending pairs described, the smallest gap)``.
     """
     need = 2.0 * (D + inputs.radius)
-    bad = []
-    worst = INF
-    for i, j, gap in pair_gaps(inputs.shapes):
-        worst = min(worst, gap)
-        if gap < need:
-            bad.append(f"obstacles {i} and {j}: gap {fmt(gap)} m < 2(D + R) = {fmt(need)} m")
+    close, worst = close_pairs(inputs.shapes, need)
+    bad = [
+        f"obstacles {i} and {j}: gap {fmt(gap)} m < 2(D + R) = {fmt(need)} m"
+        for i, j, gap in close
+        if gap < need
+    ]
     return not bad, bad, worst
 
 

@@ -14,9 +14,9 @@ from sandbox.core.analysis.conditions import (
     INF,
     ConditionInputs,
     Outcome,
+    close_pairs,
     disjoint_repelling,
     fmt,
-    pair_gaps,
     register,
 )
 from sandbox.core.geometry import Shape, stack_distances
@@ -205,9 +205,8 @@ def _rounded_shapes(inputs: ConditionInputs) -> tuple[Shape, ...]:
 def _assumption_6(inputs: ConditionInputs) -> Outcome:
     r = inputs.gain("r", 3.0)
     need = r + 2.0 * inputs.radius
-    gaps = pair_gaps(_rounded_shapes(inputs))
+    gaps, worst = close_pairs(_rounded_shapes(inputs), need)
     bad = [f"obstacles {i} and {j}: {fmt(g)} m" for i, j, g in gaps if g < need]
-    worst = min((g for _, _, g in gaps), default=INF)
     holds = not bad
     note = "" if "r" in inputs.gains else " (r = 3 m, §3.3: the controller has no gain r)"
     return Outcome(
@@ -227,9 +226,8 @@ def _assumption_6(inputs: ConditionInputs) -> Outcome:
 )
 def _lemma_3_2_2(inputs: ConditionInputs) -> Outcome:
     need = 2.0 * (inputs.gain("Ds") + inputs.gain("D_star"))
-    gaps = pair_gaps(_rounded_shapes(inputs))
+    gaps, worst = close_pairs(_rounded_shapes(inputs), need)
     bad = [f"obstacles {i} and {j}: {fmt(g)} m" for i, j, g in gaps if not g > need]
-    worst = min((g for _, _, g in gaps), default=INF)
     holds = not bad
     return Outcome(
         holds,

@@ -244,7 +244,7 @@ class PotentialField:
         point may see ``+∞``).
         """
         n = q.shape[0]
-        if len(self.shapes) < LOCAL_FROM:
+        if len(self.shapes) < LOCAL_FROM or n == 0:
             rows = max(1, PAIR_BLOCK // max(len(self.shapes), 1))
             if n <= rows:
                 return [(slice(0, n), self, None)]

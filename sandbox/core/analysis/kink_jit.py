@@ -17,6 +17,7 @@ import math
 
 import numpy as np
 
+from sandbox.core.analysis.stationary_kinks import active_firsts, near_known
 from sandbox.core.packed_jit import kernel
 
 __all__ = ["accept_step", "plan_step"]
@@ -31,38 +32,22 @@ def _norm(x, i):  # type: ignore[no-untyped-def]
     return math.sqrt(s)
 
 
-@kernel
-def _first_cells(q, idx, merge, active):  # type: ignore[no-untyped-def]
-    """The rows of ``idx`` whose cell no earlier row shares; the others leave ``active``."""
-    n, dim = idx.shape[0], q.shape[1]
-    cells = np.empty((n, dim))
-    for a in range(n):
-        for k in range(dim):
-            cells[a, k] = np.rint(q[idx[a], k] / merge)
-    keep = np.ones(n, dtype=np.bool_)
-    for a in range(1, n):
-        for b in range(a):
-            same = True
-            for k in range(dim):
-                if cells[a, k] != cells[b, k]:
-                    same = False
-                    break
-            if same:
-                keep[a] = False
-                active[idx[a]] = False
-                break
-    return idx[keep]
-
-
-@kernel
 def plan_step(q, g, gp, gm, alpha, known, scale, near, merge, active, kink):  # type: ignore[no-untyped-def]
     """:func:`~sandbox.core.analysis.stationary_kinks.plan_step`, compiled.
 
-    A seed met an earlier one when their cells ``rint(q/merge)`` are equal (the
-    first occurrence stays, as ``np.unique``'s ``return_index``).
+    The merge of seeds sharing a cell and the test against the ``known`` points are
+    the numpy path's own (:func:`~sandbox.core.analysis.stationary_kinks.active_firsts`,
+    :func:`~sandbox.core.analysis.stationary_kinks.near_known`), both near-linear;
+    the per-seed arithmetic is compiled.
     """
+    idx = active_firsts(q, merge, active)
+    close = near_known(q[idx], known, near)
+    return _plan(q, g, gp, gm, alpha, idx, close, scale, active, kink)
+
+
+@kernel
+def _plan(q, g, gp, gm, alpha, idx, close, scale, active, kink):  # type: ignore[no-untyped-def]
     dim = q.shape[1]
-    idx = _first_cells(q, np.flatnonzero(active), merge, active)
     n = idx.shape[0]
     j = np.empty(n, dtype=np.intp)
     trial = np.empty((n, dim))
@@ -74,18 +59,7 @@ def plan_step(q, g, gp, gm, alpha, known, scale, near, merge, active, kink):  # 
     for a in range(n):
         i = idx[a]
         gn = _norm(g, i)
-        smooth = gn <= smooth_tol
-        if not smooth and known.shape[0]:
-            best = np.inf
-            for c in range(known.shape[0]):
-                e0 = q[i, 0] - known[c, 0]
-                s = e0 * e0
-                for k in range(1, dim):
-                    e = q[i, k] - known[c, k]
-                    s += e * e
-                best = min(best, math.sqrt(s))
-            smooth = best < near
-        if smooth:
+        if gn <= smooth_tol or close[a]:
             active[i] = False
             continue
         for k in range(dim):

@@ -198,8 +198,8 @@ def find_stationary_points(
     ``gtol`` is the convergence threshold on ``‖∇P‖``; by default
     ``1e-9·(1 + 2k1·extent)`` with ``extent`` the diagonal of the bounds.
     ``nonsmooth``: also look for kink minima from the seeds Newton gave up on.
-    ``progress`` is called with the fraction done (0.1 once seeded, then the
-    share of seeds Newton finished, 1.0 at the end).  Every evaluation runs in the field's
+    ``progress`` is called with the fraction done (0.1 once seeded, up to 0.7 as
+    Newton finishes seeds, up to 1.0 as the kink descent stops them).  Every evaluation runs in the field's
     :meth:`~PotentialField.parts`, so memory stays bounded whatever the number of
     seeds and obstacles.
     """
@@ -275,7 +275,7 @@ def find_stationary_points(
             if took.size:
                 new_h[took] = _with_hessian(field, new_q[took])[1]
             if progress is not None:  # the share of seeds done; the kink search last
-                progress(0.1 + 0.8 * (1.0 - q.shape[0] / n_seeds))
+                progress(0.1 + 0.6 * (1.0 - q.shape[0] / n_seeds))
             # A seed that cannot improve but is within 1000·gtol is at round-off level.
             stalled = ~accepted & (gn <= 1e3 * gtol)
             if np.any(stalled):
@@ -302,7 +302,8 @@ def find_stationary_points(
     points = _describe(field, pts)
     if nonsmooth and suspects:
         known = np.array([p.position for p in points]).reshape(-1, field.dim)
-        kinks = kink_minima(field, np.concatenate(suspects), scale, known)
+        report = None if progress is None else (lambda f: progress(0.7 + 0.3 * f))
+        kinks = kink_minima(field, np.concatenate(suspects), scale, known, progress=report)
         kinks = kinks[np.all((kinks >= lo_b) & (kinks <= hi_b), axis=1)]
         points = tuple(
             sorted(points + _describe(field, kinks, smooth=False), key=lambda p: p.potential)

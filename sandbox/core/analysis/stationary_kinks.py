@@ -17,6 +17,8 @@ last bit on either path.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import numpy.typing as npt
 
@@ -28,11 +30,13 @@ IntArray = npt.NDArray[np.intp]
 
 __all__ = [
     "accept_step",
+    "active_firsts",
     "dedupe",
     "descend",
     "directions",
     "first_rows",
     "kink_minima",
+    "near_known",
     "plan_step",
     "search_length",
     "side_points",
@@ -88,6 +92,73 @@ def side_points(points: Array, grads: Array, e: Array) -> Array:
     return np.concatenate([points + step, points - step])
 
 
+def active_firsts(q: Array, merge: float, active: BoolArray) -> IntArray:
+    """The active seeds, one per cell ``round(q/merge)`` (the first in index order).
+
+    The others leave ``active``: they met an earlier seed and follow the same valley
+    to the same end.  One ``lexsort``, so linear-logarithmic in the number of seeds.
+    """
+    idx = np.flatnonzero(active)
+    first = first_rows(np.round(q[idx] / merge).astype(np.int64))
+    if first.size < idx.size:
+        active[idx] = False
+        idx = idx[first]
+        active[idx] = True
+    return idx
+
+
+_MIX = np.array([0x9E3779B97F4A7C15 - (1 << 64), 0x632BE59BD9B4E019, 0x2545F4914F6CDD1D])
+
+
+def _cell_hash(cells: npt.NDArray[np.int64]) -> npt.NDArray[np.int64]:
+    """One int64 per row of cell indices (wrapping multiply-xor; collisions only add
+    candidate pairs, which the exact distance test then drops)."""
+    with np.errstate(over="ignore"):
+        h = cells[:, 0] * _MIX[0]
+        for k in range(1, cells.shape[1]):
+            h = h ^ (cells[:, k] * _MIX[k])
+    return h
+
+
+def _cells(points: Array, size: float) -> npt.NDArray[np.int64]:
+    with np.errstate(over="ignore", invalid="ignore"):
+        c = np.floor(points / size)
+    return np.clip(np.nan_to_num(c), -(2.0**52), 2.0**52).astype(np.int64)
+
+
+def near_known(points: Array, known: Array, near: float) -> BoolArray:
+    """Which ``points`` lie within ``near`` of a point of ``known``.
+
+    ``known`` is hashed into cells of side ``near`` (widened by ``1e-9`` of itself);
+    each point is compared only with the known points of its ``3^dim`` neighbouring
+    cells, all pairs at once.  Time and memory grow with the number of close pairs,
+    where the full ``points × known`` distance table grew with the product.
+    """
+    out = np.zeros(points.shape[0], dtype=bool)
+    if points.shape[0] == 0 or known.shape[0] == 0 or not near > 0.0:
+        return out
+    size = near * (1.0 + 1e-9)
+    kh = _cell_hash(_cells(known, size))
+    order = np.argsort(kh, kind="stable")
+    kh = kh[order]
+    qc = _cells(points, size)
+    dim = points.shape[1]
+    offsets = np.stack(np.meshgrid(*[[-1, 0, 1]] * dim, indexing="ij"), -1).reshape(-1, dim)
+    for o in offsets:
+        qh = _cell_hash(qc + o)
+        lo = np.searchsorted(kh, qh, side="left")
+        n = np.searchsorted(kh, qh, side="right") - lo
+        total = int(n.sum())
+        if total == 0:
+            continue
+        who = np.repeat(np.arange(points.shape[0]), n)
+        start = np.repeat(lo - (np.cumsum(n) - n), n)
+        which = order[start + np.arange(total)]
+        d = np.linalg.norm(known[which] - points[who], axis=1)
+        out[who[d < near]] = True
+    return out
+
+
 def plan_step(
     q: Array,
     g: Array,
@@ -109,17 +180,11 @@ def plan_step(
     where the minimum-norm point ``w`` of the two side gradients vanishes as kinks
     (``active``/``kink`` in place).
     """
-    idx = np.flatnonzero(active)
-    first = first_rows(np.round(q[idx] / merge).astype(np.int64))
-    if first.size < idx.size:
-        active[idx] = False
-        idx = idx[first]
-        active[idx] = True
+    idx = active_firsts(q, merge, active)
     gn = np.linalg.norm(g[idx], axis=1)
     smooth_min = gn <= 1e-6 * scale  # a smooth stationary point: Newton's business
     if known.shape[0]:
-        dist = np.linalg.norm(q[idx, None, :] - known[None, :, :], axis=2).min(axis=1)
-        smooth_min |= dist < near
+        smooth_min |= near_known(q[idx], known, near)
     active[idx[smooth_min]] = False
     idx, gn = idx[~smooth_min], gn[~smooth_min]
     # Minimum-norm point of the segment between the two side gradients.
@@ -200,6 +265,7 @@ def kink_minima(
     iters: int = 200,
     *,
     compiled: bool | None = None,
+    progress: Callable[[float], None] | None = None,
 ) -> Array:
     """Kink minima reached by a descent from ``q0`` (two-sided gradient sampling).
 
@@ -214,12 +280,13 @@ def kink_minima(
     smooth minimum attracts a descent slowly, and Newton has it already).
 
     ``compiled``: force the numpy (``False``) or compiled (``True``) steps; by
-    default compiled when numba is available.
+    default compiled when numba is available.  ``progress`` gets the share of
+    seeds that stopped, after every step.
     """
     ell = search_length(field)
     if q0.shape[0] == 0:
         return q0
-    q, kink = descend(field, q0, scale, known, iters, compiled=compiled)
+    q, kink = descend(field, q0, scale, known, iters, compiled=compiled, progress=progress)
     cand = q[kink]
     if cand.shape[0] == 0:
         return cand
@@ -244,6 +311,7 @@ def descend(
     iters: int = 200,
     *,
     compiled: bool | None = None,
+    progress: Callable[[float], None] | None = None,
 ) -> tuple[Array, BoolArray]:
     """The descent of :func:`kink_minima`: final points and which ended as kinks.
 
@@ -279,18 +347,34 @@ def descend(
         if upd.size:
             gs = gradients(sides)
             gp[upd], gm[upd] = gs[: upd.size], gs[upd.size :]
+        if progress is not None:
+            progress(1.0 - np.count_nonzero(active) / max(n, 1))
     return q, kink
 
 
 def dedupe(pts: Array, tol: float) -> Array:
+    """``pts`` thinned greedily: a point is kept if it lies over ``10·tol`` from every
+    point kept before it (first merged to one per cell of side ``tol``).
+
+    The kept points are hashed into cells of side ``10·tol``, so each point is
+    compared with the kept ones of its ``3^dim`` neighbouring cells only.
+    """
     if pts.shape[0] == 0:
         return pts
     keys = np.round(pts / max(tol, 1e-300)).astype(np.int64)
     cand = pts[first_rows(keys)]
-    out = np.empty_like(cand)
-    count = 0
-    for p in cand:  # one numpy call per candidate against all kept so far
-        if count == 0 or np.all(np.linalg.norm(out[:count] - p, axis=1) > 10.0 * tol):
-            out[count] = p
-            count += 1
-    return out[:count].copy()
+    radius = 10.0 * tol
+    cells = np.floor(cand / max(radius, 1e-300)).astype(np.int64)
+    offsets = np.stack(np.meshgrid(*[[-1, 0, 1]] * cand.shape[1], indexing="ij"), -1).reshape(
+        -1, cand.shape[1]
+    )
+    grid: dict[tuple[int, ...], list[int]] = {}
+    kept: list[int] = []
+    for i, p in enumerate(cand):
+        c = cells[i]
+        near = [k for o in offsets for k in grid.get(tuple((c + o).tolist()), ())]
+        if near and not np.all(np.linalg.norm(cand[near] - p, axis=1) > radius):
+            continue
+        grid.setdefault(tuple(c.tolist()), []).append(i)
+        kept.append(i)
+    return cand[kept].copy()
