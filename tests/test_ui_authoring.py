@@ -262,3 +262,98 @@ def test_in_3d_a_click_places_a_sphere_on_the_mid_plane_and_clicks_off_the_scene
     s.apply(e.SceneClick((100.0, 5.0, 60.0), (0.0, 0.0, -1.0)))  # outside the bounds
     assert len(s.setup.world.obstacles) == n + 1 and s.document.armed == "box"
     assert s.notices[-1].title == "Click inside the scene"
+
+
+def test_a_waypoint_motion_dragged_saved_and_undone(tmp_path: Path):
+    work = tmp_path / "work"
+    s = state(ROUND, workdir=work)
+    doc = s.document
+    s.apply(e.SetMotion("obstacles", 0, "waypoints"))
+    motion = doc.data["obstacles"][0]["motion"]
+    assert motion == {"kind": "waypoints", "points": [[13.0, 8.5], [13.0, 11.5]],
+                      "speed": 0.1, "loop": True}  # fmt: skip
+    assert not s.setup.world.static and not s.notices
+    # Mid-drag: only the drawn path follows; the end of the drag is the edit.
+    s.apply(e.MoveWaypoint("obstacles", 0, 1, (15.0, 12.0)))
+    assert doc.dragged == ("obstacles", 0, 1, (15.0, 12.0))
+    assert doc.data["obstacles"][0]["motion"]["points"][1] == [13.0, 11.5]
+    s.apply(e.MoveWaypoint("obstacles", 0, 1, (16.0, 12.5), final=True))
+    assert doc.dragged is None
+    assert doc.data["obstacles"][0]["motion"]["points"] == [[13.0, 8.5], [16.0, 12.5]]
+    # The running world follows: 30 s + 50 s at 0.1 m/s reach the dragged point at 80 s.
+    obstacle = s.setup.world.obstacles[0]
+    assert np.allclose(obstacle.motion.at(80.0, obstacle.shape.reference).position, (16, 12.5))
+    s.apply(e.MoveWaypoint("obstacles", 0, 0, (30.0, -4.0), final=True))  # clamped to bounds
+    assert doc.data["obstacles"][0]["motion"]["points"][0] == [20.0, 0.0]
+    s.apply(e.AddWaypoint("obstacles", 0))
+    assert doc.data["obstacles"][0]["motion"]["points"][-1] == [13.0, 12.5]  # 3 m along -x
+    s.apply(e.SetFields("obstacles", 0, (("motion.speed", 0.25), ("motion.loop", False))))
+    s.apply(e.Save("moving"))
+    saved = json.loads((work / "moving.json").read_text())
+    assert saved["obstacles"][0]["motion"] == {
+        "kind": "waypoints", "points": [[20.0, 0.0], [16.0, 12.5], [13.0, 12.5]],
+        "speed": 0.25, "loop": False,
+    }  # fmt: skip
+    assert load_scenario(work / "moving.json").obstacles[0].motion.kind == "waypoints"
+
+    def points() -> list[list[float]]:
+        return doc.data["obstacles"][0]["motion"]["points"]
+
+    s.apply(e.Undo())  # speed and loop
+    assert doc.data["obstacles"][0]["motion"]["speed"] == 0.1 and len(points()) == 3
+    s.apply(e.Undo())  # the added waypoint
+    assert points() == [[20.0, 0.0], [16.0, 12.5]]
+    s.apply(e.Undo())  # the clamped drag
+    assert points() == [[13.0, 8.5], [16.0, 12.5]]
+    s.apply(e.Undo())  # the first drag
+    assert points() == [[13.0, 8.5], [13.0, 11.5]]
+    s.apply(e.Undo())
+    assert "motion" not in doc.data["obstacles"][0] and s.setup.world.static
+
+
+def test_motion_edits_that_make_the_scenario_invalid_are_refused():
+    s = state(ROUND)
+    doc = s.document
+    s.apply(e.SetMotion("obstacles", 0, "samples"))
+    motion = doc.data["obstacles"][0]["motion"]
+    assert motion["times"] == [0.0, 10.0, 20.0] and motion["points"][0] == [10.0, 8.5]
+    before = doc.data
+    # Sample 0 is where the obstacle is at t = 0: on the robot's start it is refused.
+    s.apply(e.MoveWaypoint("obstacles", 0, 0, (2.0, 3.0), final=True))
+    assert s.notices[-1].body.startswith(
+        "robots[0].start.position: robot r1 starts inside or touching obstacle c1"
+    )
+    assert doc.data is before and doc.dragged is None
+    assert np.allclose(s.setup.world.obstacles[0].motion.at(0.0, None).position, (10.0, 8.5))
+    s.apply(e.SetMotion("targets", 0, "waypoints"))
+    s.apply(e.SetFields("targets", 0, (("motion.speed", -1.0),)))
+    assert s.notices[-1].body == "targets[0].motion.speed: must be >= 0"
+    assert doc.data["targets"][0]["motion"]["speed"] == 0.1
+    s.apply(e.SetMotion("targets", 0, "sine"))
+    s.apply(e.SetFields("targets", 0, (("motion.direction", [0.0, 0.0]),)))
+    assert s.notices[-1].body == "targets[0].motion.direction: must be a non-zero vector"
+    s.apply(e.SetMotion("targets", 0, "constant_velocity"))
+    assert doc.data["targets"][0]["motion"] == {"kind": "constant_velocity", "velocity": [0.1, 0.0]}
+    assert np.allclose(s.setup.world.targets["goal"].at(10.0).position, (19.0, 13.5))
+    s.apply(e.SetMotion("targets", 0, "static"))
+    assert "motion" not in doc.data["targets"][0]
+
+
+def test_a_robots_other_start_fields():
+    s = state(ROUND)
+    doc = s.document
+    s.apply(e.SetFields("robots", 0, (("start.velocity", [0.5, -0.25]),)))
+    assert np.allclose(s.setup.robots[0].x0, (2.0, 3.0, 0.5, -0.25)) and s.sim.t == 0.0
+    s.apply(e.SetRobotModel(0, "unicycle"))
+    assert doc.data["robots"][0]["start"] == {"position": [2, 3]}  # no velocity for it
+    s.apply(e.SetFields("robots", 0, (("start.heading", 1.25),)))
+    s.apply(e.SetFields("robots", 0, (("start.speed", 0.5),)))
+    assert doc.data["robots"][0]["start"] == {"position": [2, 3], "heading": 1.25, "speed": 0.5}
+    assert np.allclose(s.setup.robots[0].x0[:3], (2.0, 3.0, 1.25))
+    s.apply(e.SetRobotModel(0, "dynamic_unicycle"))
+    s.apply(e.SetFields("robots", 0, (("start.speed", 0.0),)))
+    assert s.notices[-1].body.startswith("robots[0].start.speed:")
+    assert doc.data["robots"][0]["start"]["speed"] == 0.5
+    s.apply(e.Undo())
+    s.apply(e.Undo())
+    assert doc.data["robots"][0]["start"] == {"position": [2, 3], "heading": 1.25}

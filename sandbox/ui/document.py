@@ -19,19 +19,20 @@ same way: a drag that ends with a robot's start inside an obstacle snaps back.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from sandbox.scenario import Scenario, ScenarioError, parse_scenario, validate_scenario
+from sandbox.scenario import Scenario, ScenarioError, build_shape, validate_scenario
 from sandbox.sim.setup import setup_from_scenario
 from sandbox.ui import authoring as a
 from sandbox.ui import commands as c
 from sandbox.ui import edits as e
-from sandbox.ui.notices import Notice
-from sandbox.ui.savefiles import SaveError, document_bytes, save, scenario_label
+from sandbox.ui import motions as m
+from sandbox.ui.docfiles import SHOWN as _SHOWN
+from sandbox.ui.docfiles import save_document, upload
+from sandbox.ui.savefiles import document_bytes
 from sandbox.ui.undo import History
 
 if TYPE_CHECKING:
@@ -52,8 +53,6 @@ DIRECT = (
 )
 #: Fields whose change only moves an object (its scene node is kept).
 _MOVES = frozenset({"center", "position", "start.position"})
-#: At most this many faults are listed in one notification (all are in the panel).
-_SHOWN = 6
 
 
 def click_point(
@@ -90,6 +89,9 @@ class Document:
         self.downloads: list[tuple[str, bytes]] = []
         #: The faults of the last refused edit or upload (the panel lists them).
         self.faults: list[str] = []
+        #: The waypoint being dragged, ``(kind, index, k, position)``: the path is drawn
+        #: through it until the drag ends (then it is an edit, or refused).
+        self.dragged: tuple[a.ItemKind, int, int, tuple[float, ...]] | None = None
 
     @property
     def editable(self) -> bool:
@@ -108,7 +110,7 @@ class Document:
                 self.data = None
         self.history.clear()
         self.selected, self.armed, self.vertices = None, None, []
-        self.faults = []
+        self.faults, self.dragged = [], None
         self.rev += 1
 
     # -- commands --------------------------------------------------------------
@@ -116,7 +118,7 @@ class Document:
     def apply(self, state: SessionState, cmd: e.EditCommand) -> None:
         """Apply one authoring command (refusals become notices)."""
         if isinstance(cmd, e.Upload):
-            self._upload(state, cmd)
+            upload(self, state, cmd)
             return
         if not self.editable:
             state.notify_refusal("Cannot edit", "this scenario was not loaded from a file")
@@ -163,15 +165,51 @@ class Document:
             new = a.set_robot_controller(doc, cmd.index, cmd.kind)
             label = f"controller {cmd.kind} for {self._name('robots', cmd.index)}"
             self.commit(state, new, label)
+        elif isinstance(cmd, e.SetMotion | e.MoveWaypoint | e.AddWaypoint | e.RemoveWaypoint):
+            self._motion(state, cmd)
         elif isinstance(cmd, e.Undo | e.Redo):
             self._undo_redo(state, isinstance(cmd, e.Undo))
         elif isinstance(cmd, e.Save):
-            self._save(state, cmd.name)
+            save_document(self, state, cmd.name)
         elif isinstance(cmd, e.Download):
             name = str(doc.get("name") or "scenario")
             self.downloads.append((f"{name}.json", document_bytes(doc)))
         else:
             raise ValueError(f"unknown edit {cmd!r}")
+
+    def _motion(
+        self,
+        state: SessionState,
+        cmd: e.SetMotion | e.MoveWaypoint | e.AddWaypoint | e.RemoveWaypoint,
+    ) -> None:
+        """A motion edit of an obstacle or a target (:mod:`sandbox.ui.motions`)."""
+        assert self.data is not None and self.scenario is not None
+        if cmd.kind == "robots" or not 0 <= cmd.index < len(self.data.get(cmd.kind, [])):
+            raise IndexError(f"no {cmd.kind[:-1]} {cmd.index} with a motion")
+        name = self._name(cmd.kind, cmd.index)
+        if isinstance(cmd, e.MoveWaypoint):
+            if not cmd.final:
+                self.dragged = (cmd.kind, cmd.index, cmd.k, cmd.position)
+                self.rev += 1
+                return
+            self.dragged = None
+            new = m.move_waypoint(self.data, cmd.kind, cmd.index, cmd.k, cmd.position)
+            self.commit(state, new, f"move waypoint {cmd.k + 1} of {name}", structural=False)
+            self.rev += 1  # the handle goes to the point in force (clamped, or refused)
+        elif isinstance(cmd, e.SetMotion):
+            p0 = (
+                build_shape(self.scenario.obstacles[cmd.index]).reference
+                if cmd.kind == "obstacles"
+                else np.asarray(self.scenario.targets[cmd.index].position, dtype=float)
+            )
+            new = m.set_motion(self.data, cmd.kind, cmd.index, cmd.motion, p0)
+            self.commit(state, new, f"motion {cmd.motion} for {name}", structural=False)
+        elif isinstance(cmd, e.AddWaypoint):
+            new = m.add_waypoint(self.data, cmd.kind, cmd.index)
+            self.commit(state, new, f"add a waypoint to {name}", structural=False)
+        else:
+            new = m.remove_waypoint(self.data, cmd.kind, cmd.index)
+            self.commit(state, new, f"remove a waypoint of {name}", structural=False)
 
     def _name(self, kind: a.ItemKind, index: int) -> str:
         assert self.data is not None
@@ -339,58 +377,6 @@ class Document:
                     best = (d, "obstacles", i)
         self.selected = None if best is None else (best[1], best[2])
         self.rev += 1
-
-    # -- files -------------------------------------------------------------------------
-
-    def _save(self, state: SessionState, name: str) -> None:
-        assert self.data is not None
-        if self.workdir is None:
-            state.notify_refusal("Cannot save", "this server has no work folder")
-            return
-        try:
-            path = save(self.workdir, name, self.data)
-        except SaveError as exc:
-            self.faults = exc.faults
-            body = "\n".join([*exc.faults[:_SHOWN]]) or str(exc)
-            state.notify_refusal(str(exc) if exc.faults else "Not saved", body)
-            return
-        self._saved(state, path, json.loads(path.read_text(encoding="utf-8")))
-
-    def _saved(self, state: SessionState, path: Path, data: a.Doc) -> None:
-        """The scene was saved as ``path``: it is in the catalog and the one shown."""
-        from sandbox.ui.loader import ScenarioChoice, loaded
-
-        assert state.setup is not None and self.scenario is not None
-        if all(ch.path.resolve() != path.resolve() for ch in state.choices):
-            label = scenario_label(path, saved=True)
-            if label in {ch.label for ch in state.choices}:
-                label = f"{label} ({path.parent.name}/{path.name})"
-            state.choices = [*state.choices, ScenarioChoice(label, path)]
-            state.choices_rev += 1
-        state.loaded = loaded(self.scenario, state.setup, path, data)
-        state.notify(Notice("Saved", f"{path.name} in {path.parent}", "green"))
-
-    def _upload(self, state: SessionState, cmd: e.Upload) -> None:
-        name = Path(cmd.name).name or "upload.json"
-        try:
-            text = cmd.content.decode("utf-8")
-            scenario = parse_scenario(text, name)
-            data = json.loads(text.lstrip("\ufeff"))
-        except UnicodeDecodeError as exc:
-            self.refuse(state, f"upload {name}", [f"not valid UTF-8 (byte {exc.start})"])
-            return
-        except ScenarioError as exc:
-            self.faults = list(exc.faults)  # every fault in the panel; the scene stays
-            shown = name.replace("`", "'")
-            state.error = f"**Cannot load `{shown}`** ({len(exc.faults)} faults):\n\n" + "\n".join(
-                "- `{}`".format(f.replace("`", "'")) for f in exc.faults
-            )  # code spans: shown verbatim, never as HTML
-            state.notify(Notice(f"Cannot load {name}", "\n".join(exc.faults[:_SHOWN])))
-            return
-        from sandbox.ui.loader import loaded
-
-        state.show(loaded(scenario, setup_from_scenario(scenario), None, data))
-        state.notify(Notice("Uploaded", name, "green"))
 
 
 def _direct_label(cmd: c.Command) -> str:

@@ -13,17 +13,21 @@ from sandbox.ui.authoring import ItemKind
 from sandbox.ui.commands import Command
 
 __all__ = [
+    "AddWaypoint",
     "Arm",
     "Delete",
     "Download",
     "EditCommand",
     "FinishPolygon",
     "MoveObstacleTo",
+    "MoveWaypoint",
     "Redo",
+    "RemoveWaypoint",
     "Save",
     "SceneClick",
     "Select",
     "SetFields",
+    "SetMotion",
     "SetRobotController",
     "SetRobotModel",
     "Undo",
@@ -110,6 +114,49 @@ class SetRobotController(EditCommand):
 
     index: int
     kind: str
+
+
+@dataclass(frozen=True)
+class SetMotion(EditCommand):
+    """Give obstacle or target ``index`` a motion of ``motion`` kind (default values)."""
+
+    kind: ItemKind
+    index: int
+    motion: str
+
+
+@dataclass(frozen=True)
+class MoveWaypoint(EditCommand):
+    """Waypoint (or sample) ``k`` of item ``index``'s motion dragged to ``position``.
+
+    Only the ``final`` one (the drag ended) is an edit; the others move the drawn
+    path while the handle is dragged.
+    """
+
+    kind: ItemKind
+    index: int
+    k: int
+    position: tuple[float, ...]
+    final: bool = False
+
+    def coalesce_key(self) -> object:
+        return ("waypoint", self.kind, self.index, self.k)
+
+
+@dataclass(frozen=True)
+class AddWaypoint(EditCommand):
+    """One more waypoint at the end of item ``index``'s path."""
+
+    kind: ItemKind
+    index: int
+
+
+@dataclass(frozen=True)
+class RemoveWaypoint(EditCommand):
+    """Item ``index``'s path without its last waypoint."""
+
+    kind: ItemKind
+    index: int
 
 
 @dataclass(frozen=True)
