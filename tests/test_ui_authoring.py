@@ -357,3 +357,57 @@ def test_a_robots_other_start_fields():
     s.apply(e.Undo())
     s.apply(e.Undo())
     assert doc.data["robots"][0]["start"] == {"position": [2, 3], "heading": 1.25}
+
+
+def test_the_panel_shows_motion_and_start_fields_and_waypoint_handles_that_drag():
+    import viser
+
+    from sandbox.ui.authorpanel import AuthorPanel
+    from sandbox.ui.waypoints import waypoint_command
+    from tests.browser_util import free_port
+
+    server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
+    try:
+        panel = AuthorPanel(server.gui, server.scene, lambda _: None)
+        s = state(ROUND)
+        s.apply(e.Select("obstacles", 0))
+        panel.sync(s)
+        assert panel._fields["motion.kind"][0].value == "static"
+        assert panel.waypoints.handles == [] and len(panel.waypoints.path) == 0
+        s.apply(e.SetMotion("obstacles", 0, "waypoints"))
+        panel.sync(s)
+        assert {"motion.speed", "motion.loop"} <= set(panel._fields)
+        handles = panel.waypoints.handles
+        assert [tuple(h.position[:2]) for h in handles] == [(13.0, 8.5), (13.0, 11.5)]
+        path = [[10, 8.5], [13, 8.5], [13, 11.5], [10, 8.5]]  # p0, the waypoints, loop
+        assert np.allclose(panel.waypoints.path[:, :2], path)
+        h = handles[1]
+        h.position = (15.0, 12.0, float(h.position[2]))  # the browser moved it
+        for phase in ("start", "update", "end"):
+            cmd = waypoint_command(viser.TransformControlsEvent(None, None, h, phase),
+                                   "obstacles", 0, 1)  # fmt: skip
+            if cmd is not None:
+                s.apply(cmd)
+            panel.sync(s)
+            if phase == "update":  # the path follows the handle, which stays the same
+                assert panel.waypoints.handles[1] is h
+                assert np.allclose(panel.waypoints.path[2, :2], (15.0, 12.0))
+                assert s.document.data["obstacles"][0]["motion"]["points"][1] == [13.0, 11.5]
+        assert s.document.data["obstacles"][0]["motion"]["points"][1] == [15.0, 12.0]
+        s.apply(e.Undo())
+        panel.sync(s)
+        assert tuple(panel.waypoints.handles[1].position[:2]) == (13.0, 11.5)
+        s.apply(e.SetMotion("obstacles", 0, "sine"))
+        panel.sync(s)
+        assert panel.waypoints.handles == [] and len(panel.waypoints.path) == 240
+        assert {"motion.direction", "motion.amplitude", "motion.wavenumber"} <= set(panel._fields)
+        s.apply(e.Select("robots", 0))
+        panel.sync(s)
+        assert "start.velocity" in panel._fields and len(panel.waypoints.path) == 0
+        s.apply(e.SetRobotModel(0, "unicycle"))
+        s.apply(e.SetFields("robots", 0, (("start.heading", 0.5),)))
+        panel.sync(s)
+        assert "start.velocity" not in panel._fields
+        assert panel._fields["start.heading"][0].value == pytest.approx(28.647890, abs=1e-5)
+    finally:
+        server.stop()

@@ -16,7 +16,6 @@ refusal too), and the polygon being clicked is drawn in the scene.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from typing import Any
 
@@ -29,8 +28,11 @@ from sandbox.scenario import build_shape
 from sandbox.ui import authoring as a
 from sandbox.ui import commands as c
 from sandbox.ui import edits as e
+from sandbox.ui import motions as m
+from sandbox.ui.fields import DEG, Fields, motion_fields, start_fields
 from sandbox.ui.meshes import circle_ring, polyline_segments, region_outline
 from sandbox.ui.state import SessionState
+from sandbox.ui.waypoints import WaypointHandles
 
 __all__ = ["AuthorPanel", "add_edit_shortcuts"]
 
@@ -72,7 +74,9 @@ class AuthorPanel:
         self._rev = -1
         self._scene_rev = -1
         self._layout: object = None
-        self._fields: dict[str, Any] = {}
+        self._built: Fields | None = None
+        #: The selected object's path and waypoint handles.
+        self.waypoints = WaypointHandles(scene, enqueue)
         self._fields_folder: viser.GuiFolderHandle | None = None
         self._objects: list[tuple[a.ItemKind, int]] = []
         self._drawn: tuple[object, ...] | None = None
@@ -144,6 +148,7 @@ class AuthorPanel:
 
     def sync(self, state: SessionState) -> None:
         self._mark(state)
+        self.waypoints.sync(state)
         doc = state.document
         new_scene = state.scene_rev != self._scene_rev
         if doc.rev == self._rev and not new_scene:
@@ -191,69 +196,34 @@ class AuthorPanel:
         item = None
         if sel is not None and doc.data is not None:
             item = doc.data[sel[0]][sel[1]]
-        layout = None if item is None else (sel, item.get("shape"), item.get("id"), state.dim)
+        layout = None
+        if item is not None:
+            model = item.get("model", {}).get("kind") if sel and sel[0] == "robots" else None
+            motion = (m.motion_kind(item), len(m.path_points(item)))
+            layout = (sel, item.get("shape"), item.get("id"), state.dim, model, motion)
         if layout != self._layout:
             self._layout = layout
             if self._fields_folder is not None:
                 self._fields_folder.remove()
                 self._fields_folder = None
-            self._fields = {}
+            self._built = None
             if item is not None and sel is not None:
                 with self.folder:
                     self._fields_folder = self.gui.add_folder(a.item_label(sel[0], item))
                     with self._fields_folder:
-                        self._build_fields(state, sel[0], sel[1], item)
-        if item is not None and sel is not None:
-            for handle, read in self._fields.values():
-                value = read(item)
-                if value is not None and _differs(handle.value, value):
-                    handle.value = value
+                        self._built = Fields(self.gui, self.enqueue, state.dim, *sel, item)
+                        self._build_fields(state, self._built, item)
+        if item is not None and self._built is not None:
+            self._built.sync(item)
 
-    def _build_fields(self, state: SessionState, kind: a.ItemKind, index: int, item: Any) -> None:
+    @property
+    def _fields(self) -> dict[str, Any]:
+        """The exact-value widgets shown, by document key."""
+        return self._built.handles if self._built is not None else {}
+
+    def _build_fields(self, state: SessionState, f: Fields, item: Any) -> None:
         gui, put, dim = self.gui, self.enqueue, state.dim
-
-        def vector(label: str, key: str, hint: str) -> None:
-            read = _reader(key)
-            value = tuple(read(item) or (0.0,) * dim)
-            add = gui.add_vector2 if dim == 2 else gui.add_vector3
-            h = add(label, value, step=0.01, hint=hint)  # type: ignore[operator, arg-type]
-
-            def changed(ev: Any) -> None:
-                if ev.client is not None:
-                    put(e.SetFields(kind, index, ((key, [float(v) for v in h.value]),)))
-
-            h.on_update(changed)
-            self._fields[key] = (h, lambda it: tuple(read(it)) if read(it) else None)
-
-        def number(label: str, key: str, hint: str, scale: float = 1.0) -> None:
-            read = _reader(key)
-            v = read(item)
-            h = gui.add_number(label, float(v) * scale if v is not None else 0.0, step=0.01,
-                               hint=hint)  # fmt: skip
-
-            def changed(ev: Any) -> None:
-                if ev.client is not None and math.isfinite(float(h.value)):
-                    put(e.SetFields(kind, index, ((key, round(float(h.value) / scale, 9)),)))
-
-            h.on_update(changed)
-            self._fields[key] = (
-                h,
-                lambda it: None if read(it) is None else round(float(read(it)) * scale, 6),
-            )
-
-        def choice(label: str, key: str, options: list[str], make: Callable[[str], Any]) -> None:
-            read = _reader(key)
-            current = str(read(item))
-            h = gui.add_dropdown(label, options, initial_value=current if current in options
-                                 else options[0])  # fmt: skip
-
-            def changed(ev: Any) -> None:
-                if ev.client is not None and h.value in h.options:
-                    put(make(str(h.value)))
-
-            h.on_update(changed)
-            self._fields[key] = (h, lambda it: str(read(it)))
-
+        kind, index = f.kind, f.index
         shape = item.get("shape")
         if kind == "obstacles":
             if shape == "polygon":
@@ -268,30 +238,33 @@ class AuthorPanel:
                         put(e.MoveObstacleTo(index, tuple(float(v) for v in h.value)))
 
                 h.on_update(moved)
-                number("rf (m)", "rf", "Rounding radius of concave corners (Definition 14).")
+                f.number("rf (m)", "rf", "Rounding radius of concave corners (Definition 14).")
                 n = len(item.get("vertices", []))
                 gui.add_markdown(f"{n} vertices (drag the polygon to move it).")
             else:
-                vector("Centre (m)", "center", "Centre at t = 0.")
+                f.vector("Centre (m)", "center", "Centre at t = 0.")
             if shape in ("circle", "sphere"):
-                number("Radius (m)", "radius", "Radius, > 0.")
+                f.number("Radius (m)", "radius", "Radius, > 0.")
             if shape in ("rectangle", "box"):
-                vector("Size (m)", "size", "Edge lengths before rotation, > 0.")
+                f.vector("Size (m)", "size", "Edge lengths before rotation, > 0.")
             if shape == "rectangle":
-                number("Angle (°)", "angle", "Counter-clockwise about the centre.", 180 / math.pi)
+                f.number("Angle (°)", "angle", "Counter-clockwise about the centre.", DEG)
+            motion_fields(f, item)
         elif kind == "targets":
-            vector("Position (m)", "position", "Position at t = 0.")
+            f.vector("Position (m)", "position", "Position at t = 0.")
+            motion_fields(f, item)
         else:
-            vector("Start (m)", "start.position", "Start position.")
-            number("Radius (m)", "model.radius", "Robot radius R.")
+            f.vector("Start (m)", "start.position", "Start position.")
+            start_fields(f, item)
+            f.number("Radius (m)", "model.radius", "Robot radius R.")
             targets = [str(t.get("id")) for t in (state.document.data or {}).get("targets", [])]
             if targets:
-                choice("Target", "target", targets,
-                       lambda v: e.SetFields(kind, index, (("target", v),)))  # fmt: skip
-            models = [k for k, m in MODELS.items() if dim in m.dims]
-            choice("Model", "model.kind", models, lambda v: e.SetRobotModel(index, v))
-            choice("Controller", "controller.kind", list(CONTROLLERS),
-                   lambda v: e.SetRobotController(index, v))  # fmt: skip
+                f.choice("Target", "target", targets,
+                         lambda v: e.SetFields(kind, index, (("target", v),)))  # fmt: skip
+            models = [k for k, spec in MODELS.items() if dim in spec.dims]
+            f.choice("Model", "model.kind", models, lambda v: e.SetRobotModel(index, v))
+            f.choice("Controller", "controller.kind", list(CONTROLLERS),
+                     lambda v: e.SetRobotController(index, v))  # fmt: skip
         delete = gui.add_button("Delete", icon=viser.Icon.TRASH, color="red")
         delete.on_click(lambda ev: put(e.Delete(kind, index)) if ev.client else None)
 
@@ -345,30 +318,6 @@ class AuthorPanel:
         size = 0.012 * float(np.max(np.asarray(hi) - np.asarray(lo)))
         self.scene.add_point_cloud(f"{ROOT}/polygon/vertices", marks, colors=_EDGE,
                                    point_size=size, point_shape="circle")  # fmt: skip
-
-
-def _reader(key: str) -> Callable[[Any], Any]:
-    parts = key.split(".")
-
-    def read(item: Any) -> Any:
-        node = item
-        for p in parts:
-            if not isinstance(node, dict) or p not in node:
-                return None
-            node = node[p]
-        return node
-
-    return read
-
-
-def _differs(a_: Any, b_: Any) -> bool:
-    if isinstance(a_, tuple | list) and isinstance(b_, tuple | list):
-        return len(a_) != len(b_) or any(
-            abs(float(x) - float(y)) > 1e-9 for x, y in zip(a_, b_, strict=True)
-        )
-    if isinstance(a_, float | int) and isinstance(b_, float | int):
-        return abs(float(a_) - float(b_)) > 1e-9
-    return bool(a_ != b_)
 
 
 def _hint(armed: str | None, vertices: int, editable: bool) -> str:
