@@ -1,6 +1,6 @@
 """Scenario authoring driven through headless Chromium: click to add, save, reload,
 undo (button and Ctrl-Z), upload an invalid file, a name that tries to leave the
-work folder.  One page for the module (a page costs 10-40 s on a busy machine)."""
+work folder, a waypoint motion whose handle is dragged with the mouse.  One page for the module (a page costs 10-40 s on a busy machine)."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from sandbox.ui import edits as e
 from sandbox.ui.app import SandboxApp
 from tests.browser_util import GAP_MS, Tab, browser, free_port, require_browser, wait_for
 
@@ -116,3 +117,28 @@ def test_a_name_that_leaves_the_work_folder_is_refused(page: Tab, work: Path, tm
     page.page.get_by_text("cannot save as '../../etc/x'").first.wait_for()
     assert sorted(p.name for p in work.parent.rglob("*")) == before
     assert not (work.parent.parent / "etc").exists()
+
+
+def test_give_an_obstacle_waypoints_and_drag_one_then_undo(page: Tab):
+    s = page.session
+    doc = s.state.document
+    k = next(i for i, o in enumerate(doc.data["obstacles"]) if o["id"] == "wall")
+    page.choose("Object", "obstacle wall (rectangle)")
+    wait_for(lambda: doc.selected == ("obstacles", k), what="the wall selected")
+    page.choose("Motion", "waypoints")
+    wait_for(lambda: s.author is not None and len(s.author.waypoints.handles) == 2,
+             what="two waypoint handles")  # fmt: skip
+    assert doc.data["obstacles"][k]["motion"]["points"] == [[31.5, 13.0], [31.5, 19.0]]
+    page.page.wait_for_timeout(300)  # the handles drawn
+    start = page.to_page(np.array([31.5, 19.0]))
+    end = page.to_page(np.array([34.5, 21.0]))
+    page.drag(start, (end[0] - start[0], end[1] - start[1]), steps=3)  # waypoint 2's dot
+    wait_for(lambda: doc.data["obstacles"][k]["motion"]["points"][1] != [31.5, 19.0],
+             what="the dragged waypoint")  # fmt: skip
+    assert np.allclose(doc.data["obstacles"][k]["motion"]["points"][1], (34.5, 21.0), atol=0.25)
+    assert (
+        doc.dragged is None
+        and doc.history.undo_label() == "move waypoint 2 of obstacle wall (rectangle)"
+    )
+    s.put(e.Undo())  # (the Undo button is tested above; undo of a waypoint drag headless)
+    wait_for(lambda: doc.data["obstacles"][k]["motion"]["points"][1] == [31.5, 19.0], what="undo")

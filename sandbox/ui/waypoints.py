@@ -26,7 +26,7 @@ from sandbox.ui.meshes import polyline_segments, xyz
 from sandbox.ui.state import SessionState
 from sandbox.ui.style import Scale
 
-__all__ = ["ROOT", "WaypointHandles", "waypoint_command"]
+__all__ = ["ROOT", "WaypointHandles", "dot_drag_command", "waypoint_command"]
 
 ROOT = "/authoring/motion"
 #: The path and its handles: the selection's orange.
@@ -45,6 +45,25 @@ def waypoint_command(
     return e.MoveWaypoint(kind, index, k, pos, final=event.phase == "end")
 
 
+def dot_drag_command(
+    event: viser.SceneNodeDragEvent,  # type: ignore[type-arg]
+    at: np.ndarray,
+    kind: a.ItemKind,
+    index: int,
+    k: int,
+) -> e.MoveWaypoint | None:
+    """The command for one phase of a drag of a handle's dot, which sits at ``at``.
+
+    The dot stays put while it is dragged (a ghost follows the pointer), so the
+    grab point is fixed and the pointer's travel from it is the waypoint's.
+    """
+    if event.phase == "start":
+        return None
+    travel = np.subtract(event.end_position, event.start_position)
+    pos = tuple(float(v) for v in np.asarray(at, dtype=float) + travel)
+    return e.MoveWaypoint(kind, index, k, pos, final=event.phase == "end")
+
+
 class WaypointHandles:
     """The path and waypoint handles of the selected object (session thread only)."""
 
@@ -53,6 +72,8 @@ class WaypointHandles:
         self._handles_key: object = None
         self._path_key: object = None
         self._rev = -1
+        self._seen: object = None
+        self._ghost_at: np.ndarray | None = None
         #: The handles shown, in waypoint order.
         self.handles: list[viser.TransformControlsHandle] = []
         #: The path drawn, ``(n, 3)`` (empty: none).
@@ -65,6 +86,10 @@ class WaypointHandles:
     def sync(self, state: SessionState) -> None:
         """Show the selected object's path and handles (nothing for a static one)."""
         doc, setup = state.document, state.setup
+        seen = (doc.selected, doc.rev, state.world_rev, state.scene_rev, id(setup))
+        if seen == self._seen:  # every frame: nothing to do unless an edit happened
+            return
+        self._seen = seen
         sel = doc.selected
         item: dict[str, Any] | None = None
         if sel is not None and sel[0] != "robots" and doc.data is not None and setup is not None:
@@ -74,7 +99,8 @@ class WaypointHandles:
             if self._handles_key is not None or self._path_key is not None:
                 self._clear_handles()
                 self.scene.remove_by_name(f"{ROOT}/path")
-                self.path = np.zeros((0, 3))
+                self.scene.remove_by_name(f"{ROOT}/ghost")
+                self.path, self._ghost_at = np.zeros((0, 3)), None
             self._handles_key = self._path_key = None
             return
         dim = setup.world.dim
@@ -90,6 +116,7 @@ class WaypointHandles:
             self._clear_handles()
             for k, p in enumerate(points):
                 self.handles.append(self._handle(sel, k, xyz(np.asarray(p), z), scale, dim))
+        self._ghost(state, sel, scale, z)
         path = self._path(state, sel, item, points)
         path_key = (sel, path.tobytes(), state.scene_rev)
         if path_key != self._path_key:
@@ -98,6 +125,23 @@ class WaypointHandles:
             segs = polyline_segments(path, z)
             self.scene.add_line_segments(f"{ROOT}/path", segs, _EDGE, thickness=2.5,
                                          thickness_units="screen")  # fmt: skip
+
+    def _ghost(
+        self, state: SessionState, sel: tuple[a.ItemKind, int], scale: Scale, z: float
+    ) -> None:
+        """A marker at the dragged point while a handle's dot is dragged."""
+        dragged = state.document.dragged
+        at = None if dragged is None or dragged[:2] != sel else xyz(np.asarray(dragged[3]), z)
+        same = (at is None) == (self._ghost_at is None) and (
+            at is None or np.array_equal(at, self._ghost_at)  # type: ignore[arg-type]
+        )
+        if not same:
+            self.scene.remove_by_name(f"{ROOT}/ghost")
+            if at is not None:
+                self.scene.add_icosphere(f"{ROOT}/ghost", radius=0.7 * scale.marker,
+                                         color=_EDGE, opacity=0.6, position=at,
+                                         cast_shadow=False)  # fmt: skip
+        self._ghost_at = at
 
     def _path(
         self, state: SessionState, sel: tuple[a.ItemKind, int], item: Any, points: list[Any]
@@ -142,14 +186,20 @@ class WaypointHandles:
             depth_test=False,
             position=at,
         )
-        self.scene.add_icosphere(f"{name}/dot", radius=0.6 * scale.marker, color=_EDGE,
-                                 cast_shadow=False)  # fmt: skip
+        dot = self.scene.add_icosphere(f"{name}/dot", radius=scale.marker, color=_EDGE,
+                                       cast_shadow=False)  # fmt: skip
         self.scene.add_label(f"{name}/label", str(k + 1), position=(scale.marker, scale.marker,
                              0.0), font_screen_scale=0.9)  # fmt: skip
 
         @ctrl.on_update
         async def _(event: viser.TransformControlsEvent) -> None:
             cmd = waypoint_command(event, kind, index, k)
+            if cmd is not None:
+                self.enqueue(cmd)
+
+        @dot.on_drag
+        async def _(event: viser.SceneNodeDragEvent) -> None:  # type: ignore[type-arg]
+            cmd = dot_drag_command(event, at, kind, index, k)
             if cmd is not None:
                 self.enqueue(cmd)
 
