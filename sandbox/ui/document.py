@@ -32,6 +32,8 @@ from sandbox.ui import edits as e
 from sandbox.ui import motions as m
 from sandbox.ui.docfiles import SHOWN as _SHOWN
 from sandbox.ui.docfiles import save_document, upload
+from sandbox.ui.picking import click_point, pick
+from sandbox.ui.reshape import reshape
 from sandbox.ui.savefiles import document_bytes
 from sandbox.ui.undo import History
 
@@ -55,21 +57,6 @@ DIRECT = (
 _MOVES = frozenset({"center", "position", "start.position"})
 
 
-def click_point(
-    origin: tuple[float, ...], direction: tuple[float, ...], dim: int, z: float
-) -> np.ndarray | None:
-    """Where a click's ray meets the plane at height ``z`` (2-D: the floor, ``z = 0``);
-    ``None`` when it runs parallel to it or away from it."""
-    o, d = np.asarray(origin, dtype=float), np.asarray(direction, dtype=float)
-    if abs(d[2]) < 1e-9:
-        return None
-    s = (z - o[2]) / d[2]
-    if s <= 0 or not np.isfinite(s):
-        return None
-    p = o + s * d
-    return p[:2] if dim == 2 else p
-
-
 class Document:
     """The edited scenario of one tab (session thread only); see the module docstring."""
 
@@ -89,9 +76,9 @@ class Document:
         self.downloads: list[tuple[str, bytes]] = []
         #: The faults of the last refused edit or upload (the panel lists them).
         self.faults: list[str] = []
-        #: The waypoint being dragged, ``(kind, index, k, position)``: the path is drawn
-        #: through it until the drag ends (then it is an edit, or refused).
-        self.dragged: tuple[a.ItemKind, int, int, tuple[float, ...]] | None = None
+        #: The waypoint (``k``) or shape handle (its name) being dragged, ``(kind, index,
+        #: k, position)``: a ghost follows it until the drag ends (an edit, or refused).
+        self.dragged: tuple[a.ItemKind, int, int | str, tuple[float, ...]] | None = None
 
     @property
     def editable(self) -> bool:
@@ -167,6 +154,8 @@ class Document:
             self.commit(state, new, label)
         elif isinstance(cmd, e.SetMotion | e.MoveWaypoint | e.AddWaypoint | e.RemoveWaypoint):
             self._motion(state, cmd)
+        elif isinstance(cmd, e.Reshape):
+            self._reshape(state, cmd)
         elif isinstance(cmd, e.Undo | e.Redo):
             self._undo_redo(state, isinstance(cmd, e.Undo))
         elif isinstance(cmd, e.Save):
@@ -210,6 +199,19 @@ class Document:
         else:
             new = m.remove_waypoint(self.data, cmd.kind, cmd.index)
             self.commit(state, new, f"remove a waypoint of {name}", structural=False)
+
+    def _reshape(self, state: SessionState, cmd: e.Reshape) -> None:
+        """A resize or rotate handle of an obstacle dragged (:mod:`sandbox.ui.reshape`)."""
+        assert self.data is not None and self.scenario is not None
+        if not cmd.final:
+            self.dragged = ("obstacles", cmd.index, cmd.handle, cmd.pointer)
+            self.rev += 1
+            return
+        self.dragged = None
+        ref = build_shape(self.scenario.obstacles[cmd.index]).reference
+        new = reshape(self.data, cmd.index, cmd.handle, cmd.position, ref)
+        self.commit(state, new, f"{cmd.handle} {self._name('obstacles', cmd.index)}")
+        self.rev += 1  # the handles go back to the shape in force
 
     def _name(self, kind: a.ItemKind, index: int) -> str:
         assert self.data is not None
@@ -315,7 +317,9 @@ class Document:
             return
         what = self.armed
         if what is None:
-            self._select_at(state, p)
+            assert state.sim is not None
+            self.selected = pick(state.setup, state.sim.t, p)
+            self.rev += 1
             return
         if what == "polygon":
             self._vertex(state, p)
@@ -353,30 +357,6 @@ class Document:
             self.selected = ("obstacles", len(new["obstacles"]) - 1)
             self.armed, self.vertices = None, []
             self.rev += 1
-
-    def _select_at(self, state: SessionState, p: np.ndarray) -> None:
-        """Select what was clicked: a robot's start or target marker, else an obstacle."""
-        assert state.setup is not None and state.sim is not None
-        setup = state.setup
-        span = float(np.max(np.asarray(setup.world.bounds[1]) - np.asarray(setup.world.bounds[0])))
-        reach = 0.02 * span
-        best: tuple[float, a.ItemKind, int] | None = None
-        for i, r in enumerate(setup.robots):
-            d = float(np.linalg.norm(r.x0[: setup.world.dim] - p)) - r.model_params.radius
-            if d <= reach and (best is None or d < best[0]):
-                best = (d, "robots", i)
-        for i, t in enumerate(setup.world.targets.values()):
-            d = float(np.linalg.norm(t.at(state.sim.t).position - p))
-            if d <= reach and (best is None or d < best[0]):
-                best = (d, "targets", i)
-        if best is None:
-            shapes, _, _ = setup.world.shapes_at(state.sim.t)
-            for i, shape in enumerate(shapes):
-                d = float(np.asarray(shape.distance(p[None, :]).value).reshape(-1)[0])
-                if d <= 0 and (best is None or d < best[0]):
-                    best = (d, "obstacles", i)
-        self.selected = None if best is None else (best[1], best[2])
-        self.rev += 1
 
 
 def _direct_label(cmd: c.Command) -> str:

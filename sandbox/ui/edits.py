@@ -23,6 +23,7 @@ __all__ = [
     "MoveWaypoint",
     "Redo",
     "RemoveWaypoint",
+    "Reshape",
     "Save",
     "SceneClick",
     "Select",
@@ -157,6 +158,24 @@ class RemoveWaypoint(EditCommand):
 
     kind: ItemKind
     index: int
+
+
+@dataclass(frozen=True)
+class Reshape(EditCommand):
+    """Obstacle ``index``'s ``handle`` (:data:`sandbox.ui.reshape.HANDLES`) dragged to
+    ``position`` in the obstacle's local frame; ``pointer``: where that is in the scene.
+
+    Only the ``final`` one (the drag ended) is an edit.
+    """
+
+    index: int
+    handle: str
+    position: tuple[float, ...]
+    pointer: tuple[float, ...]
+    final: bool = False
+
+    def coalesce_key(self) -> object:
+        return ("reshape", self.index, self.handle)
 
 
 @dataclass(frozen=True)

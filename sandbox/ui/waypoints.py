@@ -152,8 +152,10 @@ class WaypointHandles:
         kind, index = sel
         pts = [np.asarray(p, dtype=float) for p in points]
         dragged = state.document.dragged
-        if dragged is not None and dragged[:2] == sel and 0 <= dragged[2] < len(pts):
-            pts[dragged[2]] = np.asarray(dragged[3], dtype=float)[: world.dim]
+        k = dragged[2] if dragged is not None and dragged[:2] == sel else None
+        if isinstance(k, int) and 0 <= k < len(pts):
+            assert dragged is not None
+            pts[k] = np.asarray(dragged[3], dtype=float)[: world.dim]
         motion = m.motion_kind(item)
         if kind == "obstacles":
             if index >= len(world.obstacles):
