@@ -411,3 +411,76 @@ def test_the_panel_shows_motion_and_start_fields_and_waypoint_handles_that_drag(
         assert panel._fields["start.heading"][0].value == pytest.approx(28.647890, abs=1e-5)
     finally:
         server.stop()
+
+
+def test_resize_and_rotate_handles_are_validated_undoable_edits():
+    s = state()
+    doc = s.document
+    # twin_n (circle, r = 2 at (15.848, 35.016)): its radius handle, in its local frame.
+    s.apply(e.Reshape(2, "radius", (2.5, 1.0), (18.3, 36.0, 0.1)))  # mid-drag: a ghost only
+    assert doc.data["obstacles"][2]["radius"] == 2.0
+    assert doc.dragged == ("obstacles", 2, "radius", (18.3, 36.0, 0.1))
+    s.apply(e.Reshape(2, "radius", (3.0, 4.0), (0.0, 0.0, 0.0), final=True))
+    assert (
+        doc.data["obstacles"][2]["radius"] == 5.0 and s.setup.world.obstacles[2].shape.radius == 5
+    )
+    s.apply(e.Reshape(2, "radius", (8.5, 0.0), (0.0, 0.0, 0.0), final=True))  # over r3's start
+    assert s.notices[-1].body.startswith(
+        "robots[2].start.position: robot r3 starts inside or touching obstacle twin_n"
+    )
+    assert doc.data["obstacles"][2]["radius"] == 5.0 and doc.dragged is None
+    # wall (rectangle 10 × 1.2 at (25.5, 13)): rotate a quarter turn, then its corner.
+    s.apply(e.Reshape(1, "rotate", (0.0, 7.0), (0.0, 0.0, 0.0), final=True))
+    assert doc.data["obstacles"][1]["angle"] == pytest.approx(np.pi / 2, abs=1e-6)
+    s.apply(e.Reshape(1, "corner", (-1.0, 4.0), (0.0, 0.0, 0.0), final=True))
+    assert doc.data["obstacles"][1]["size"] == [8.0, 2.0]  # 2·|R(-θ)·p| in its own axes
+    # cup (polygon): half a turn about its centroid mirrors every vertex through it.
+    before = np.asarray(doc.data["obstacles"][0]["vertices"])
+    centroid = np.asarray(s.setup.world.obstacles[0].shape.reference)
+    s.apply(e.Reshape(0, "rotate", (-6.0, 0.0), (0.0, 0.0, 0.0), final=True))
+    after = np.asarray(doc.data["obstacles"][0]["vertices"])
+    assert np.allclose(after, 2 * centroid - before, atol=2e-4)
+    assert np.allclose(s.setup.world.obstacles[0].shape.reference, centroid, atol=2e-4)
+    for _ in range(4):
+        s.apply(e.Undo())
+    assert doc.data == json.loads(ESCAPE.read_text()) and not doc.history.can_undo
+
+
+def test_the_panel_draws_the_shape_handles_and_a_drag_of_one_reshapes():
+    from types import SimpleNamespace
+
+    import viser
+
+    from sandbox.ui.authorpanel import AuthorPanel
+    from sandbox.ui.shapehandles import shape_drag_command
+    from tests.browser_util import free_port
+
+    server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
+    try:
+        panel = AuthorPanel(server.gui, server.scene, lambda _: None)
+        s = state()
+        s.apply(e.Select("obstacles", 2))
+        panel.sync(s)
+        assert list(panel.shapes.points) == ["radius"]
+        assert np.allclose(panel.shapes.points["radius"], (2.0, 0.0))
+        s.apply(e.Select("obstacles", 1))
+        panel.sync(s)
+        assert np.allclose(panel.shapes.points["corner"], (5.0, 0.6))
+        assert np.allclose(panel.shapes.points["rotate"], (5.0 + 2.5 * 0.012 * 45, 0.0))
+        # The pointer travels (-2, +1) from the grab: the corner goes to (3, 1.6).
+        for phase in ("start", "update", "end"):
+            event = SimpleNamespace(phase=phase, start_position=(30.5, 13.6, 0.7),
+                                    end_position=(28.5, 14.6, 0.7))  # fmt: skip
+            cmd = shape_drag_command(event, panel.shapes.points["corner"], 1, "corner")  # type: ignore[arg-type]
+            if cmd is not None:
+                s.apply(cmd)
+            panel.sync(s)
+        assert s.document.data["obstacles"][1]["size"] == [6.0, 3.2]
+        assert np.allclose(panel.shapes.points["corner"], (3.0, 1.6))  # redrawn
+        s.apply(e.Reshape(1, "corner", (0.0, 1.0), (0.0, 0.0, 0.0), final=True))
+        assert s.notices[-1].body == "obstacles[1].size[0]: must be > 0"
+        s.apply(e.Select("robots", 0))
+        panel.sync(s)
+        assert panel.shapes.points == {}
+    finally:
+        server.stop()

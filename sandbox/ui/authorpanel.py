@@ -31,6 +31,7 @@ from sandbox.ui import edits as e
 from sandbox.ui import motions as m
 from sandbox.ui.fields import DEG, Fields, motion_fields, start_fields
 from sandbox.ui.meshes import circle_ring, polyline_segments, region_outline
+from sandbox.ui.shapehandles import ShapeHandles
 from sandbox.ui.state import SessionState
 from sandbox.ui.waypoints import WaypointHandles
 
@@ -77,6 +78,8 @@ class AuthorPanel:
         self._built: Fields | None = None
         #: The selected object's path and waypoint handles.
         self.waypoints = WaypointHandles(scene, enqueue)
+        #: The selected obstacle's resize and rotate handles.
+        self.shapes = ShapeHandles(scene, enqueue)
         self._fields_folder: viser.GuiFolderHandle | None = None
         self._objects: list[tuple[a.ItemKind, int]] = []
         self._drawn: tuple[object, ...] | None = None
@@ -149,6 +152,7 @@ class AuthorPanel:
     def sync(self, state: SessionState) -> None:
         self._mark(state)
         self.waypoints.sync(state)
+        self.shapes.sync(state)
         doc = state.document
         new_scene = state.scene_rev != self._scene_rev
         if doc.rev == self._rev and not new_scene:
@@ -330,4 +334,7 @@ def _hint(armed: str | None, vertices: int, editable: bool) -> str:
         )
     if armed is not None:
         return f"**Click in the scene** to place a {armed}."
-    return "Click an object in the scene to select it; drag it to move it."
+    return (
+        "Click an object in the scene to select it; drag it to move it, its dots to "
+        "resize or rotate it."
+    )
