@@ -462,7 +462,7 @@ def test_the_panel_draws_the_shape_handles_and_a_drag_of_one_reshapes():
         s.apply(e.Select("obstacles", 2))
         panel.sync(s)
         assert list(panel.shapes.points) == ["radius"]
-        assert np.allclose(panel.shapes.points["radius"], (2.0, 0.0))
+        assert np.allclose(panel.shapes.points["radius"], (2**0.5, -(2**0.5)))
         s.apply(e.Select("obstacles", 1))
         panel.sync(s)
         assert np.allclose(panel.shapes.points["corner"], (5.0, 0.6))

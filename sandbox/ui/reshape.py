@@ -4,8 +4,8 @@ The handles of the selected obstacle sit in its local frame, whose origin is its
 reference point (a circle's, sphere's, rectangle's or box's centre, a polygon's
 area centroid):
 
-- ``radius`` (circle, sphere) on the rim at ``(r, 0)``: the radius becomes the
-  handle's distance from the centre;
+- ``radius`` (circle, sphere) on the rim at ``r·(cos −45°, sin −45°)``: the radius
+  becomes the handle's distance from the centre;
 - ``corner`` (rectangle, box) at the corner ``R(θ)·size/2``: the size becomes twice
   the handle's offset in the shape's own axes (``R(-θ)·p``);
 - ``rotate`` (rectangle, polygon) beyond the shape on its +x axis: the rectangle's
@@ -53,8 +53,9 @@ def handle_points(item: Mapping[str, Any], reference: Point, pad: float) -> dict
     shape = item.get("shape")
     dim = 3 if shape in ("sphere", "box") else 2
     out: dict[str, np.ndarray] = {}
-    if shape in ("circle", "sphere"):
-        out["radius"] = np.array([float(item["radius"])] + [0.0] * (dim - 1))
+    if shape in ("circle", "sphere"):  # at -45°: clear of a new path (+x, then +y)
+        r = float(item["radius"]) / math.sqrt(2.0)
+        out["radius"] = np.array([r, -r] + [0.0] * (dim - 2))
     elif shape == "rectangle":
         half = np.asarray(item["size"], dtype=float) / 2.0
         r = _rot(float(item.get("angle", 0.0)))

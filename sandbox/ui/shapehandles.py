@@ -27,8 +27,8 @@ from sandbox.ui.style import Scale
 __all__ = ["ShapeHandles", "shape_drag_command"]
 
 GHOST = "/authoring/reshape_ghost"
-#: Handle colours: size handles orange (the selection's), rotate handles violet.
-_COLORS = {"radius": (255, 110, 0), "corner": (255, 110, 0), "rotate": (150, 60, 220)}
+#: Handle colours (waypoints are orange): size handles teal, rotate handles violet.
+_COLORS = {"radius": (0, 150, 170), "corner": (0, 150, 170), "rotate": (150, 60, 220)}
 _LABELS = {"radius": "radius", "corner": "size", "rotate": "rotate"}
 
 
