@@ -397,6 +397,20 @@ def test_the_panel_shows_motion_and_start_fields_and_waypoint_handles_that_drag(
         s.apply(e.Undo())
         panel.sync(s)
         assert tuple(panel.waypoints.handles[1].position[:2]) == (13.0, 11.5)
+        s.apply(e.SetMotion("obstacles", 0, "samples"))
+        panel.sync(s)
+        times, _ = panel._fields["motion.times"]
+        assert times.value == "0, 10, 20" and len(panel.waypoints.handles) == 3
+        times.value = "0, 10, 5"  # typed: refused, and the text stays to be fixed
+        s.apply(e.SetFields("obstacles", 0, (("motion.times", [0.0, 10.0, 5.0]),)))
+        panel.sync(s)
+        assert (
+            s.notices[-1].body == "obstacles[0].motion.times[2]: times must be strictly increasing"
+        )
+        assert times.value == "0, 10, 5"
+        s.apply(e.SetFields("obstacles", 0, (("motion.times", [0.0, 5.0, 20.0]),)))
+        panel.sync(s)
+        assert times.value == "0, 5, 20"
         s.apply(e.SetMotion("obstacles", 0, "sine"))
         panel.sync(s)
         assert panel.waypoints.handles == [] and len(panel.waypoints.path) == 240

@@ -75,6 +75,9 @@ class Fields:
         self.kind, self.index, self.item = kind, index, item
         #: Per key: the widget and how its value is read from an item.
         self.handles: dict[str, tuple[Any, Read]] = {}
+        #: Typed lists (:meth:`numbers`): the document's text last shown.  They are only
+        #: written when the document changes, never back over a half-typed list.
+        self._typed: dict[str, str] = {}
 
     def _set(self, key: str, value: object) -> None:
         self.put(e.SetFields(self.kind, self.index, ((key, value),)))
@@ -120,7 +123,8 @@ class Fields:
         self.handles[key] = (h, lambda it: bool(read(it)))
 
     def numbers(self, label: str, key: str, hint: str) -> None:
-        """A list of numbers typed as ``0, 10, 20`` (a typo is refused with a notice)."""
+        """A list of numbers typed as ``0, 10, 20`` (a typo is refused with a notice; the
+        typed text stays until the document's list changes)."""
         read = reader(key)
 
         def text(it: Any) -> str:
@@ -140,6 +144,7 @@ class Fields:
 
         h.on_update(changed)
         self.handles[key] = (h, text)
+        self._typed[key] = text(self.item)
 
     def choice(
         self,
@@ -168,8 +173,12 @@ class Fields:
     def sync(self, item: Any) -> None:
         """Every widget gets ``item``'s value (when it has one and it differs)."""
         self.item = item
-        for handle, read in self.handles.values():
+        for key, (handle, read) in self.handles.items():
             value = read(item)
+            if key in self._typed:
+                if value == self._typed[key]:
+                    continue  # unchanged: the user may be typing (a refusal keeps the text)
+                self._typed[key] = value
             if value is not None and differs(handle.value, value):
                 handle.value = value
 
