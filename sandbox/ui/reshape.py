@@ -54,8 +54,8 @@ def handle_points(item: Mapping[str, Any], reference: Point, pad: float) -> dict
     dim = 3 if shape in ("sphere", "box") else 2
     out: dict[str, np.ndarray] = {}
     if shape in ("circle", "sphere"):  # at -45°: clear of a new path (+x, then +y)
-        r = float(item["radius"]) / math.sqrt(2.0)
-        out["radius"] = np.array([r, -r] + [0.0] * (dim - 2))
+        d = float(item["radius"]) / math.sqrt(2.0)
+        out["radius"] = np.array([d, -d] + [0.0] * (dim - 2))
     elif shape == "rectangle":
         half = np.asarray(item["size"], dtype=float) / 2.0
         r = _rot(float(item.get("angle", 0.0)))
