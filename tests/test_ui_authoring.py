@@ -444,14 +444,14 @@ def test_resize_and_rotate_handles_are_validated_undoable_edits():
     )
     assert doc.data["obstacles"][2]["radius"] == 5.0 and doc.dragged is None
     # wall (rectangle 10 × 1.2 at (25.5, 13)): rotate a quarter turn, then its corner.
-    s.apply(e.Reshape(1, "rotate", (0.0, 7.0), (0.0, 0.0, 0.0), final=True))
+    s.apply(e.Reshape(1, "rotate", (-7.0, 0.0), (0.0, 0.0, 0.0), final=True))  # from +y
     assert doc.data["obstacles"][1]["angle"] == pytest.approx(np.pi / 2, abs=1e-6)
     s.apply(e.Reshape(1, "corner", (-1.0, 4.0), (0.0, 0.0, 0.0), final=True))
     assert doc.data["obstacles"][1]["size"] == [8.0, 2.0]  # 2·|R(-θ)·p| in its own axes
     # cup (polygon): half a turn about its centroid mirrors every vertex through it.
     before = np.asarray(doc.data["obstacles"][0]["vertices"])
     centroid = np.asarray(s.setup.world.obstacles[0].shape.reference)
-    s.apply(e.Reshape(0, "rotate", (-6.0, 0.0), (0.0, 0.0, 0.0), final=True))
+    s.apply(e.Reshape(0, "rotate", (0.0, -6.0), (0.0, 0.0, 0.0), final=True))
     after = np.asarray(doc.data["obstacles"][0]["vertices"])
     assert np.allclose(after, 2 * centroid - before, atol=2e-4)
     assert np.allclose(s.setup.world.obstacles[0].shape.reference, centroid, atol=2e-4)
@@ -480,7 +480,7 @@ def test_the_panel_draws_the_shape_handles_and_a_drag_of_one_reshapes():
         s.apply(e.Select("obstacles", 1))
         panel.sync(s)
         assert np.allclose(panel.shapes.points["corner"], (5.0, 0.6))
-        assert np.allclose(panel.shapes.points["rotate"], (5.0 + 2.5 * 0.012 * 45, 0.0))
+        assert np.allclose(panel.shapes.points["rotate"], (0.0, 0.6 + 2.5 * 0.012 * 45))
         # The pointer travels (-2, +1) from the grab: the corner goes to (3, 1.6).
         for phase in ("start", "update", "end"):
             event = SimpleNamespace(phase=phase, start_position=(30.5, 13.6, 0.7),

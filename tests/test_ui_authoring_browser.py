@@ -123,8 +123,9 @@ def test_give_an_obstacle_waypoints_and_drag_one_then_undo(page: Tab):
     s = page.session
     doc = s.state.document
     k = next(i for i, o in enumerate(doc.data["obstacles"]) if o["id"] == "wall")
-    page.choose("Object", "obstacle wall (rectangle)")
+    s.put(e.Select("obstacles", k))  # (selecting in the panel is the add test's)
     wait_for(lambda: doc.selected == ("obstacles", k), what="the wall selected")
+    page.page.get_by_text("obstacle wall (rectangle)").last.wait_for()  # its fields
     page.choose("Motion", "waypoints")
     wait_for(lambda: s.author is not None and len(s.author.waypoints.handles) == 2,
              what="two waypoint handles")  # fmt: skip

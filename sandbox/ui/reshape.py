@@ -8,9 +8,10 @@ area centroid):
   becomes the handle's distance from the centre;
 - ``corner`` (rectangle, box) at the corner ``R(θ)·size/2``: the size becomes twice
   the handle's offset in the shape's own axes (``R(-θ)·p``);
-- ``rotate`` (rectangle, polygon) beyond the shape on its +x axis: the rectangle's
-  angle becomes the handle's bearing ``atan2(p_y, p_x)``; a polygon's vertices
-  turn about the centroid by the bearing (the handle is drawn at bearing 0).
+- ``rotate`` (rectangle, polygon) beyond the shape on its +y axis (clear of a new
+  path, which leaves along +x): the rectangle's angle becomes the handle's bearing
+  from +y, ``atan2(-p_x, p_y)``; a polygon's vertices turn about the centroid by
+  that bearing (its handle is drawn at bearing 0).
 
 Like :mod:`sandbox.ui.authoring`, nothing here validates: the document does, and a
 degenerate result (radius 0) is refused with its JSON path.
@@ -60,12 +61,12 @@ def handle_points(item: Mapping[str, Any], reference: Point, pad: float) -> dict
         half = np.asarray(item["size"], dtype=float) / 2.0
         r = _rot(float(item.get("angle", 0.0)))
         out["corner"] = r @ half
-        out["rotate"] = r @ np.array([half[0] + pad, 0.0])
+        out["rotate"] = r @ np.array([0.0, half[1] + pad])
     elif shape == "box":
         out["corner"] = np.asarray(item["size"], dtype=float) / 2.0
     elif shape == "polygon":
         v = np.asarray(item["vertices"], dtype=float) - np.asarray(reference, dtype=float)[:2]
-        out["rotate"] = np.array([float(np.max(np.linalg.norm(v, axis=1))) + pad, 0.0])
+        out["rotate"] = np.array([0.0, float(np.max(np.linalg.norm(v, axis=1))) + pad])
     return out
 
 
@@ -95,10 +96,10 @@ def reshape(
         local = _rot(-float(item.get("angle", 0.0))) @ p
         fields = {"size": _point(2.0 * np.abs(local), 2)}
     elif shape == "rectangle":
-        fields = {"angle": round(math.atan2(p[1], p[0]), 6)}
+        fields = {"angle": round(math.atan2(-p[0], p[1]), 6)}
     else:
         c = np.asarray(reference, dtype=float)[:2]
         v = np.asarray(item["vertices"], dtype=float) - c
-        turned = v @ _rot(math.atan2(p[1], p[0])).T + c
+        turned = v @ _rot(math.atan2(-p[0], p[1])).T + c
         fields = {"vertices": [_point(q, 2) for q in turned]}
     return set_fields(doc, "obstacles", index, fields)

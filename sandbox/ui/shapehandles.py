@@ -3,7 +3,7 @@
 One dot per handle of :data:`sandbox.ui.reshape.HANDLES`, a child of the
 obstacle's scene node (its local frame, so the dots move with it): a circle's or
 sphere's radius on its rim, a rectangle's or box's corner (size), a rectangle's or
-polygon's rotate handle off its +x side.  A dot stays put while it is dragged (a
+polygon's rotate handle off its +y side.  A dot stays put while it is dragged (a
 ghost follows the pointer); the drag only enqueues
 :class:`~sandbox.ui.edits.Reshape`, and its end is validated by the document as
 every edit (an accepted one is one undo step; a refused one leaves the shape).
