@@ -125,8 +125,7 @@ def test_give_an_obstacle_waypoints_and_drag_one_then_undo(page: Tab):
     k = next(i for i, o in enumerate(doc.data["obstacles"]) if o["id"] == "wall")
     s.put(e.Select("obstacles", k))  # (selecting in the panel is the add test's)
     wait_for(lambda: doc.selected == ("obstacles", k), what="the wall selected")
-    page.page.get_by_text("obstacle wall (rectangle)").last.wait_for()  # its fields
-    page.choose("Motion", "waypoints")
+    page.choose("Motion", "waypoints")  # (the click waits for the wall's fields)
     wait_for(lambda: s.author is not None and len(s.author.waypoints.handles) == 2,
              what="two waypoint handles")  # fmt: skip
     assert doc.data["obstacles"][k]["motion"]["points"] == [[31.5, 13.0], [31.5, 19.0]]
