@@ -26,6 +26,15 @@ _CHUNK = 256
 _PIECE = 32
 
 
+#: Label corners of a telemetry marker by slot: ``(x sign, y sign, viser anchor)``.
+_DOT_CORNERS: tuple[tuple[int, int, str], ...] = (
+    (1, -1, "top-left"),
+    (-1, -1, "top-right"),
+    (-1, 1, "bottom-right"),
+    (1, 1, "bottom-left"),
+)
+
+
 class TrackView:
     """Trail and marker nodes of one tab; only the session loop thread calls it."""
 
@@ -108,11 +117,14 @@ class TrackView:
         return node
 
     def _dot(self, item: Drawable) -> viser.IcosphereHandle:
-        """A telemetry point marker; its ``slot`` picks the label corner (no overlaps)."""
+        """A telemetry point marker; its ``slot`` picks the label corner (no overlaps).
+
+        The first two slots put the label below the marker: a robot's own label sits
+        above it (the layout's first corner), and a planned or virtual goal is often
+        within a label's height of its robot.
+        """
         s = self.scale
-        corners = [(1, 1, "bottom-left"), (-1, -1, "top-right"), (-1, 1, "bottom-right")]
-        slot = item.slot
-        sx, sy, anchor = corners[slot % len(corners)] if slot < 3 else (1, -1, "top-left")
+        sx, sy, anchor = _DOT_CORNERS[item.slot % len(_DOT_CORNERS)]
         base = f"{ROOT}/telemetry/{item.key}"
         node = self.scene.add_icosphere(
             base,
