@@ -17,6 +17,13 @@ Kinematic unicycle ``ẋ = v cos θ``, ``ẏ = v sin θ``, ``θ̇ = ω`` with ``
       φ̇oir = (−voi sin(θoi − φoir) + vr sin(θr − φoir)) / ρoir
 
 - **Switching** (§5.3.3): avoidance while ``ρoir ≤ Do + Rio + Rr``, else tracking.
+- **Avoidance heading** (gain ``avoidance``): ``radial`` (default) is (5.3.16) as
+  above; ``tangential`` replaces ``φoir`` by a boundary-following heading ``ψ`` (the
+  target's line of sight where it points away from the obstacle, else the edge of a
+  cone about ``φoir`` on the target's side), with its rate ``ψ̇``
+  (:mod:`~sandbox.core.controllers.polar_avoid`).  The radial heading makes the
+  switch chatter when the target lies behind the obstacle (§5.3.3's transient;
+  Fig. 5.5: 75 U-turns); the tangential one passes it with one entry.
 
 ``Φ`` wraps to ``(−π, π]`` (5.3.2, :func:`~sandbox.core.models.wrap_angle`) and
 ``sat(u, ū) = sgn(u)·min(|u|, ū)`` (5.3.3).  With ``ω`` unsaturated the heading
@@ -50,7 +57,7 @@ Interpretations (documented choices where the thesis is silent or garbled):
   avoiding, the robot keeps avoiding until its clearance exceeds ``Do + h``; the
   obstacle it avoids stays known in that band even beyond the sensor range (with
   §5.4's numbers the sensor reaches exactly ``Do``).  Telemetry ``switches`` counts
-  the switches.
+  the switches (entries and exits).
 - **Sensing.**  An obstacle triggers avoidance only if the robot senses it:
   ``d ≤ Rs`` (sensor range, measured from the robot's centre).  With the §5.4
   values (``Rs = 2``, ``Rr = 1``, ``Do = 1``) both tests coincide.
@@ -76,6 +83,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from sandbox.core.channels import Marker, event, hysteresis_band, point, scalar
 from sandbox.core.controllers.common import default_field
+from sandbox.core.controllers.polar_avoid import avoidance_heading, side_line_of_sight
 from sandbox.core.controllers.registry import (
     ControllerSpec,
     DesignInputs,
@@ -132,6 +140,13 @@ class PolarParams(BaseModel):
         description="Hysteresis band h (m) of the track/avoid switch: avoidance starts at "
         "clearance Do and ends only beyond Do + h (0: the thesis's literal rule).",
     )
+    avoidance: Literal["radial", "tangential"] = Field(
+        "radial",
+        description="Heading of the avoidance law (5.3.16): 'radial' steers to φoir, straight "
+        "away from the obstacle (the thesis); 'tangential' follows the obstacle's boundary on "
+        "the target's side and heads for the target once its line of sight points away from "
+        "the obstacle (use with hysteresis > 0).",
+    )
     regulation: Literal["off", "auto", "on"] = Field(
         "off",
         description="The regulation variant (5.3.15), vr = sat(min(ρrg, 1)·kv, v̄r), for a "
@@ -154,10 +169,12 @@ class PolarParams(BaseModel):
 
 @dataclass(frozen=True)
 class PolarMemory:
-    """The law is memoryless but for the hysteresis: the last stage, the switch count."""
+    """The law is memoryless but for the hysteresis: the last stage, the switch count, and
+    the side ``σ`` of boundary following kept while the target is hidden (0: none)."""
 
     stage: np.ndarray
     switches: np.ndarray
+    side: np.ndarray
 
 
 def saturate(u: Array, bound: float | None) -> Array:
@@ -175,18 +192,20 @@ def _heading(state: RobotState) -> Array:
 
 
 def init(state: RobotState, world: WorldView, params: PolarParams) -> PolarMemory:
-    return PolarMemory(np.full(state.n, -1, dtype=np.int64), np.zeros(state.n, dtype=np.int64))
+    zeros = np.zeros(state.n, dtype=np.int64)
+    return PolarMemory(np.full(state.n, -1, dtype=np.int64), zeros, zeros.copy())
 
 
 def _nearest_obstacle(
     q: Array, world: WorldView, params: PolarParams, vr: Array, heading: Array, avoiding: BoolArray
-) -> tuple[BoolArray, Array, Array, Array, Array]:
-    """Avoidance mask, clearance, ``φoir``, ``φ̇oir`` and the nearest point, per robot."""
+) -> tuple[BoolArray, Array, Array, Array, Array, Array]:
+    """Avoidance mask, clearance, its rate ``ρ̇oir``, ``φoir``, ``φ̇oir`` and the nearest
+    point, per robot."""
     n = q.shape[0]
     nan2 = np.full((n, 2), np.nan)
     if world.obstacles.m == 0:
         inf = np.full(n, np.inf)
-        return np.zeros(n, dtype=bool), inf, np.zeros(n), np.zeros(n), nan2
+        return np.zeros(n, dtype=bool), inf, np.zeros(n), np.zeros(n), np.zeros(n), nan2
     reach = max(params.Do + params.hysteresis, world.sensor_range - world.radius)
     dist = world.clearance(q, hessian=True, cutoff=reach)
     j = np.argmin(dist.value, axis=1)
@@ -208,8 +227,9 @@ def _nearest_obstacle(
     hx = hess[:, 0, 0] * vx + hess[:, 0, 1] * vy
     hy = hess[:, 1, 0] * vx + hess[:, 1, 1] * vy
     phi_dot = nx * hy - ny * hx
+    rate = nx * vx + ny * vy  # ρ̇oir = nᵀ(q̇r − q̇oi) (5.2.7)
     nearest = np.where(active[:, None], dist.nearest[rows, j], nan2)
-    return active, clear, phi, phi_dot, nearest
+    return active, clear, rate, phi, phi_dot, nearest
 
 
 def step(
@@ -237,20 +257,37 @@ def step(
 
     # Obstacles: avoidance drives at v̄r (5.3.16); φ̇oir uses that speed.
     v_avoid = np.full(n, v_bar)
-    avoid, clear, phi_oir, phi_oir_dot, nearest = _nearest_obstacle(
+    avoid, clear, clear_rate, phi_oir, phi_oir_dot, nearest = _nearest_obstacle(
         q, world, params, v_avoid, theta, memory.stage == AVOIDANCE
     )
     vr = np.where(avoid, v_avoid, v_track)
 
     # φ̇rg (5.2.6): the rate of the line of sight, e⊥ᵀ(vg − vr)/ρrg.
-    gx = world.goal_velocity[:, 0] - v_track * np.cos(theta)
-    gy = world.goal_velocity[:, 1] - v_track * np.sin(theta)
+    gx = world.goal_velocity[:, 0] - vr * np.cos(theta)
+    gy = world.goal_velocity[:, 1] - vr * np.sin(theta)
     phi_rg_dot = (np.cos(phi_rg) * gy - np.sin(phi_rg) * gx) / np.maximum(rho, _TINY)
 
+    # The avoidance heading: φoir (5.3.16) or boundary following (polar_avoid).
+    side = np.where(memory.stage == AVOIDANCE, memory.side, 0)
+    phi_side = side_line_of_sight(
+        q, world.goal, world.goal_velocity, params.Do, world.radius, v_bar
+    )
+    psi, psi_dot, side, _ = avoidance_heading(
+        params.avoidance,
+        phi_oir,
+        phi_oir_dot,
+        clear,
+        clear_rate,
+        phi_rg,
+        phi_rg_dot,
+        phi_side,
+        params.Do,
+        side,
+    )
     err_rg = wrap_angle(theta - phi_rg)
-    err_oir = wrap_angle(theta - phi_oir)
+    err_oir = wrap_angle(theta - psi)
     w_track = -params.k * err_rg + phi_rg_dot
-    w_avoid = -params.ko * err_oir + phi_oir_dot
+    w_avoid = -params.ko * err_oir + psi_dot
     wr = saturate(np.where(avoid, w_avoid, w_track), w_max)
 
     stage = np.where(avoid, AVOIDANCE, TRACKING).astype(np.int64)
@@ -266,7 +303,7 @@ def step(
             "rho_rg": rho,
             "phi_error": phi_error,
             "clearance": clear,
-            "phi_dot": np.where(avoid, phi_oir_dot, phi_rg_dot),
+            "phi_dot": np.where(avoid, psi_dot, phi_rg_dot),
             "switches": switches.astype(float),
         },
         events={
@@ -276,7 +313,8 @@ def step(
     )
     twist = np.empty((n, 2))
     twist[:, 0], twist[:, 1] = vr, wr
-    return Command("twist", twist), PolarMemory(stage, switches), telemetry
+    side = np.where(avoid, side, 0).astype(np.int64)
+    return Command("twist", twist), PolarMemory(stage, switches, side), telemetry
 
 
 def field(params: PolarParams) -> FieldSpec:
