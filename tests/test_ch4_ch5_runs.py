@@ -11,14 +11,13 @@ within the limit".
   limits: Ch. 4's dynamic unicycle has the §4.4.2 wheels (r = 0.6 m, L = 1.821 m,
   Ω = 50/3 rad/s), whose turn rate is at most 2rΩ/L ≈ 10.98 rad/s; Ch. 5's kinematic
   unicycle has v̄r = 0.2 m/s, ω̄r = 6 rad/s and no wheels (§5.4 gives none);
-- region entries (the ``switches`` telemetry counts entries and exits): Ch. 4, with
-  the hysteresis h = 0.3 m, at most :data:`PER_OBSTACLE` per obstacle passed.  Ch. 5
-  keeps the thesis's literal switch (h = 0) and does NOT meet that bound: its
-  avoidance law turns the robot straight away from the obstacle and the tracking
-  law straight back, so it U-turns at the band's edge.  A band does not cure it
-  (Fig. 5.5: h = 0.1 … 0.6 m gave 21 … 11 entries at 207 … 246 s; Fig. 5.6:
-  h = 0.3 m gave 44 entries but left the robot 6.7 m behind the target), so
-  :data:`WORST_CASE` pins the literal rule's measured counts instead;
+- region entries (the ``switches`` telemetry counts entries and exits), with the
+  hysteresis h = 0.3 m, at most :data:`PER_OBSTACLE` per obstacle passed: 6 in
+  Ch. 4, 2 in Ch. 5.  Ch. 5 meets its bound with the boundary-following avoidance
+  heading (``avoidance: "tangential"``, sandbox/core/controllers/polar_avoid.py);
+  with the thesis's radial heading (5.3.16) it U-turns at the band's edge (75 /
+  223 / 351 entries at h = 0, and h alone does not cure it: Fig. 5.5 at h = 0.3 m
+  made 15);
 - ``run --check`` passes: every robot reached its goal (for a moving target, a
   stay of 2 s within tolerance that began after the start).
 """
@@ -31,22 +30,17 @@ import pytest
 
 from tests.runs import ScenarioRuns
 
-#: The bound on region entries per obstacle passed.
-PER_OBSTACLE = 6
+#: The bound on region entries per obstacle passed, per chapter.
+PER_OBSTACLE = {"ch4": 6, "ch5": 2}
 #: Obstacles each scenario's robot passes (enters the repelling / avoidance region of),
-#: and the entries measured with the shipped hysteresis (h = 0: the thesis's rule).
+#: and the entries measured with the shipped gains (h = 0.3 m everywhere; Ch. 5 with
+#: the tangential avoidance heading) and with the thesis's literal rule.
 PASSED = {
-    "ch4_fig4_7_static": 3,  # h = 0.3 m: 15 entries (h = 0: 82)
-    "ch4_fig4_8_moving": 6,  # h = 0.3 m: 20 entries (h = 0: 106)
-    "ch5_fig5_5_detour": 1,  # h = 0 (the thesis's rule): 75 entries (h = 0.3: 15)
-    "ch5_fig5_6_sine_target": 2,  # (4, 4), (15, 15); h = 0: 223 entries (h = 0.3: 44)
-    "ch5_fig5_7_moving_obstacles": 5,  # (4, 4), (15, 15), the three movers; h = 0: 351
-}
-#: Ch. 5 with the literal switch: bounds on its entries (measured 75, 223, 351).
-WORST_CASE = {
-    "ch5_fig5_5_detour": 80,
-    "ch5_fig5_6_sine_target": 240,
-    "ch5_fig5_7_moving_obstacles": 370,
+    "ch4_fig4_7_static": 3,  # 15 entries (h = 0: 82)
+    "ch4_fig4_8_moving": 6,  # 20 entries (h = 0: 106)
+    "ch5_fig5_5_detour": 1,  # 1 entry (radial, h = 0: 75; radial, h = 0.3: 15)
+    "ch5_fig5_6_sine_target": 2,  # (4, 4), (15, 15): 2 entries (radial, h = 0: 223)
+    "ch5_fig5_7_moving_obstacles": 5,  # (4, 4), (15, 15), the movers: 4 (radial, h = 0: 351)
 }
 CLEARANCE = 0.1
 SLACK = 1 + 1e-9
@@ -97,8 +91,9 @@ def test_region_entries_are_a_handful_per_obstacle_passed(name: str, runs: Scena
             f"{r['time_to_goal']} s, speed {r['max_speed']:.4f}, turn {r['max_turn_rate']:.4f}, "
             f"wheel {r['max_wheel_speed']}, accel {r['max_accel']:.4g}, limits {r['limit_steps']}"
         )
-        h = setup.controller_params.hysteresis  # type: ignore[attr-defined]
-        if name in WORST_CASE:
-            assert h == 0.0 and 1 <= entries <= WORST_CASE[name], (name, entries)
-        else:
-            assert h == 0.3 and 1 <= entries <= PER_OBSTACLE * PASSED[name], (name, entries)
+        gains = setup.controller_params
+        assert gains.hysteresis == 0.3  # type: ignore[attr-defined]
+        if name.startswith("ch5"):
+            assert gains.avoidance == "tangential"  # type: ignore[attr-defined]
+        bound = PER_OBSTACLE[name[:3]] * PASSED[name]
+        assert 1 <= entries <= bound, (name, entries, bound)

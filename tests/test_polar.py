@@ -120,7 +120,11 @@ def test_single_step_matches_the_formulas() -> None:
     assert tel.scalars["clearance"][2] == pytest.approx(0.5)
     assert tel.events["avoidance_entered"].tolist() == [False, False, False]  # first call
     _, _, tel2 = step(
-        state, view, 0.01, params, PolarMemory(np.array([0, 0, 0]), np.zeros(3, dtype=np.int64))
+        state,
+        view,
+        0.01,
+        params,
+        PolarMemory(np.array([0, 0, 0]), *np.zeros((2, 3), dtype=np.int64)),
     )
     assert tel2.events["avoidance_entered"].tolist() == [False, False, True]
     assert np.allclose(tel.lyapunov, 0.5 * tel.scalars["phi_error"] ** 2)
@@ -173,19 +177,22 @@ def test_fig5_5_detour_then_convergence(fig5_5) -> None:
     assert fig5_5.distances_to_goal()[0] <= 0.15  # stops within D = 0.1 (+ one step)
     assert tr["rho"][-1] <= 0.1 + V_BAR * 0.01
     straight = math.hypot(25.0, 25.0)
-    assert fig5_5.path_length[0] > straight + 1.0  # measured ≈ 37.9 m vs 35.4 m
+    assert fig5_5.path_length[0] > straight + 1.0  # measured ≈ 37.3 m vs 35.4 m
     p = tr["p"]
     off_line = np.abs(p[:, 1] - p[:, 0]) / math.sqrt(2)
     assert off_line.max() > 2.0  # passes the obstacle ≥ Rr + Rio away from the line
     assert tr["avoid"].any() and not tr["avoid"][-1]
-    assert fig5_5.time_to_goal[0] < 200.0  # measured ≈ 189 s
+    assert tr["avoid"].sum() * 0.01 < 40.0  # one pass along the boundary: 33.7 s
+    assert fig5_5.time_to_goal[0] < 190.0  # measured 186.23 s (thesis's rule: 189.09 s)
 
 
 def test_fig5_6_catches_and_follows_the_sine_target(fig5_6) -> None:
     fig5_6, tr = fig5_6
     t, rho = tr["t"], tr["rho"]
     assert not fig5_6.collided[0]
-    assert fig5_6.min_clearance[0] > 0.9
+    # boundary following holds it near Do = 1; it dips (≈ 0.79 m) while it circles
+    # a target that is itself inside the band
+    assert fig5_6.min_clearance[0] > 0.75
     late = t >= 150.0
     assert rho[late].max() < 3.5  # the detour round (15, 15): measured ≈ 3.1 m
     tracking = late & ~tr["avoid"]

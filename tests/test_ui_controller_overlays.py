@@ -168,7 +168,7 @@ def test_tracking_rings_sit_at_the_switch_and_its_hysteresis_band() -> None:
 
 def test_polar_band_follows_the_hysteresis_gain() -> None:
     """Fig. 5.5: avoidance from clearance Do = 1 m; with h = 0.5 m it ends at Do + h."""
-    plain = _state("ch5_fig5_5_detour.json")
+    plain = _state("ch5_fig5_5_detour.json", hysteresis=0.0)  # the thesis's switch
     literal = {i.key for i in OverlaySource().items(plain, _scale(plain))}
     assert "rings/0/0/0" in literal and "rings/0/0/1" not in literal  # h = 0: one ring
     state = _state("ch5_fig5_5_detour.json", hysteresis=0.5)
