@@ -339,6 +339,20 @@ def test_close_pairs_are_every_pairs_answer(dim):
     assert close_pairs(far[:1], 1.0) == ([], math.inf)
 
 
+def test_close_pairs_visit_neighbours_not_every_pair(monkeypatch):
+    """2,500 circles on a grid: exact gaps for about 4 neighbours each, not 3.1e6 pairs."""
+    from sandbox.core.analysis import gaps
+
+    calls = []
+    real = gaps.shape_gap
+    monkeypatch.setattr(gaps, "shape_gap", lambda a, b: calls.append(1) or real(a, b))
+    shapes = tuple(Circle((2.6 * i, 2.6 * j), 0.3) for i in range(50) for j in range(50))
+    close, worst = close_pairs(shapes, 2.5)
+    assert worst == pytest.approx(2.0)
+    assert len(close) == 2 * 50 * 49  # the horizontal and vertical neighbours
+    assert len(calls) < 6 * len(shapes)
+
+
 def test_registry_selects_by_controller_model_and_gains(monkeypatch):
     ids_switch = {c.id for c in applicable_conditions(make())}
     assert {
