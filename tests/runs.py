@@ -2,10 +2,14 @@
 
 ``test_regression`` pins robot positions over the first :data:`STEPS` steps and the
 ``run --json`` summary of the whole run; ``test_tracking`` reads the same runs of
-the Ch. 4 figures.  One :class:`~sandbox.sim.engine.Simulation` (``record=False``,
-as ``reactive-sandbox run`` makes it) serves them all: its positions are kept every
-:data:`EVERY` th step while it passes the first :data:`STEPS` steps, then it goes on
-to the end when a test asks for the finished run.
+the Ch. 4 figures, ``test_ch2_scenarios`` those of Ch. 2.  One
+:class:`~sandbox.sim.engine.Simulation` (``record=False``, as ``reactive-sandbox
+run`` makes it) serves them all: its positions are kept every :data:`EVERY` th step
+while it passes the first :data:`STEPS` steps, then it goes on to the end when a
+test asks for the finished run.  The scenarios in :data:`RECORDED` also keep every
+step's state (``record=True``) for the Ch. 2 tests that read the history; recording
+changes no number, which ``test_regression`` checks for them against the traces and
+against the ``run --json`` output of the command itself.
 """
 
 from __future__ import annotations
@@ -26,6 +30,8 @@ from sandbox.sim.trace import summary
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 #: The regression traces: positions every ``EVERY`` th step over the first ``STEPS``.
 STEPS, EVERY = 3000, 10
+#: Runs that keep their history (``Simulation.history``), read by ``test_ch2_scenarios``.
+RECORDED = frozenset({"ch2_escape_2d", "ch2_escape_3d", "ch2_experiment_unicycle"})
 
 
 @dataclass
@@ -60,5 +66,5 @@ class ScenarioRuns:
     def __getitem__(self, name: str) -> ScenarioRun:
         if name not in self._runs:
             setup = setup_from_scenario(load_scenario(SCENARIOS / f"{name}.json"))
-            self._runs[name] = ScenarioRun(Simulation(setup, record=False))
+            self._runs[name] = ScenarioRun(Simulation(setup, record=name in RECORDED))
         return self._runs[name]

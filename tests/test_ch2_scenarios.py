@@ -1,6 +1,7 @@
 """The Chapter 2 scenarios: Fig. 2.9/2.10, Fig. 2.11, the §2.5 experiment, Theorem 2.2.1.
 
-Each simulation runs once per module (fixtures) and several tests read it.
+Each shipped run is simulated once per session (the `runs` fixture, tests/runs.py) and
+several tests, here and in test_regression, read it.
 """
 
 from __future__ import annotations
@@ -38,19 +39,26 @@ def simulate(
     return sim
 
 
-@pytest.fixture(scope="module")
-def escape_2d() -> Simulation:
-    return simulate("ch2_escape_2d.json")
+def recorded(runs: ScenarioRuns, name: str) -> Simulation:
+    """The session's finished run of ``name``, with its history (tests/runs.py)."""
+    sim = runs[name].finish()
+    assert sim.record and sim.history
+    return sim
 
 
 @pytest.fixture(scope="module")
-def escape_3d() -> Simulation:
-    return simulate("ch2_escape_3d.json")
+def escape_2d(runs: ScenarioRuns) -> Simulation:
+    return recorded(runs, "ch2_escape_2d")
 
 
 @pytest.fixture(scope="module")
-def experiment() -> Simulation:
-    return simulate("ch2_experiment_unicycle.json")
+def escape_3d(runs: ScenarioRuns) -> Simulation:
+    return recorded(runs, "ch2_escape_3d")
+
+
+@pytest.fixture(scope="module")
+def experiment(runs: ScenarioRuns) -> Simulation:
+    return recorded(runs, "ch2_experiment_unicycle")
 
 
 def telemetry(sim: Simulation, i: int) -> list[tuple[float, dict]]:
