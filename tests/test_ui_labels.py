@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
+from pathlib import Path
 from unittest.mock import MagicMock
 
 from sandbox.ui.analysisview import AnalysisResult, AnalysisView
@@ -13,6 +12,8 @@ from sandbox.ui.loader import default_path, load
 from sandbox.ui.scene import SceneView
 from sandbox.ui.state import SessionState
 
+REGRESSION = Path(__file__).resolve().parent / "data" / "regression"
+
 
 def test_the_default_scenario_labels_do_not_overlap():
     path = default_path()
@@ -20,14 +21,9 @@ def test_the_default_scenario_labels_do_not_overlap():
     state = SessionState([], load(path))
     view = SceneView(MagicMock(), lambda cmd: None)
     view.build(state)
-    doc = json.loads(
-        subprocess.run(
-            [sys.executable, "-m", "sandbox", "analyze", "--json", str(path)],
-            capture_output=True,
-            text=True,
-            check=True,
-        ).stdout
-    )
+    # ``analyze --json`` of the scenario, as pinned by test_regression (which checks
+    # the command's stationary points against this file for every shipped scenario).
+    doc = json.loads((REGRESSION / f"analyze_{path.stem}.json").read_text())
     analysis = AnalysisView(MagicMock(), None, lambda cmd: None, view.layout)
     analysis.result = AnalysisResult(doc, None, None, 0.0)
     analysis._draw(state, None)
