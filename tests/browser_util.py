@@ -13,6 +13,7 @@ import os
 import socket
 import time
 from collections.abc import Callable, Iterator
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -65,8 +66,9 @@ def wait_for(pred: Callable[[], Any], timeout: float = 60.0, what: str = "condit
         time.sleep(0.05)
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def browser() -> Iterator[Any]:
+    """One Chromium process for the session; each :class:`Tab` is its own context."""
     require_browser()
     from playwright.sync_api import sync_playwright
 
@@ -76,17 +78,19 @@ def browser() -> Iterator[Any]:
         b.close()
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def app() -> Iterator[SandboxApp]:
+    """One server on the default scenario for every module that does not make its own."""
     require_browser()
     a = SandboxApp(None, port=free_port()).start()
     yield a
     a.stop()
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def shared_tab(browser: Any, app: SandboxApp) -> Iterator[Tab]:
-    """One page on the module's ``app`` for all of the module's ``tab`` tests."""
+    """One page on the default ``app`` for every ``tab`` test of the session (a page
+    costs 20-60 s to bring up on a busy machine; :meth:`Tab.restore` resets it)."""
     t = Tab(browser, app)
     yield t
     t.close()
@@ -150,9 +154,24 @@ class Tab:
             self.dismiss_notifications()
             return
         assert self.label is not None, "restore needs a page opened on a scenario file"
+        self._load(self.label)
+        self._clean = self._revs()
+
+    def load(self, path: str | os.PathLike[str]) -> None:
+        """Open the catalog's scenario at ``path`` on this page, paused at t = 0, as a
+        page opened on it starts (the next :meth:`restore` goes back to the opening one)."""
+        where = Path(path).resolve()
+        st = self.session.state
+        label = next((ch.label for ch in st.choices if ch.path.resolve() == where), None)
+        assert label is not None, f"{where} is not in the scenario dropdown"
+        self._load(label)
+
+    def _load(self, label: str) -> None:
+        s = self.session
+        st = s.state
         s.put(c.Pause())
         rev = st.scene_rev
-        s.put(c.LoadScenario(self.label))
+        s.put(c.LoadScenario(label))
         wait_for(lambda: st.scene_rev > rev and s._scene_rev == st.scene_rev, what="the reload")
         frames = s.frames
         wait_for(lambda: s.frames > frames + 2 and s.view.robots, what="the reloaded scene")
@@ -160,7 +179,6 @@ class Tab:
         self.page.get_by_text("Play", exact=True).wait_for(timeout=LOAD_MS)
         self.page.wait_for_timeout(800)  # camera framing and first render, as on opening
         self.dismiss_notifications()
-        self._clean = self._revs()
 
     def dismiss_notifications(self) -> None:
         for b in self.page.locator(".mantine-Notification-closeButton").all():

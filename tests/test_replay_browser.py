@@ -12,7 +12,7 @@ import pytest
 
 from sandbox.cli import main
 from sandbox.ui import commands as c
-from tests.browser_util import LOAD_MS, Tab, browser, wait_for  # noqa: F401
+from tests.browser_util import LOAD_MS, Tab, wait_for
 
 pytestmark = [pytest.mark.browser, pytest.mark.filterwarnings("ignore:Queued a")]
 
@@ -39,7 +39,7 @@ def _scene_pixels(page: Any) -> np.ndarray:
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.int16)
 
 
-def test_exported_replay_plays_offline_from_a_file(browser: Any, tmp_path: Path) -> None:  # noqa: F811
+def test_exported_replay_plays_offline_from_a_file(browser: Any, tmp_path: Path) -> None:
     out = tmp_path / "ch2_escape_2d.html"
     scenario = str(SCENARIOS / "ch2_escape_2d.json")
     assert main(["export", scenario, "--html", str(out), "--duration", "12"]) == 0
@@ -69,23 +69,15 @@ def test_exported_replay_plays_offline_from_a_file(browser: Any, tmp_path: Path)
         context.close()
 
 
-def test_download_replay_button_sends_the_run_so_far(browser: Any) -> None:  # noqa: F811
-    from sandbox.ui.app import SandboxApp
-    from tests.browser_util import free_port
-
-    app = SandboxApp(SCENARIOS / "round_obstacle.json", port=free_port()).start()
-    tab = Tab(browser, app)
-    try:
-        st = tab.session.state
-        tab.session.put(c.Step(count=100))
-        wait_for(lambda: st.sim is not None and st.sim.t >= 0.99, what="the steps")
-        with tab.page.expect_download(timeout=LOAD_MS) as info:
-            tab.click("Download replay (HTML)")
-        download = info.value
-        assert download.suggested_filename == "round-obstacle-replay-1s.html"
-        text = Path(download.path()).read_text()
-        assert EMBED in text and len(text) > 500_000
-        tab.page.get_by_text("Replay ready").wait_for(timeout=LOAD_MS)
-    finally:
-        tab.close()
-        app.stop()
+def test_download_replay_button_sends_the_run_so_far(tab: Tab) -> None:
+    tab.load(SCENARIOS / "round_obstacle.json")  # the session's page, as opened on it
+    st = tab.session.state
+    tab.session.put(c.Step(count=100))
+    wait_for(lambda: st.sim is not None and st.sim.t >= 0.99, what="the steps")
+    with tab.page.expect_download(timeout=LOAD_MS) as info:
+        tab.click("Download replay (HTML)")
+    download = info.value
+    assert download.suggested_filename == "round-obstacle-replay-1s.html"
+    text = Path(download.path()).read_text()
+    assert EMBED in text and len(text) > 500_000
+    tab.page.get_by_text("Replay ready").wait_for(timeout=LOAD_MS)

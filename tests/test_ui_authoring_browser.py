@@ -14,10 +14,9 @@ import pytest
 
 from sandbox.ui import edits as e
 from sandbox.ui.app import SandboxApp
-from tests.browser_util import GAP_MS, Tab, browser, free_port, require_browser, wait_for
+from tests.browser_util import GAP_MS, Tab, free_port, require_browser, wait_for
 
 pytestmark = [pytest.mark.browser, pytest.mark.filterwarnings("ignore:Queued a")]
-__all__ = ["browser"]  # the module-scoped fixture
 
 
 @pytest.fixture(scope="module")

@@ -17,7 +17,7 @@ import pytest
 from sandbox.core.controllers import CONTROLLERS
 from sandbox.ui import commands as c
 from sandbox.ui.app import SandboxApp
-from tests.browser_util import GAP_MS, Tab, app, browser, free_port, wait_for  # noqa: F401
+from tests.browser_util import GAP_MS, Tab, free_port, wait_for
 
 pytestmark = [pytest.mark.browser, pytest.mark.filterwarnings("ignore:Queued a")]
 
@@ -61,7 +61,7 @@ def test_choosing_a_controller_reaches_the_session(tab: Tab):
     tab.page.get_by_text(f"Gains ({other})").wait_for()  # the context default: a busy machine
 
 
-def test_unfit_controller_is_shown_but_refused(browser, monkeypatch):  # noqa: F811
+def test_unfit_controller_is_shown_but_refused(browser, monkeypatch):
     fake = replace(CONTROLLERS["pfm"], kind="only3d", title="Only 3-D", dims=frozenset({3}))
     monkeypatch.setitem(CONTROLLERS, "only3d", fake)  # type: ignore[arg-type]
     a = SandboxApp(None, port=free_port()).start()
@@ -162,8 +162,8 @@ def test_dragging_with_the_real_mouse(tab: Tab):
 
 def test_two_tabs_do_not_share_state_and_closing_one_ends_its_session(
     tab: Tab,
-    browser,  # noqa: F811
-    app,  # noqa: F811
+    browser,
+    app,
 ):
     b = tab  # the module's page, as it opened
     a = Tab(browser, app)
@@ -203,7 +203,7 @@ def test_two_tabs_do_not_share_state_and_closing_one_ends_its_session(
 
 
 def test_bad_scenario_file_shows_an_error_and_the_dropdown_stays_on_the_scenario_shown(
-    browser,  # noqa: F811
+    browser,
     tmp_path,
     monkeypatch,
 ):

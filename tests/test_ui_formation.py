@@ -18,7 +18,7 @@ import pytest
 
 from sandbox.ui.app import SandboxApp
 from sandbox.ui.session import frame_camera
-from tests.browser_util import Tab, browser, free_port, require_browser, wait_for  # noqa: F401
+from tests.browser_util import Tab, free_port, require_browser, wait_for
 
 pytestmark = [pytest.mark.browser, pytest.mark.filterwarnings("ignore:Queued a")]
 
@@ -44,7 +44,7 @@ def formation_app(tmp_path_factory: pytest.TempPathFactory) -> Iterator[SandboxA
 
 
 @pytest.fixture
-def tab(browser, formation_app):  # noqa: F811
+def tab(browser, formation_app):
     t = Tab(browser, formation_app)
     yield t
     t.close()

@@ -18,7 +18,7 @@ from sandbox.cli import main
 from sandbox.ui.app import SandboxApp
 from sandbox.ui.loader import default_path
 from sandbox.ui.panel import _OVERLAY_LABELS
-from tests.browser_util import GAP_MS, LOAD_MS, Tab, app, browser, free_port, wait_for  # noqa: F401
+from tests.browser_util import GAP_MS, LOAD_MS, Tab, free_port, wait_for
 
 pytestmark = [pytest.mark.browser, pytest.mark.filterwarnings("ignore:Queued a")]
 
@@ -193,7 +193,7 @@ def test_the_legend_names_every_overlay(tab: Tab):
         assert meaning in body, meaning
 
 
-def test_a_page_whose_server_went_away_says_so(browser):  # noqa: F811
+def test_a_page_whose_server_went_away_says_so(browser):
     from sandbox.ui.watchdog import SILENCE_S
 
     a = SandboxApp(None, port=free_port()).start()

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from sandbox.core.controllers import CONTROLLERS
-from tests.browser_util import Tab, app, browser, wait_for  # noqa: F401
+from tests.browser_util import Tab, wait_for
 
 pytestmark = [pytest.mark.browser, pytest.mark.filterwarnings("ignore:Queued a")]
 
