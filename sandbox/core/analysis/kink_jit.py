@@ -22,6 +22,10 @@ from sandbox.core.packed_jit import kernel
 
 __all__ = ["accept_step", "plan_step"]
 
+# Up to this many pairs (active seeds squared, or seeds × known points) the seed
+# merge and the known-point test run as compiled loops over all pairs.
+_SMALL = 1 << 14
+
 
 @kernel
 def _norm(x, i):  # type: ignore[no-untyped-def]
@@ -40,9 +44,51 @@ def plan_step(q, g, gp, gm, alpha, known, scale, near, merge, active, kink):  # 
     :func:`~sandbox.core.analysis.stationary_kinks.near_known`), both near-linear;
     the per-seed arithmetic is compiled.
     """
-    idx = active_firsts(q, merge, active)
-    close = near_known(q[idx], known, near)
+    n = int(np.count_nonzero(active))
+    if n * max(n, known.shape[0]) <= _SMALL:  # the quadratic loops compiled are cheapest
+        idx, close = _small_prep(q, known, near, merge, active)
+    else:
+        idx = active_firsts(q, merge, active)
+        close = near_known(q[idx], known, near)
     return _plan(q, g, gp, gm, alpha, idx, close, scale, active, kink)
+
+
+@kernel
+def _small_prep(q, known, near, merge, active):  # type: ignore[no-untyped-def]
+    """:func:`active_firsts` and :func:`near_known` by direct loops (few seeds)."""
+    dim = q.shape[1]
+    cand = np.flatnonzero(active)
+    n = cand.shape[0]
+    cells = np.empty((n, dim))
+    for a in range(n):
+        for k in range(dim):
+            cells[a, k] = np.rint(q[cand[a], k] / merge)
+    keep = np.ones(n, dtype=np.bool_)
+    for a in range(1, n):
+        for b in range(a):
+            if keep[b]:
+                same = True
+                for k in range(dim):
+                    if cells[a, k] != cells[b, k]:
+                        same = False
+                        break
+                if same:
+                    keep[a] = False
+                    active[cand[a]] = False
+                    break
+    idx = cand[keep]
+    close = np.zeros(idx.shape[0], dtype=np.bool_)
+    for a in range(idx.shape[0]):
+        i = idx[a]
+        for c in range(known.shape[0]):
+            s = 0.0
+            for k in range(dim):
+                e = known[c, k] - q[i, k]
+                s += e * e
+            if math.sqrt(s) < near:
+                close[a] = True
+                break
+    return idx, close
 
 
 @kernel

@@ -107,6 +107,8 @@ def active_firsts(q: Array, merge: float, active: BoolArray) -> IntArray:
     return idx
 
 
+# Up to this many point-known pairs :func:`near_known` compares them all at once.
+_DIRECT_PAIRS = 1 << 16
 _MIX = np.array([0x9E3779B97F4A7C15 - (1 << 64), 0x632BE59BD9B4E019, 0x2545F4914F6CDD1D])
 
 
@@ -131,12 +133,16 @@ def near_known(points: Array, known: Array, near: float) -> BoolArray:
 
     ``known`` is hashed into cells of side ``near`` (widened by ``1e-9`` of itself);
     each point is compared only with the known points of its ``3^dim`` neighbouring
-    cells, all pairs at once.  Time and memory grow with the number of close pairs,
+    cells, all pairs at once (up to ``_DIRECT_PAIRS`` pairs, the whole table is
+    cheaper).  Time and memory grow with the number of close pairs,
     where the full ``points × known`` distance table grew with the product.
     """
     out = np.zeros(points.shape[0], dtype=bool)
     if points.shape[0] == 0 or known.shape[0] == 0 or not near > 0.0:
         return out
+    if points.shape[0] * known.shape[0] <= _DIRECT_PAIRS:  # a small table is cheaper
+        d = np.linalg.norm(known[None, :, :] - points[:, None, :], axis=2)
+        return np.asarray(np.any(d < near, axis=1))
     size = near * (1.0 + 1e-9)
     kh = _cell_hash(_cells(known, size))
     order = np.argsort(kh, kind="stable")
