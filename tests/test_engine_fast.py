@@ -66,6 +66,10 @@ def test_compiled_run_is_the_numpy_run(name: str, steps: int) -> None:
         assert a.scalars.keys() == b.scalars.keys()
         for k in a.scalars:
             np.testing.assert_array_equal(a.scalars[k], b.scalars[k])
+        np.testing.assert_array_equal(a.lyapunov, b.lyapunov)
+        assert a.events.keys() == b.events.keys()
+        for k in a.events:
+            np.testing.assert_array_equal(a.events[k], b.events[k])
 
 
 def test_account_matches_the_numpy_methods_on_edge_values() -> None:
@@ -132,3 +136,41 @@ def test_arrive_matches_reach_through_stays_and_departures() -> None:
         for field in ("time_to_goal", "inside_since", "armed"):
             np.testing.assert_array_equal(getattr(fast, field), getattr(ref, field))
     assert entered > 50 and np.isfinite(ref.time_to_goal).sum() >= 4
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_compiled_pfm_step_is_the_numpy_step(dim: int) -> None:
+    """(2.1.6) and Definition 7 on random batches: near rest, in and out of the
+    repelling regions, with and without last step's trapped flags."""
+    from sandbox.core.controllers import get_controller
+    from sandbox.core.geometry import Circle, Sphere
+    from sandbox.core.world import Limits, WorldView
+
+    spec = get_controller("pfm")
+    rng = np.random.default_rng(11)
+    n = 64
+    shapes = (
+        [Circle((3.0, 3.0), 1.0), Circle((6.0, 2.0), 0.5)]
+        if dim == 2
+        else [Sphere((3.0, 3.0, 3.0), 1.0), Sphere((6.0, 2.0, 3.0), 0.5)]
+    )
+    q = rng.uniform(0.0, 8.0, (n, dim))
+    v = rng.normal(size=(n, dim)) * 10.0 ** rng.uniform(-3.0, 0.5, (n, 1))
+    view = WorldView.of(
+        shapes, t=0.0, dim=dim, bounds=(np.zeros(dim), np.full(dim, 8.0)),
+        goal=np.full((n, dim), 4.0), goal_velocity=np.zeros((n, dim)),
+        goal_accel=np.zeros((n, dim)), obstacle_velocity=np.zeros((2, dim)),
+        obstacle_accel=np.zeros((2, dim)), radius=0.3, sensor_range=2.0, limits=Limits(2.0),
+    )  # fmt: skip
+    params = spec.params(sigma=5.0, k1=0.01)
+    memory = type(spec.init(RobotState(q, v), view, params))(rng.uniform(size=n) < 0.5)
+    out = {}
+    for on in (True, False):
+        with _compiled(on):
+            cmd, mem, tel = spec.step(RobotState(q, v), view, 0.0, params, memory)
+        out[on] = [cmd.value, mem.trapped, tel.lyapunov, *tel.scalars.values()]
+        out[on] += [*tel.events.values(), tel.stage]
+    for a, b in zip(out[True], out[False], strict=True):
+        np.testing.assert_array_equal(a, b)
+    trapped = out[True][1]
+    assert 0 < trapped.sum() < n  # both answers occur

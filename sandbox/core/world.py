@@ -125,6 +125,16 @@ class WorldView:
         object.__setattr__(view, "_shapes", tuple(shapes))
         return view
 
+    def at(self, t: float, known: KnownClearance | None) -> WorldView:
+        """This view at time ``t`` with the clearances ``known``, every other field
+        shared; only for a world whose obstacles and targets do not move (the
+        engine's per-step view, without rebuilding the frozen dataclass)."""
+        view = object.__new__(WorldView)
+        view.__dict__.update(self.__dict__)
+        view.__dict__["t"] = t
+        view.__dict__["known"] = known
+        return view
+
     @property
     def shapes(self) -> tuple[Shape, ...]:
         """The placed obstacle shapes (built on first use; hot paths use ``obstacles``)."""

@@ -158,6 +158,10 @@ class Simulation:
         self._known: list[KnownClearance | None] = [None] * len(self.groups)
         self._cutoff = [self._collision_cutoff(g) for g in self.groups]
         self._resting = np.zeros(len(setup.robots), dtype=bool)
+        # Where nothing moves and no peers are needed, a view differs only by t and known.
+        fixed = world.static and self._targets_static
+        self._fixed = [fixed and not g.controller.needs_peers for g in self.groups]
+        self._templates: list[WorldView | None] = [None] * len(self.groups)
 
     @staticmethod
     def _collision_cutoff(g: Group) -> float:
@@ -254,6 +258,14 @@ class Simulation:
     # -- stepping -------------------------------------------------------------
 
     def _view(self, gi: int, t: float) -> WorldView:
+        if self._fixed[gi]:
+            fixed = self._templates[gi]
+            if fixed is None:
+                fixed = self._templates[gi] = self._build_view(gi, t)
+            return fixed.at(t, self._known[gi])
+        return self._build_view(gi, t)
+
+    def _build_view(self, gi: int, t: float) -> WorldView:
         g, idx = self.groups[gi], self._idx[gi]
         world = self.setup.world
         goals = None
@@ -314,7 +326,7 @@ class Simulation:
                 hit, known = self._clearance_after(
                     gi, placed[0], new_state.position, frozen, t_next
                 )
-                if hit.any():
+                if hit is not None:
                     x_new[hit] = x[hit]
                     new_state = g.model.observe(g.model_params, x_new)
                     known = None
@@ -339,15 +351,21 @@ class Simulation:
 
     def _clearance_after(
         self, gi: int, packed: PackedObstacles, q: Array, frozen: BoolArray, t_next: float
-    ) -> tuple[BoolArray, KnownClearance]:
-        """Collisions at the new positions ``q``; the clearances for the next step."""
+    ) -> tuple[BoolArray | None, KnownClearance]:
+        """Collisions at the new positions ``q`` (None: none); the clearances for the
+        next step."""
         idx, radius = self._idx[gi], self.groups[gi].model_params.radius
         reach = self._cutoff[gi]
         dist = packed.distance(q, cutoff=reach + radius)
         exact = packed.exact_for(q.shape[0])
         value = dist.value
-        value -= radius  # the engine owns this answer: clearances in place
-        nearest = np.minimum.reduce(value, axis=1)
+        compiled = packed_jit.AVAILABLE
+        if compiled:
+            nearest = np.empty(q.shape[0])
+            stats_jit.clearances(value, radius, nearest)
+        else:
+            value -= radius  # the engine owns this answer: clearances in place
+            nearest = np.minimum.reduce(value, axis=1)
         stats = self.stats
         if not exact:
             # Beyond the cutoff a clearance is only a lower bound: make it exact where
@@ -355,13 +373,18 @@ class Simulation:
             rough = (nearest > reach) & (nearest < stats.min_clearance[idx])
             if rough.any():
                 nearest[rough] = packed.distance(q[rough]).value.min(axis=1) - radius
-        stats.min_clearance[idx] = np.minimum(stats.min_clearance[idx], nearest)
-        hit = (nearest <= 0.0) & ~frozen
-        if hit.any():
+        if compiled:
+            hit = np.empty(q.shape[0], dtype=bool)
+            touched = stats_jit.record_clearance(nearest, idx, frozen, stats.min_clearance, hit)
+        else:
+            stats.min_clearance[idx] = np.minimum(stats.min_clearance[idx], nearest)
+            hit = (nearest <= 0.0) & ~frozen
+            touched = hit.any()
+        if touched:
             for k in np.flatnonzero(hit):
                 obstacle = self.setup.world.obstacles[int(np.argmin(value[k]))].id
                 stats.collide(int(idx[k]), t_next, obstacle)
-        return hit, KnownClearance(q, dist, np.inf if exact else reach)
+        return (hit if touched else None), KnownClearance(q, dist, np.inf if exact else reach)
 
     def run(self, *, progress: Callable[[float], object] | None = None) -> None:
         """Step until :meth:`done`; ``progress(fraction)`` is called now and then."""

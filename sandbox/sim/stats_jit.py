@@ -15,7 +15,7 @@ import numpy as np
 
 from sandbox.core.packed_jit import kernel
 
-__all__ = ["account", "arrive"]
+__all__ = ["account", "arrive", "clearances", "record_clearance"]
 
 
 @kernel
@@ -100,3 +100,38 @@ def arrive(  # type: ignore[no-untyped-def]
                 time_to_goal[i] = inside_since[i]
         resting[i] = within and math.sqrt(sv) <= tol and static_target[i] and not collided[i]
     return resting
+
+
+@kernel
+def clearances(value, radius, nearest):  # type: ignore[no-untyped-def]
+    """``value −= radius`` in place and ``nearest = np.minimum.reduce(value, axis=1)``."""
+    n, m = value.shape
+    for i in range(n):
+        low = value[i, 0] - radius
+        value[i, 0] = low
+        for j in range(1, m):
+            x = value[i, j] - radius
+            value[i, j] = x
+            if x != x or x < low:
+                low = x
+        nearest[i] = low
+
+
+@kernel
+def record_clearance(nearest, idx, frozen, min_clearance, hit):  # type: ignore[no-untyped-def]
+    """Lower ``min_clearance[idx]`` to ``nearest`` (``np.minimum``); fill ``hit``, the
+    robots not already frozen that touch an obstacle; True if any does."""
+    anyhit = False
+    for k in range(nearest.shape[0]):
+        r = idx[k]
+        min_clearance[r] = _minimum(min_clearance[r], nearest[k])
+        hit[k] = nearest[k] <= 0.0 and not frozen[k]
+        anyhit = anyhit or hit[k]
+    return anyhit
+
+
+@kernel
+def _minimum(a, b):  # type: ignore[no-untyped-def]
+    if a != a or b != b:
+        return np.nan
+    return a if a <= b else b

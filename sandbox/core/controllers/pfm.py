@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydantic import Field
 
+from sandbox.core import packed_jit
 from sandbox.core.channels import event
 from sandbox.core.controllers.common import (
     POTENTIAL_CHANNELS,
@@ -19,9 +20,10 @@ from sandbox.core.controllers.common import (
     kinetic,
     standard_field,
 )
+from sandbox.core.controllers.pfm_fast import standard_law
 from sandbox.core.controllers.registry import ControllerSpec, MonitorRule
 from sandbox.core.rows import row_norm
-from sandbox.core.types import BoolArray, Command, RobotState, Telemetry
+from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import WorldView
 
 __all__ = ["SPEC", "PfmParams", "step"]
@@ -53,23 +55,32 @@ def init(state: RobotState, world: WorldView, params: PfmParams) -> PfmMemory:
 def step(
     state: RobotState, world: WorldView, t: float, params: PfmParams, memory: PfmMemory
 ) -> tuple[Command, PfmMemory, Telemetry]:
-    """(2.1.6) for a batch."""
+    """(2.1.6) for a batch (compiled by :mod:`.pfm_fast` when numba is there)."""
+    if packed_jit.AVAILABLE:
+        k = params
+        pa_v, pr_v, u, V, trapped, entered = standard_law(
+            state, world, k.k1, k.k2, k.D, k.xi, k.sigma, memory.trapped
+        )
+        return Command("accel", u), PfmMemory(trapped), _telemetry(pa_v, pr_v, V, entered)
     pa, pr, p = standard_field(state.position, world.goal, world, params.k1, params.k2, params.D)
     u = -p.gradient - params.xi * state.velocity
-    n = state.n
     sigma = params.sigma
     speed = row_norm(state.velocity)
     at_rest = (pr.value > 0.0) & (speed <= sigma) & (row_norm(u) <= sigma)  # Def. 7
     # Hysteresis: a trapped robot counts as freed only once it moves at 10σ again.
     trapped = at_rest | (memory.trapped & (speed <= 10.0 * sigma))
-    telemetry = Telemetry(
-        stage=np.zeros(n, dtype=np.int64),
-        stage_names=SPEC.stage_names,
-        lyapunov=p.value + kinetic(state),
-        scalars={"Pa": pa.value, "Pr": pr.value},
-        events={"trapped": trapped & ~memory.trapped},
-    )
+    telemetry = _telemetry(pa.value, pr.value, p.value + kinetic(state), trapped & ~memory.trapped)
     return Command("accel", u), PfmMemory(trapped), telemetry
+
+
+def _telemetry(pa: Array, pr: Array, V: Array, entered: BoolArray) -> Telemetry:
+    return Telemetry(
+        stage=np.zeros(pa.shape[0], dtype=np.int64),
+        stage_names=SPEC.stage_names,
+        lyapunov=V,
+        scalars={"Pa": pa, "Pr": pr},
+        events={"trapped": entered},
+    )
 
 
 SPEC = ControllerSpec(
