@@ -174,3 +174,28 @@ def test_compiled_pfm_step_is_the_numpy_step(dim: int) -> None:
         np.testing.assert_array_equal(a, b)
     trapped = out[True][1]
     assert 0 < trapped.sum() < n  # both answers occur
+
+
+def test_clearance_kernels_match_numpy_on_edge_values() -> None:
+    """The engine's collision bookkeeping: NaN rows propagate as ``np.minimum``
+    does, frozen robots never count as hits, and only ``idx``'s rows move."""
+    rng = np.random.default_rng(8)
+    value = rng.uniform(-0.5, 3.0, (6, 5))
+    value[2, 3] = np.nan
+    radius = 0.4
+    nearest = np.empty(6)
+    ref = value - radius
+    stats_jit.clearances(value, radius, nearest)
+    np.testing.assert_array_equal(value, ref)
+    np.testing.assert_array_equal(nearest, np.minimum.reduce(ref, axis=1))
+    idx = np.array([5, 0, 3, 1, 7, 2])
+    frozen = np.array([False, True, False, False, True, False])
+    low = rng.uniform(-0.2, 1.0, 8)
+    low[7] = np.nan
+    expect = low.copy()
+    expect[idx] = np.minimum(low[idx], nearest)
+    hit = np.empty(6, dtype=bool)
+    touched = stats_jit.record_clearance(nearest, idx, frozen, low, hit)
+    np.testing.assert_array_equal(low, expect)
+    np.testing.assert_array_equal(hit, (nearest <= 0.0) & ~frozen)
+    assert touched == bool(hit.any()) and 0 < hit.sum() < 6
