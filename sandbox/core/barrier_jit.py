@@ -73,15 +73,24 @@ def log_barrier_sum(
     """
     d = value - shift if shift else value
     logs = np.log(D / np.maximum(d, _FLOOR * D))
-    return _barrier_sum(value, normal, shift, D, kr, logs)  # type: ignore[no-any-return]
+    # Outputs allocated here: an array a kernel creates costs more to hand back.
+    total, grad = np.empty(value.shape[0]), np.zeros((value.shape[0], normal.shape[2]))
+    _barrier_into(value, normal, shift, D, kr, logs, total, grad)
+    return total, grad
 
 
 @kernel
 def _barrier_sum(value, normal, shift, D, kr, logs):  # type: ignore[no-untyped-def]
+    total = np.empty(value.shape[0])
+    grad = np.zeros((value.shape[0], normal.shape[2]))
+    _barrier_into(value, normal, shift, D, kr, logs, total, grad)
+    return total, grad
+
+
+@kernel
+def _barrier_into(value, normal, shift, D, kr, logs, total, grad):  # type: ignore[no-untyped-def]
     n, m = value.shape
     dim = normal.shape[2]
-    total = np.empty(n)
-    grad = np.zeros((n, dim))
     terms = np.empty(m)
     floor = _FLOOR * D
     for i in range(n):
@@ -98,7 +107,6 @@ def _barrier_sum(value, normal, shift, D, kr, logs):  # type: ignore[no-untyped-
             if d <= 0.0:
                 terms[j] = np.inf
         total[i] = _pairwise(terms) if m <= 128 else np.sum(terms)
-    return total, grad
 
 
 def field_values(
