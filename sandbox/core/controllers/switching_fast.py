@@ -27,7 +27,7 @@ from sandbox.core.constants import DIVISION_FLOOR, TINY
 from sandbox.core.controllers.switching_params import SwitchingParams, delta_bound
 from sandbox.core.controllers.switching_plan import escape_tangent, project_to_level
 from sandbox.core.packed_jit import kernel
-from sandbox.core.types import Command, RobotState, Telemetry
+from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import WorldView
 
 StageA = Callable[..., tuple[Command, Any, Telemetry]]
@@ -47,20 +47,41 @@ def _sq(x, i):  # type: ignore[no-untyped-def]
     return s
 
 
-@kernel
-def law_a(q, v, goal, cval, pr, gr, k1, D, xi, sigma, vel_cmd, stage):  # type: ignore[no-untyped-def]
+def law_a(
+    q: Array,
+    v: Array,
+    goal: Array,
+    cval: Array,
+    pr: Array,
+    gr: Array,
+    k1: float,
+    D: float,
+    xi: float,
+    sigma: float,
+    vel_cmd: bool,
+    stage: Array,
+) -> tuple[Array, Array, Array, Array, Array, Array, Array, BoolArray]:
     """(2.1.3), (2.1.6), ``V`` of Lemma 2.3.3 and Definition 7, per robot.
 
     ``pr``/``gr``: ``Pr`` (2.1.5) and ``∇Pr`` at the robots; ``cval`` their clearances.
+    Returns ``Pa``, ``∇Pa``, ``Pr``, ``∇Pr``, the standard command, its velocity
+    form, ``V`` and *trapped*.
     """
     n, dim = q.shape
+    pa, ga, u_std, u_v = np.empty(n), np.empty((n, dim)), np.empty((n, dim)), np.empty((n, dim))
+    V, trapped = np.empty(n), np.zeros(n, dtype=bool)
+    _law_a(
+        q, v, goal, cval, pr, gr, k1, D, xi, sigma, vel_cmd, stage, pa, ga, u_std, u_v, V, trapped
+    )
+    return pa, ga, pr, gr, u_std, u_v, V, trapped
+
+
+@kernel
+def _law_a(
+    q, v, goal, cval, pr, gr, k1, D, xi, sigma, vel_cmd, stage, pa, ga, u_std, u_v, V, trapped
+):  # type: ignore[no-untyped-def]
+    n, dim = q.shape
     m = cval.shape[1]
-    pa = np.empty(n)
-    ga = np.empty((n, dim))
-    u_std = np.empty((n, dim))
-    u_v = np.empty((n, dim))
-    V = np.empty(n)
-    trapped = np.zeros(n, dtype=np.bool_)
     dk = 2.0 * k1
     for i in range(n):
         s = 0.0
@@ -87,7 +108,6 @@ def law_a(q, v, goal, cval, pr, gr, k1, D, xi, sigma, vel_cmd, stage):  # type: 
             and math.sqrt(vv) <= sigma
             and math.sqrt(_sq(u_v, i)) <= sigma
         )
-    return pa, ga, pr, gr, u_std, u_v, V, trapped
 
 
 @kernel
