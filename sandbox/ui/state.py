@@ -401,14 +401,21 @@ class SessionState:
             return
         self.engine_seconds += time.perf_counter() - start
         self.steps_taken += 1
+        # Every step: test with .any() first (flatnonzero costs more when nothing happened).
         ids = [r.id for r in self.setup.robots]
-        for i in np.flatnonzero(sim.collided & ~collided):
-            hit = sim.collision_obstacle[i]
-            self.events.append(f"t = {sim.t:.2f} s: **{ids[i]} collided** with {hit}")
-        for i in np.flatnonzero(np.isfinite(sim.time_to_goal) & ~reached):
-            self.events.append(f"t = {sim.t:.2f} s: {ids[i]} reached its goal")
+        hit_now = sim.collided & ~collided
+        if hit_now.any():
+            for i in np.flatnonzero(hit_now):
+                hit = sim.collision_obstacle[i]
+                self.events.append(f"t = {sim.t:.2f} s: **{ids[i]} collided** with {hit}")
+        arrived = np.isfinite(sim.time_to_goal) & ~reached
+        if arrived.any():
+            for i in np.flatnonzero(arrived):
+                self.events.append(f"t = {sim.t:.2f} s: {ids[i]} reached its goal")
         for gi, g in enumerate(sim.groups):
             for name, flags in sim.events(gi).items():
+                if not flags.any():
+                    continue
                 for k in np.flatnonzero(flags):
                     r = g.members[int(k)]
                     if self._limit.allow((r, name), sim.t):
