@@ -23,7 +23,7 @@ from sandbox.core.controllers import CONTROLLERS
 from sandbox.ui import commands as c
 from sandbox.ui.gains import GainControls
 from sandbox.ui.inputs import symbol
-from sandbox.ui.plots import set_text
+from sandbox.ui.plots import set_flag, set_text
 from sandbox.ui.replay_button import add_replay_button
 from sandbox.ui.state import SPEEDS, SessionState
 from sandbox.ui.teach import help_text, legend
@@ -160,7 +160,7 @@ class Panel:
     def sync(self, state: SessionState) -> None:
         """Bring the widgets in line with ``state`` (loop thread only)."""
         set_text(self.error, state.error or "")
-        self.error.visible = bool(state.error)
+        set_flag(self.error, "visible", bool(state.error))
         if state.choices_rev != self._choices_rev:  # a file was saved
             self._choices_rev = state.choices_rev
             self.scenario.options = [ch.label for ch in state.choices]
@@ -198,8 +198,8 @@ class Panel:
         speed = f"{state.speed:g}×"
         if speed in self.speed.options and self.speed.value != speed:
             self.speed.value = speed  # type: ignore[misc]
-        self.play.disabled = state.playing or state.setup is None
-        self.pause.disabled = not state.playing
+        set_flag(self.play, "disabled", state.playing or state.setup is None)
+        set_flag(self.pause, "disabled", not state.playing)
 
     def _rebuild_gains(self, state: SessionState) -> None:
         kind = state.controller_kind()

@@ -86,6 +86,13 @@ def set_text(handle: Any, text: str) -> None:
         handle.content = text
 
 
+def set_flag(handle: Any, name: str, value: bool) -> None:
+    """Assign a GUI handle's ``visible``/``disabled`` only when it changes (viser's
+    setter costs ~70 µs even when the value is the same)."""
+    if getattr(handle, name) != value:
+        setattr(handle, name, value)
+
+
 def thin(data: np.ndarray, n: int) -> np.ndarray:
     """At most ``n`` evenly spaced columns of ``data``, always keeping the last."""
     m = data.shape[1]
@@ -195,12 +202,12 @@ class Plots:
             self.lyapunov_note,
             f"<small>V: {lyapunov_name(kind, robot.controller)}.{stages}</small>",
         )
-        self.distance.visible = robot.controller.tracked is not None
+        set_flag(self.distance, "visible", robot.controller.tracked is not None)
         if self.distance.visible:
             self._set(self.distance, t, [data[_COL["distance"]]])
         D = controller_field(robot.controller_params, kind).D
         clear = data[_COL["clearance"]]
-        self.clearance.visible = bool(np.any(np.isfinite(clear)))
+        set_flag(self.clearance, "visible", bool(np.any(np.isfinite(clear))))
         self._set(self.clearance, t, [clear, np.full_like(t, D)])
         self._set(self.speed, t, [data[_COL["speed"]], data[_COL["max_speed"]]])
         log = state.events[-40:]

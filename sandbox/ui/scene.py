@@ -409,7 +409,8 @@ class SceneView:
                 q = _yaw(float(headings[i]))  # type: ignore[arg-type]
                 if tuple(frame.wxyz) != q:
                     frame.wxyz = q
-            self.sensors[i].visible = sensors
+            if self.sensors[i].visible != sensors:
+                self.sensors[i].visible = sensors
             self._update_label(state, i)
         self.tracks.update(state)
 
