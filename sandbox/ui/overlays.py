@@ -104,18 +104,34 @@ class FieldGrid:
     def values(self, potential: Potential) -> Array:
         return {"attractive": self.pa, "repulsive": self.pr, "composite": self.composite}[potential]
 
+    @cached_property
+    def nodes(self) -> tuple[Array, Array]:
+        """The node coordinates as 2-D arrays ``(X, Y)``, shared by every generator."""
+        gx, gy = np.meshgrid(self.x, self.y)
+        return gx, gy
+
     def generator(self, potential: Potential, steep: float = STEEP) -> contourpy.ContourGenerator:
-        """A cached contourpy generator for ``potential`` (masked by :meth:`mask`)."""
+        """A cached contourpy generator for ``potential`` (masked by :meth:`mask`).
+
+        Built as :func:`contourpy.contour_generator` builds it (serial, corner mask,
+        linear interpolation, one chunk), but from the grid's shared node arrays and
+        the boolean mask as it is: no per-generator meshgrid and no masked-array
+        pass over ``z`` (masked nodes get a finite ``z`` that nothing reads).
+        """
         gen = self._gens.get(f"{potential}@{steep}")
         if gen is None:
             z = self.values(potential)
             mask = self.mask(potential, steep)
-            if mask is not None and mask.any():
-                # NaN is masked as np.ma's mask is, and costs contourpy no mask copy.
-                z = np.where(mask, np.nan, z)
-            gen = contourpy.contour_generator(
-                self.x, self.y, z, name="serial", line_type=LINE_TYPE, corner_mask=True
-            )
+            if mask is not None and not mask.any():
+                mask = None
+            if mask is not None:
+                z = np.where(mask, 0.0, z)
+            gx, gy = self.nodes
+            gen = contourpy.SerialContourGenerator(
+                gx, gy, z, mask, corner_mask=True, line_type=LINE_TYPE,
+                fill_type=contourpy.FillType.OuterOffset, quad_as_tri=False,
+                z_interp=contourpy.ZInterp.Linear, x_chunk_size=0, y_chunk_size=0,
+            )  # fmt: skip
             self._gens[f"{potential}@{steep}"] = gen
         return gen
 
@@ -226,13 +242,49 @@ def _combined_segments(points: Array, offsets: Array) -> Array:
     if points.shape[0] < 2:
         return np.zeros((0, 2, 2))
     inside = np.ones(points.shape[0] - 1, dtype=bool)
-    inside[offsets[1:-1].astype(np.intp) - 1] = False  # no segment from one line to the next
-    return np.stack([points[:-1][inside], points[1:][inside]], axis=1)
+    ends = offsets[1:-1].astype(np.intp) - 1
+    inside[ends[ends >= 0]] = False  # no segment from one line to the next
+    return _pairs(points)[inside]
+
+
+def _pairs(points: Array) -> Array:
+    """Every ``(points[i], points[i + 1])`` as a read-only ``(P - 1, 2, 2)`` view (no copy)."""
+    p = np.ascontiguousarray(points)
+    s0, s1 = p.strides
+    return np.lib.stride_tricks.as_strided(
+        p, shape=(p.shape[0] - 1, 2, 2), strides=(s0, s0, s1), writeable=False
+    )
 
 
 def _lines(points: Array, offsets: Array) -> list[Array]:
     """The lines of a combined answer, one array each (``Separate``'s form)."""
     return [points[a:b] for a, b in itertools.pairwise(offsets)]
+
+
+def _all_levels(answers: list[object]) -> tuple[Array, Array, np.ndarray]:
+    """``multi_lines``' answers (one per level) as one combined answer: ``(points (P, 2),
+    offsets (L + 1,), level of each line (L,))``; lines stay in level order."""
+    parts = [_combined(a) for a in answers]
+    counts = [np.diff(o.astype(np.intp)) for _, o in parts]
+    sizes = np.array([len(c) for c in counts], dtype=np.intp)
+    points = np.concatenate([p for p, _ in parts])
+    offsets = np.zeros(int(sizes.sum()) + 1, dtype=np.intp)
+    np.cumsum(np.concatenate(counts), out=offsets[1:])
+    line_level = np.repeat(np.arange(len(parts), dtype=np.int32), sizes)
+    return points, offsets, line_level
+
+
+def _by_level(segs: Array, seg_level: np.ndarray, count: int) -> list[Array]:
+    """``segs`` (sorted by ``seg_level``) split into one array per level ``0..count-1``."""
+    bounds = np.searchsorted(seg_level, np.arange(1, count))
+    return np.split(segs, bounds)
+
+
+def _line_segments(points: Array, offsets: Array, line_level: np.ndarray) -> tuple[Array, Array]:
+    """Segments of the combined lines and each one's level (lines in level order)."""
+    segs = _combined_segments(points, offsets)
+    per_line = np.maximum(np.diff(offsets) - 1, 0)
+    return segs, np.repeat(line_level, per_line)
 
 
 def level_curves(grid: FieldGrid, potential: Potential, levels: Array | None = None) -> LevelCurves:
@@ -246,39 +298,37 @@ def level_curves(grid: FieldGrid, potential: Potential, levels: Array | None = N
     levels = np.asarray(levels, dtype=float)
     if levels.size == 0:
         return LevelCurves(potential, levels, np.zeros((0, 2, 2)), np.zeros(0, dtype=np.int32))
-    answers = [_combined(a) for a in grid.generator(potential).multi_lines(levels)]
-    # Every level's lines as one combined answer: one pass builds all segments.
-    sizes = np.array([p.shape[0] for p, _ in answers], dtype=np.intp)
-    shift = np.concatenate([[0], np.cumsum(sizes)[:-1]])
-    points = np.concatenate([p for p, _ in answers])
-    offsets = np.concatenate(
-        [[0]] + [o[1:].astype(np.intp) + s for (_, o), s in zip(answers, shift, strict=True)]
-    )
-    segs = _combined_segments(points, offsets)
-    per_level = [int(np.maximum(np.diff(o.astype(np.intp)) - 1, 0).sum()) for _, o in answers]
-    idx = np.repeat(np.arange(levels.size, dtype=np.int32), per_level)
+    combined = _all_levels(grid.generator(potential).multi_lines(levels))
+    segs, idx = _line_segments(*combined)
     return LevelCurves(potential, levels, segs, idx)
 
 
 def simplify_combined(points: Array, offsets: Array, tolerance: float) -> Array:
     """:func:`simplify_lines` of the lines of one combined contourpy answer."""
+    line_level = np.zeros(len(offsets) - 1, dtype=np.int32)
+    return _simplify_levels(points, np.asarray(offsets, dtype=np.intp), line_level, 1, tolerance)[0]
+
+
+def _simplify_levels(
+    points: Array, offsets: Array, line_level: np.ndarray, count: int, tolerance: float
+) -> list[Array]:
+    """Douglas–Peucker segments of every line (one shapely call), split by level."""
     if tolerance <= 0:
-        return _combined_segments(points, offsets)
-    counts = np.diff(offsets.astype(np.intp)).astype(np.intp)
+        return _by_level(*_line_segments(points, offsets, line_level), count)
+    counts = np.diff(offsets)
     use = counts >= 2
-    if not use.any():
-        return np.zeros((0, 2, 2))
-    if not use.all():
-        return simplify_lines(_lines(points, offsets), tolerance)
+    if not use.all():  # points and one-point lines are no curve
+        points = points[np.repeat(use, counts)]
+        counts, line_level = counts[use], line_level[use]
+    if counts.size == 0:
+        return [np.zeros((0, 2, 2)) for _ in range(count)]
     geoms = shapely.linestrings(points, indices=np.repeat(np.arange(counts.size), counts))
-    return _simplified_segments(geoms, tolerance)
-
-
-def _simplified_segments(geoms: object, tolerance: float) -> Array:
     simple = shapely.simplify(geoms, tolerance, preserve_topology=False)
     coords, index = shapely.get_coordinates(simple, return_index=True)
+    if coords.shape[0] < 2:
+        return [np.zeros((0, 2, 2)) for _ in range(count)]
     same = index[1:] == index[:-1]
-    return np.stack([coords[:-1][same], coords[1:][same]], axis=1)
+    return _by_level(_pairs(coords)[same], line_level[index[:-1][same]], count)
 
 
 def simplify_lines(lines: list[Array], tolerance: float) -> Array:
@@ -293,11 +343,9 @@ def simplify_lines(lines: list[Array], tolerance: float) -> Array:
         return np.zeros((0, 2, 2))
     if tolerance <= 0:
         return _segments(kept)
-    counts = np.array([len(ln) for ln in kept])
-    geoms = shapely.linestrings(
-        np.concatenate(kept), indices=np.repeat(np.arange(len(kept)), counts)
-    )
-    return _simplified_segments(geoms, tolerance)
+    counts = np.array([len(ln) for ln in kept], dtype=np.intp)
+    offsets = np.concatenate([[0], np.cumsum(counts)])
+    return simplify_combined(np.concatenate(kept), offsets, tolerance)
 
 
 def level_sets(
@@ -306,15 +354,16 @@ def level_sets(
     """``(levels, segments per level)``: each level set as one ``(S, 2, 2)`` array.
 
     One array per level is what the browser draws as one line-segment node.  The
-    composite's stop at clearance :data:`DRAWN_STEEP`·D.
+    composite's stop at clearance :data:`DRAWN_STEEP`·D.  Every level's lines are
+    simplified in one shapely call.
     """
     if levels is None:
         levels = choose_levels(grid, potential)
     levels = np.asarray(levels, dtype=float)
     if levels.size == 0:
         return levels, []
-    answers = grid.generator(potential, DRAWN_STEEP).multi_lines(levels)
-    return levels, [simplify_combined(*_combined(a), tolerance) for a in answers]
+    combined = _all_levels(grid.generator(potential, DRAWN_STEEP).multi_lines(levels))
+    return levels, _simplify_levels(*combined, levels.size, tolerance)
 
 
 def nearest_curve(grid: FieldGrid, potential: Potential, level: float, point: Array) -> Array:
