@@ -22,9 +22,10 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Literal, cast
+from typing import Any, Literal, cast
 
 import contourpy
 import numpy as np
@@ -128,7 +129,7 @@ class FieldGrid:
                 z = np.where(mask, 0.0, z)
             gx, gy = self.nodes
             gen = contourpy.SerialContourGenerator(
-                gx, gy, z, mask, corner_mask=True, line_type=LINE_TYPE,
+                gx, gy, z, cast(Any, mask), corner_mask=True, line_type=LINE_TYPE,
                 fill_type=contourpy.FillType.OuterOffset, quad_as_tri=False,
                 z_interp=contourpy.ZInterp.Linear, x_chunk_size=0, y_chunk_size=0,
             )  # fmt: skip
@@ -261,7 +262,7 @@ def _lines(points: Array, offsets: Array) -> list[Array]:
     return [points[a:b] for a, b in itertools.pairwise(offsets)]
 
 
-def _all_levels(answers: list[object]) -> tuple[Array, Array, np.ndarray]:
+def _all_levels(answers: Sequence[object]) -> tuple[Array, np.ndarray, np.ndarray]:
     """``multi_lines``' answers (one per level) as one combined answer: ``(points (P, 2),
     offsets (L + 1,), level of each line (L,))``; lines stay in level order."""
     parts = [_combined(a) for a in answers]
@@ -280,7 +281,9 @@ def _by_level(segs: Array, seg_level: np.ndarray, count: int) -> list[Array]:
     return np.split(segs, bounds)
 
 
-def _line_segments(points: Array, offsets: Array, line_level: np.ndarray) -> tuple[Array, Array]:
+def _line_segments(
+    points: Array, offsets: np.ndarray, line_level: np.ndarray
+) -> tuple[Array, np.ndarray]:
     """Segments of the combined lines and each one's level (lines in level order)."""
     segs = _combined_segments(points, offsets)
     per_line = np.maximum(np.diff(offsets) - 1, 0)
@@ -310,7 +313,7 @@ def simplify_combined(points: Array, offsets: Array, tolerance: float) -> Array:
 
 
 def _simplify_levels(
-    points: Array, offsets: Array, line_level: np.ndarray, count: int, tolerance: float
+    points: Array, offsets: np.ndarray, line_level: np.ndarray, count: int, tolerance: float
 ) -> list[Array]:
     """Douglas–Peucker segments of every line (one shapely call), split by level."""
     if tolerance <= 0:
