@@ -16,6 +16,9 @@ Levels are chosen so the curves read well:
 - repulsive: the values of ``Pr`` at evenly spaced clearances ``d = D·f`` inside
   the band, so the steep barrier shows as evenly spaced rings, not a smear;
 - composite: quantiles of ``P`` over the free space, capped at the 90 % quantile.
+
+The attractive curves are the circles they are (:mod:`sandbox.ui.level_circles`);
+the others are traced by contourpy, every level of a potential in one call.
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ import shapely
 from sandbox.core.analysis.field import PotentialField
 from sandbox.core.potentials import log_barrier_profile
 from sandbox.core.types import Array
+from sandbox.ui.level_circles import circle_radii, circle_segments, circle_sets
 
 __all__ = [
     "POTENTIALS",
@@ -202,12 +206,14 @@ def choose_levels(grid: FieldGrid, potential: Potential, count: int = 16) -> Arr
         return levels[levels < top]
     mask = grid.mask("composite")
     values = grid.composite if mask is None else grid.composite[~mask]
-    values = values[np.isfinite(values)]
+    # Sorted first: numpy's sort is several times faster than the partitions
+    # np.quantile makes for 16 quantiles, and the quantiles are the same numbers.
+    values = np.sort(values[np.isfinite(values)])
     if values.size < 2:
         return np.zeros(0)
     qs = np.quantile(values, np.linspace(0.0, 0.9, count + 1)[1:])
     qs = np.unique(qs)
-    return qs[qs > values.min()]
+    return qs[qs > values[0]]
 
 
 @dataclass(frozen=True)
@@ -222,11 +228,6 @@ class LevelCurves:
     @property
     def count(self) -> int:
         return int(self.segments.shape[0])
-
-
-def _segments(lines: list[Array]) -> Array:
-    parts = [np.stack([ln[:-1], ln[1:]], axis=1) for ln in lines if len(ln) >= 2]
-    return np.concatenate(parts) if parts else np.zeros((0, 2, 2))
 
 
 def _combined(answer: object) -> tuple[Array, Array]:
@@ -301,9 +302,24 @@ def level_curves(grid: FieldGrid, potential: Potential, levels: Array | None = N
     levels = np.asarray(levels, dtype=float)
     if levels.size == 0:
         return LevelCurves(potential, levels, np.zeros((0, 2, 2)), np.zeros(0, dtype=np.int32))
+    circles = _circles(grid) if potential == "attractive" else None
+    if circles is not None:
+        segs, idx = circle_segments(circles[0], circle_radii(levels, *circles[1:]), grid.x, grid.y)
+        return LevelCurves(potential, levels, segs, idx)
     combined = _all_levels(grid.generator(potential).multi_lines(levels))
     segs, idx = _line_segments(*combined)
     return LevelCurves(potential, levels, segs, idx)
+
+
+def _circles(grid: FieldGrid) -> tuple[Array, float, float] | None:
+    """``(centre, k1, (z − zg)²)`` of the attractive potential's circular level sets
+    (:mod:`sandbox.ui.level_circles`), as :func:`compute_field` samples ``Pa``."""
+    f = grid.field
+    if not f.k1 > 0:
+        return None
+    goal = np.asarray(f.goal, dtype=float)
+    dz2 = 0.0 if grid.z is None or goal.size < 3 else float((grid.z - goal[2]) ** 2)
+    return goal[:2], float(f.k1), dz2
 
 
 def simplify_combined(points: Array, offsets: Array, tolerance: float) -> Array:
@@ -344,8 +360,6 @@ def simplify_lines(lines: list[Array], tolerance: float) -> Array:
     kept = [np.asarray(ln, dtype=float) for ln in lines if len(ln) >= 2]
     if not kept:
         return np.zeros((0, 2, 2))
-    if tolerance <= 0:
-        return _segments(kept)
     counts = np.array([len(ln) for ln in kept], dtype=np.intp)
     offsets = np.concatenate([[0], np.cumsum(counts)])
     return simplify_combined(np.concatenate(kept), offsets, tolerance)
@@ -365,6 +379,10 @@ def level_sets(
     levels = np.asarray(levels, dtype=float)
     if levels.size == 0:
         return levels, []
+    circles = _circles(grid) if potential == "attractive" else None
+    if circles is not None:
+        radii = circle_radii(levels, *circles[1:])
+        return levels, circle_sets(circles[0], radii, grid.x, grid.y, tolerance)
     combined = _all_levels(grid.generator(potential, DRAWN_STEEP).multi_lines(levels))
     return levels, _simplify_levels(*combined, levels.size, tolerance)
 
@@ -374,7 +392,8 @@ def nearest_curve(grid: FieldGrid, potential: Potential, level: float, point: Ar
 
     A level set of ``Pr`` has a component around every obstacle; a controller
     following one (the planned goal of stage B) follows the one it stands on.
-    Returns segments ``(S, 2, 2)`` (empty when the level does not occur).
+    Returns segments ``(S, 2, 2)`` (empty when the level does not occur).  Traced
+    by contourpy for every potential (one level, on demand).
     """
     raw = _lines(*_combined(grid.generator(potential).lines(float(level))))
     lines = [np.asarray(ln, dtype=float) for ln in raw if len(ln) >= 2]
@@ -382,4 +401,4 @@ def nearest_curve(grid: FieldGrid, potential: Potential, level: float, point: Ar
         return np.zeros((0, 2, 2))
     p = np.asarray(point, dtype=float)[:2]
     best = min(lines, key=lambda ln: float(np.min(np.sum((ln - p) ** 2, axis=1))))
-    return _segments([best])
+    return _pairs(best).copy()
