@@ -184,7 +184,7 @@ def compute_field(
             pts = np.column_stack([pts, np.full(len(pts), z)])
         d = shape.distance(pts, cutoff=reach).value  # packed once per shape
         d = d.reshape(gx.shape) - field.radius
-        value, _, _ = log_barrier_profile(d, field.D, field.k2)
+        value, _, _ = log_barrier_profile(d, field.D, field.k2, second=False)
         pr[j0:j1, i0:i1] += value
         window = clearance[j0:j1, i0:i1]
         np.minimum(window, np.where(d < field.D, d, np.inf), out=window)
