@@ -178,12 +178,15 @@ def compute_field(
         j1 = int(np.searchsorted(ys, s_hi[1] + reach, side="right"))
         if i0 >= i1 or j0 >= j1:
             continue
-        gx, gy = np.meshgrid(xs[i0:i1], ys[j0:j1])
-        pts = np.column_stack([gx.ravel(), gy.ravel()])
-        if z is not None and shape.dim == 3:
-            pts = np.column_stack([pts, np.full(len(pts), z)])
-        d = shape.distance(pts, cutoff=reach).value  # packed once per shape
-        d = d.reshape(gx.shape) - field.radius
+        # The window's nodes as (N, 2|3) points, filled in place (no meshgrid copies).
+        cols = 3 if z is not None and shape.dim == 3 else 2
+        pts = np.empty((j1 - j0, i1 - i0, cols))
+        pts[..., 0] = xs[i0:i1]
+        pts[..., 1] = ys[j0:j1, None]
+        if cols == 3:
+            pts[..., 2] = z
+        d = shape.distance(pts.reshape(-1, cols), cutoff=reach).value  # packed once per shape
+        d = d.reshape(pts.shape[:2]) - field.radius
         value, _, _ = log_barrier_profile(d, field.D, field.k2, second=False)
         pr[j0:j1, i0:i1] += value
         window = clearance[j0:j1, i0:i1]
