@@ -16,15 +16,19 @@ Levels are chosen so the curves read well:
 - repulsive: the values of ``Pr`` at evenly spaced clearances ``d = D·f`` inside
   the band, so the steep barrier shows as evenly spaced rings, not a smear;
 - composite: quantiles of ``P`` over the free space, capped at the 90 % quantile.
+
+The attractive curves are the circles they are (:mod:`sandbox.ui.level_circles`);
+the others are traced by contourpy, every level of a potential in one call.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import itertools
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Literal, cast
+from typing import Any, Literal, cast
 
 import contourpy
 import numpy as np
@@ -33,6 +37,7 @@ import shapely
 from sandbox.core.analysis.field import PotentialField
 from sandbox.core.potentials import log_barrier_profile
 from sandbox.core.types import Array
+from sandbox.ui.level_circles import circle_radii, circle_segments, circle_sets
 
 __all__ = [
     "POTENTIALS",
@@ -104,18 +109,34 @@ class FieldGrid:
     def values(self, potential: Potential) -> Array:
         return {"attractive": self.pa, "repulsive": self.pr, "composite": self.composite}[potential]
 
+    @cached_property
+    def nodes(self) -> tuple[Array, Array]:
+        """The node coordinates as 2-D arrays ``(X, Y)``, shared by every generator."""
+        gx, gy = np.meshgrid(self.x, self.y)
+        return gx, gy
+
     def generator(self, potential: Potential, steep: float = STEEP) -> contourpy.ContourGenerator:
-        """A cached contourpy generator for ``potential`` (masked by :meth:`mask`)."""
+        """A cached contourpy generator for ``potential`` (masked by :meth:`mask`).
+
+        Built as :func:`contourpy.contour_generator` builds it (serial, corner mask,
+        linear interpolation, one chunk), but from the grid's shared node arrays and
+        the boolean mask as it is: no per-generator meshgrid and no masked-array
+        pass over ``z`` (masked nodes get a finite ``z`` that nothing reads).
+        """
         gen = self._gens.get(f"{potential}@{steep}")
         if gen is None:
             z = self.values(potential)
             mask = self.mask(potential, steep)
-            if mask is not None and mask.any():
-                # NaN is masked as np.ma's mask is, and costs contourpy no mask copy.
-                z = np.where(mask, np.nan, z)
-            gen = contourpy.contour_generator(
-                self.x, self.y, z, name="serial", line_type=LINE_TYPE, corner_mask=True
-            )
+            if mask is not None and not mask.any():
+                mask = None
+            if mask is not None:
+                z = np.where(mask, 0.0, z)
+            gx, gy = self.nodes
+            gen = contourpy.SerialContourGenerator(
+                gx, gy, z, cast(Any, mask), corner_mask=True, line_type=LINE_TYPE,
+                fill_type=contourpy.FillType.OuterOffset, quad_as_tri=False,
+                z_interp=contourpy.ZInterp.Linear, x_chunk_size=0, y_chunk_size=0,
+            )  # fmt: skip
             self._gens[f"{potential}@{steep}"] = gen
         return gen
 
@@ -157,13 +178,16 @@ def compute_field(
         j1 = int(np.searchsorted(ys, s_hi[1] + reach, side="right"))
         if i0 >= i1 or j0 >= j1:
             continue
-        gx, gy = np.meshgrid(xs[i0:i1], ys[j0:j1])
-        pts = np.column_stack([gx.ravel(), gy.ravel()])
-        if z is not None and shape.dim == 3:
-            pts = np.column_stack([pts, np.full(len(pts), z)])
-        d = shape.distance(pts, cutoff=reach).value  # packed once per shape
-        d = d.reshape(gx.shape) - field.radius
-        value, _, _ = log_barrier_profile(d, field.D, field.k2)
+        # The window's nodes as (N, 2|3) points, filled in place (no meshgrid copies).
+        cols = 3 if z is not None and shape.dim == 3 else 2
+        pts = np.empty((j1 - j0, i1 - i0, cols))
+        pts[..., 0] = xs[i0:i1]
+        pts[..., 1] = ys[j0:j1, None]
+        if cols == 3:
+            pts[..., 2] = z
+        d = shape.distance(pts.reshape(-1, cols), cutoff=reach).value  # packed once per shape
+        d = d.reshape(pts.shape[:2]) - field.radius
+        value, _, _ = log_barrier_profile(d, field.D, field.k2, second=False)
         pr[j0:j1, i0:i1] += value
         window = clearance[j0:j1, i0:i1]
         np.minimum(window, np.where(d < field.D, d, np.inf), out=window)
@@ -185,12 +209,14 @@ def choose_levels(grid: FieldGrid, potential: Potential, count: int = 16) -> Arr
         return levels[levels < top]
     mask = grid.mask("composite")
     values = grid.composite if mask is None else grid.composite[~mask]
-    values = values[np.isfinite(values)]
+    # Sorted first: numpy's sort is several times faster than the partitions
+    # np.quantile makes for 16 quantiles, and the quantiles are the same numbers.
+    values = np.sort(values[np.isfinite(values)])
     if values.size < 2:
         return np.zeros(0)
     qs = np.quantile(values, np.linspace(0.0, 0.9, count + 1)[1:])
     qs = np.unique(qs)
-    return qs[qs > values.min()]
+    return qs[qs > values[0]]
 
 
 @dataclass(frozen=True)
@@ -207,11 +233,6 @@ class LevelCurves:
         return int(self.segments.shape[0])
 
 
-def _segments(lines: list[Array]) -> Array:
-    parts = [np.stack([ln[:-1], ln[1:]], axis=1) for ln in lines if len(ln) >= 2]
-    return np.concatenate(parts) if parts else np.zeros((0, 2, 2))
-
-
 def _combined(answer: object) -> tuple[Array, Array]:
     """One level's ``ChunkCombinedOffset`` answer as ``(points (P, 2), offsets (L + 1,))``."""
     chunks = cast("tuple[list[Array | None], list[Array | None]]", answer)
@@ -226,13 +247,51 @@ def _combined_segments(points: Array, offsets: Array) -> Array:
     if points.shape[0] < 2:
         return np.zeros((0, 2, 2))
     inside = np.ones(points.shape[0] - 1, dtype=bool)
-    inside[offsets[1:-1].astype(np.intp) - 1] = False  # no segment from one line to the next
-    return np.stack([points[:-1][inside], points[1:][inside]], axis=1)
+    ends = offsets[1:-1].astype(np.intp) - 1
+    inside[ends[ends >= 0]] = False  # no segment from one line to the next
+    return _pairs(points)[inside]
+
+
+def _pairs(points: Array) -> Array:
+    """Every ``(points[i], points[i + 1])`` as a read-only ``(P - 1, 2, 2)`` view (no copy)."""
+    p = np.ascontiguousarray(points)
+    s0, s1 = p.strides
+    return np.lib.stride_tricks.as_strided(
+        p, shape=(p.shape[0] - 1, 2, 2), strides=(s0, s0, s1), writeable=False
+    )
 
 
 def _lines(points: Array, offsets: Array) -> list[Array]:
     """The lines of a combined answer, one array each (``Separate``'s form)."""
     return [points[a:b] for a, b in itertools.pairwise(offsets)]
+
+
+def _all_levels(answers: Sequence[object]) -> tuple[Array, np.ndarray, np.ndarray]:
+    """``multi_lines``' answers (one per level) as one combined answer: ``(points (P, 2),
+    offsets (L + 1,), level of each line (L,))``; lines stay in level order."""
+    parts = [_combined(a) for a in answers]
+    counts = [np.diff(o.astype(np.intp)) for _, o in parts]
+    sizes = np.array([len(c) for c in counts], dtype=np.intp)
+    points = np.concatenate([p for p, _ in parts])
+    offsets = np.zeros(int(sizes.sum()) + 1, dtype=np.intp)
+    np.cumsum(np.concatenate(counts), out=offsets[1:])
+    line_level = np.repeat(np.arange(len(parts), dtype=np.int32), sizes)
+    return points, offsets, line_level
+
+
+def _by_level(segs: Array, seg_level: np.ndarray, count: int) -> list[Array]:
+    """``segs`` (sorted by ``seg_level``) split into one array per level ``0..count-1``."""
+    bounds = np.searchsorted(seg_level, np.arange(1, count))
+    return np.split(segs, bounds)
+
+
+def _line_segments(
+    points: Array, offsets: np.ndarray, line_level: np.ndarray
+) -> tuple[Array, np.ndarray]:
+    """Segments of the combined lines and each one's level (lines in level order)."""
+    segs = _combined_segments(points, offsets)
+    per_line = np.maximum(np.diff(offsets) - 1, 0)
+    return segs, np.repeat(line_level, per_line)
 
 
 def level_curves(grid: FieldGrid, potential: Potential, levels: Array | None = None) -> LevelCurves:
@@ -246,39 +305,52 @@ def level_curves(grid: FieldGrid, potential: Potential, levels: Array | None = N
     levels = np.asarray(levels, dtype=float)
     if levels.size == 0:
         return LevelCurves(potential, levels, np.zeros((0, 2, 2)), np.zeros(0, dtype=np.int32))
-    answers = [_combined(a) for a in grid.generator(potential).multi_lines(levels)]
-    # Every level's lines as one combined answer: one pass builds all segments.
-    sizes = np.array([p.shape[0] for p, _ in answers], dtype=np.intp)
-    shift = np.concatenate([[0], np.cumsum(sizes)[:-1]])
-    points = np.concatenate([p for p, _ in answers])
-    offsets = np.concatenate(
-        [[0]] + [o[1:].astype(np.intp) + s for (_, o), s in zip(answers, shift, strict=True)]
-    )
-    segs = _combined_segments(points, offsets)
-    per_level = [int(np.maximum(np.diff(o.astype(np.intp)) - 1, 0).sum()) for _, o in answers]
-    idx = np.repeat(np.arange(levels.size, dtype=np.int32), per_level)
+    circles = _circles(grid) if potential == "attractive" else None
+    if circles is not None:
+        segs, idx = circle_segments(circles[0], circle_radii(levels, *circles[1:]), grid.x, grid.y)
+        return LevelCurves(potential, levels, segs, idx)
+    combined = _all_levels(grid.generator(potential).multi_lines(levels))
+    segs, idx = _line_segments(*combined)
     return LevelCurves(potential, levels, segs, idx)
+
+
+def _circles(grid: FieldGrid) -> tuple[Array, float, float] | None:
+    """``(centre, k1, (z − zg)²)`` of the attractive potential's circular level sets
+    (:mod:`sandbox.ui.level_circles`), as :func:`compute_field` samples ``Pa``."""
+    f = grid.field
+    if not f.k1 > 0:
+        return None
+    goal = np.asarray(f.goal, dtype=float)
+    dz2 = 0.0 if grid.z is None or goal.size < 3 else float((grid.z - goal[2]) ** 2)
+    return goal[:2], float(f.k1), dz2
 
 
 def simplify_combined(points: Array, offsets: Array, tolerance: float) -> Array:
     """:func:`simplify_lines` of the lines of one combined contourpy answer."""
+    line_level = np.zeros(len(offsets) - 1, dtype=np.int32)
+    return _simplify_levels(points, np.asarray(offsets, dtype=np.intp), line_level, 1, tolerance)[0]
+
+
+def _simplify_levels(
+    points: Array, offsets: np.ndarray, line_level: np.ndarray, count: int, tolerance: float
+) -> list[Array]:
+    """Douglas–Peucker segments of every line (one shapely call), split by level."""
     if tolerance <= 0:
-        return _combined_segments(points, offsets)
-    counts = np.diff(offsets.astype(np.intp)).astype(np.intp)
+        return _by_level(*_line_segments(points, offsets, line_level), count)
+    counts = np.diff(offsets)
     use = counts >= 2
-    if not use.any():
-        return np.zeros((0, 2, 2))
-    if not use.all():
-        return simplify_lines(_lines(points, offsets), tolerance)
+    if not use.all():  # points and one-point lines are no curve
+        points = points[np.repeat(use, counts)]
+        counts, line_level = counts[use], line_level[use]
+    if counts.size == 0:
+        return [np.zeros((0, 2, 2)) for _ in range(count)]
     geoms = shapely.linestrings(points, indices=np.repeat(np.arange(counts.size), counts))
-    return _simplified_segments(geoms, tolerance)
-
-
-def _simplified_segments(geoms: object, tolerance: float) -> Array:
     simple = shapely.simplify(geoms, tolerance, preserve_topology=False)
     coords, index = shapely.get_coordinates(simple, return_index=True)
+    if coords.shape[0] < 2:
+        return [np.zeros((0, 2, 2)) for _ in range(count)]
     same = index[1:] == index[:-1]
-    return np.stack([coords[:-1][same], coords[1:][same]], axis=1)
+    return _by_level(_pairs(coords)[same], line_level[index[:-1][same]], count)
 
 
 def simplify_lines(lines: list[Array], tolerance: float) -> Array:
@@ -291,13 +363,9 @@ def simplify_lines(lines: list[Array], tolerance: float) -> Array:
     kept = [np.asarray(ln, dtype=float) for ln in lines if len(ln) >= 2]
     if not kept:
         return np.zeros((0, 2, 2))
-    if tolerance <= 0:
-        return _segments(kept)
-    counts = np.array([len(ln) for ln in kept])
-    geoms = shapely.linestrings(
-        np.concatenate(kept), indices=np.repeat(np.arange(len(kept)), counts)
-    )
-    return _simplified_segments(geoms, tolerance)
+    counts = np.array([len(ln) for ln in kept], dtype=np.intp)
+    offsets = np.concatenate([[0], np.cumsum(counts)])
+    return simplify_combined(np.concatenate(kept), offsets, tolerance)
 
 
 def level_sets(
@@ -306,15 +374,20 @@ def level_sets(
     """``(levels, segments per level)``: each level set as one ``(S, 2, 2)`` array.
 
     One array per level is what the browser draws as one line-segment node.  The
-    composite's stop at clearance :data:`DRAWN_STEEP`·D.
+    composite's stop at clearance :data:`DRAWN_STEEP`·D.  Every level's lines are
+    simplified in one shapely call.
     """
     if levels is None:
         levels = choose_levels(grid, potential)
     levels = np.asarray(levels, dtype=float)
     if levels.size == 0:
         return levels, []
-    answers = grid.generator(potential, DRAWN_STEEP).multi_lines(levels)
-    return levels, [simplify_combined(*_combined(a), tolerance) for a in answers]
+    circles = _circles(grid) if potential == "attractive" else None
+    if circles is not None:
+        radii = circle_radii(levels, *circles[1:])
+        return levels, circle_sets(circles[0], radii, grid.x, grid.y, tolerance)
+    combined = _all_levels(grid.generator(potential, DRAWN_STEEP).multi_lines(levels))
+    return levels, _simplify_levels(*combined, levels.size, tolerance)
 
 
 def nearest_curve(grid: FieldGrid, potential: Potential, level: float, point: Array) -> Array:
@@ -322,7 +395,8 @@ def nearest_curve(grid: FieldGrid, potential: Potential, level: float, point: Ar
 
     A level set of ``Pr`` has a component around every obstacle; a controller
     following one (the planned goal of stage B) follows the one it stands on.
-    Returns segments ``(S, 2, 2)`` (empty when the level does not occur).
+    Returns segments ``(S, 2, 2)`` (empty when the level does not occur).  Traced
+    by contourpy for every potential (one level, on demand).
     """
     raw = _lines(*_combined(grid.generator(potential).lines(float(level))))
     lines = [np.asarray(ln, dtype=float) for ln in raw if len(ln) >= 2]
@@ -330,4 +404,4 @@ def nearest_curve(grid: FieldGrid, potential: Potential, level: float, point: Ar
         return np.zeros((0, 2, 2))
     p = np.asarray(point, dtype=float)[:2]
     best = min(lines, key=lambda ln: float(np.min(np.sum((ln - p) ** 2, axis=1))))
-    return _segments([best])
+    return _pairs(best).copy()
