@@ -244,19 +244,19 @@ def transitions(
     delta,
     vel_cmd,
     bound,
+    u,
+    to_a,
+    planned,
+    out,
 ):  # type: ignore[no-untyped-def]
     """B → A, A → B, the command (2.3.2) and the telemetry arrays; memory in place.
 
-    ``bound`` ≤ 0 means no acceleration bound.  Returns ``u``, ``to_a``, the
-    planned goal drawn, ``V_AB``, ``VT`` (2.3.7), ``‖qr − qp‖``, the level error,
+    ``bound`` ≤ 0 means no acceleration bound.  Fills, from the caller: ``u``
+    ``(N, dim)``, ``to_a`` (False), the planned goal drawn (NaN) and ``out``
+    ``(6, N)`` (NaN): ``V_AB``, ``VT`` (2.3.7), ``‖qr − qp‖``, the level error,
     ``δ`` in force and the level followed (NaN outside stage B).
     """
     n, dim = q.shape
-    nan = np.nan
-    u = np.empty((n, dim))
-    to_a = np.zeros(n, dtype=np.bool_)
-    planned = np.full((n, dim), nan)
-    out = np.full((6, n), nan)  # V_AB, VT, tracking error, level error, δ, level
     kx = ka + gamma * xi
     for i in range(n):
         if stage[i] == 1 and stopped[i] and v_ab[i] > V[i]:
@@ -306,7 +306,6 @@ def transitions(
             out[3, i] = level_error[i]
             out[4, i] = 0.0 if (stopped[i] or closed[i]) else delta
             out[5, i] = level[i]
-    return u, to_a, planned, out
 
 
 _FIELDS = (
@@ -363,11 +362,14 @@ def step(
                 goal, params.k1, params.sigma, params.epsilon,
             )  # fmt: skip
     bound = world.limits.max_accel
-    u, to_a, planned, out = transitions(
+    u, to_a = np.empty((n, dim)), np.zeros(n, dtype=bool)
+    planned, out = np.full((n, dim), np.nan), np.full((6, n), np.nan)
+    transitions(
         q, v, goal, t, pa, ga, pr, gr, u_std, u_v, V, trapped, m["stage"], m["qp"],
         m["level"], m["V_AB"], m["Pa_AB"], m["switch_point"], m["t_switch"], m["grad"],
         m["stopped"], m["closed"], m["travelled"], m["level_error"], params.ka, params.xi,
         params.gamma, params.delta, vel_cmd, -1.0 if bound is None else bound,
+        u, to_a, planned, out,
     )  # fmt: skip
     if dim == 3 and trapped.any():
         m["tangent"][trapped] = escape_tangent(m["grad"][trapped], sign)
