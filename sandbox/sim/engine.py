@@ -35,16 +35,14 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import numpy.typing as npt
-from pydantic import BaseModel
 
 from sandbox.core import packed_jit
-from sandbox.core.constants import CLEARANCE_REACH
 from sandbox.core.model_limits import StepUsage
-from sandbox.core.packed import PackedObstacles
 from sandbox.core.rows import row_norm
 from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import KnownClearance, Peers, WorldView
 from sandbox.sim import stats_jit
+from sandbox.sim.clearance import clearance_after, collision_cutoff, initial_clearance
 from sandbox.sim.groups import Group, RobotSetup, Setup, SimConfig, group_robots, slice_memory
 from sandbox.sim.stats import RunStats, dwell_times, with_usage
 
@@ -108,7 +106,7 @@ class Simulation:
         self.memory = [self._init_memory(gi) for gi in range(len(self.groups))]
         self.telemetry = [None] * len(self.groups)
         self.commands: list[Command | None] = [None] * len(self.groups)
-        self._initial_clearance()
+        initial_clearance(self._placed[0], self._pos, self._radii, self.stats)
         self._update_goals()
         if record:
             self._record()
@@ -156,19 +154,12 @@ class Simulation:
         self._whole = [g.members == tuple(range(len(setup.robots))) for g in self.groups]
         self._placed = world.placed_at(self.t)
         self._known: list[KnownClearance | None] = [None] * len(self.groups)
-        self._cutoff = [self._collision_cutoff(g) for g in self.groups]
+        self._cutoff = [collision_cutoff(g) for g in self.groups]
         self._resting = np.zeros(len(setup.robots), dtype=bool)
         # Where nothing moves and no peers are needed, a view differs only by t and known.
         fixed = world.static and self._targets_static
         self._fixed = [fixed and not g.controller.needs_peers for g in self.groups]
         self._templates: list[WorldView | None] = [None] * len(self.groups)
-
-    @staticmethod
-    def _collision_cutoff(g: Group) -> float:
-        """Clearance up to which the step's distances are exact (shared with the controller)."""
-        params = g.controller_params
-        fld = g.controller.field(params if isinstance(params, BaseModel) else params[0])
-        return max(CLEARANCE_REACH, fld.D if fld is not None else CLEARANCE_REACH)
 
     def _init_memory(self, gi: int) -> object:
         g = self.groups[gi]
@@ -323,9 +314,11 @@ class Simulation:
             new_state = g.model.observe(g.model_params, x_new)
             known = None
             if placed[0].m:
-                hit, known = self._clearance_after(
-                    gi, placed[0], new_state.position, frozen, t_next
-                )
+                hit, known = clearance_after(
+                    placed[0], new_state.position, radius=g.model_params.radius,
+                    reach=self._cutoff[gi], idx=idx, frozen=frozen, stats=stats,
+                    t_next=t_next, obstacles=world.obstacles,
+                )  # fmt: skip
                 if hit is not None:
                     x_new[hit] = x[hit]
                     new_state = g.model.observe(g.model_params, x_new)
@@ -348,43 +341,6 @@ class Simulation:
         self._update_goals()
         if self.record:
             self._record()
-
-    def _clearance_after(
-        self, gi: int, packed: PackedObstacles, q: Array, frozen: BoolArray, t_next: float
-    ) -> tuple[BoolArray | None, KnownClearance]:
-        """Collisions at the new positions ``q`` (None: none); the clearances for the
-        next step."""
-        idx, radius = self._idx[gi], self.groups[gi].model_params.radius
-        reach = self._cutoff[gi]
-        dist = packed.distance(q, cutoff=reach + radius)
-        exact = packed.exact_for(q.shape[0])
-        value = dist.value
-        compiled = packed_jit.AVAILABLE
-        if compiled:
-            nearest = np.empty(q.shape[0])
-            stats_jit.clearances(value, radius, nearest)
-        else:
-            value -= radius  # the engine owns this answer: clearances in place
-            nearest = np.minimum.reduce(value, axis=1)
-        stats = self.stats
-        if not exact:
-            # Beyond the cutoff a clearance is only a lower bound: make it exact where
-            # it would lower the running minimum.
-            rough = (nearest > reach) & (nearest < stats.min_clearance[idx])
-            if rough.any():
-                nearest[rough] = packed.distance(q[rough]).value.min(axis=1) - radius
-        if compiled:
-            hit = np.empty(q.shape[0], dtype=bool)
-            touched = stats_jit.record_clearance(nearest, idx, frozen, stats.min_clearance, hit)
-        else:
-            stats.min_clearance[idx] = np.minimum(stats.min_clearance[idx], nearest)
-            hit = (nearest <= 0.0) & ~frozen
-            touched = hit.any()
-        if touched:
-            for k in np.flatnonzero(hit):
-                obstacle = self.setup.world.obstacles[int(np.argmin(value[k]))].id
-                stats.collide(int(idx[k]), t_next, obstacle)
-        return (hit if touched else None), KnownClearance(q, dist, np.inf if exact else reach)
 
     def run(self, *, progress: Callable[[float], object] | None = None) -> None:
         """Step until :meth:`done`; ``progress(fraction)`` is called now and then."""
@@ -410,12 +366,6 @@ class Simulation:
         self.stats.reach(near, self.t)
         self._resting = near & (row_norm(self._vel) <= self._tol) & self._static_target
         self._resting &= ~self.stats.collided
-
-    def _initial_clearance(self) -> None:
-        packed = self._placed[0]
-        if packed.m:
-            clear = packed.distance(self._pos).value.min(axis=1) - self._radii
-            np.minimum(self.stats.min_clearance, clear, out=self.stats.min_clearance)
 
     def _record(self) -> None:
         n = len(self.setup.robots)
