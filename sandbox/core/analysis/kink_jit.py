@@ -17,14 +17,14 @@ import math
 
 import numpy as np
 
-from sandbox.core.analysis.stationary_kinks import active_firsts, near_known
+from sandbox.core.analysis.stationary_kinks import near_known
 from sandbox.core.packed_jit import kernel
 
 __all__ = ["accept_step", "plan_step"]
 
-# Up to this many pairs (active seeds squared, or seeds × known points) the seed
-# merge and the known-point test run as compiled loops over all pairs.
-_SMALL = 1 << 14
+# Up to this many seed-known pairs the known-point test runs as a compiled loop over
+# all pairs (beyond, the numpy path's cell hash).
+_SMALL = 1 << 18
 
 
 @kernel
@@ -39,45 +39,73 @@ def _norm(x, i):  # type: ignore[no-untyped-def]
 def plan_step(q, g, gp, gm, alpha, known, scale, near, merge, active, kink):  # type: ignore[no-untyped-def]
     """:func:`~sandbox.core.analysis.stationary_kinks.plan_step`, compiled.
 
-    The merge of seeds sharing a cell and the test against the ``known`` points are
-    the numpy path's own (:func:`~sandbox.core.analysis.stationary_kinks.active_firsts`,
-    :func:`~sandbox.core.analysis.stationary_kinks.near_known`), both near-linear;
-    the per-seed arithmetic is compiled.
+    The merge of seeds sharing a cell is compiled (two stable sorts, as the numpy
+    path's :func:`~sandbox.core.analysis.stationary_kinks.active_firsts`); so is the
+    test against the ``known`` points up to ``_SMALL`` pairs, beyond which it is the
+    numpy path's :func:`~sandbox.core.analysis.stationary_kinks.near_known`.  Both
+    give the same index sets as the numpy path.  The outputs are allocated here (an
+    array a kernel creates costs more to hand back).
     """
-    n = int(np.count_nonzero(active))
-    if n * max(n, known.shape[0]) <= _SMALL:  # the quadratic loops compiled are cheapest
-        idx, close = _small_prep(q, known, near, merge, active)
+    n = q.shape[0]
+    idx = np.empty(n, dtype=np.intp)
+    close = np.zeros(n, dtype=np.bool_)
+    m = _firsts(q, merge, active, idx)
+    idx = idx[:m]
+    if m * known.shape[0] <= _SMALL:
+        _near_loop(q, idx, known, near, close)
     else:
-        idx = active_firsts(q, merge, active)
-        close = near_known(q[idx], known, near)
-    return _plan(q, g, gp, gm, alpha, idx, close, scale, active, kink)
+        close[:m] = near_known(q[idx], known, near)
+    j = np.empty(m, dtype=np.intp)
+    trial = np.empty((m, q.shape[1]))
+    wn = np.empty(m)
+    k = _plan(q, g, gp, gm, alpha, idx, close, scale, active, kink, j, trial, wn)
+    return j[:k], trial[:k], wn[:k]
 
 
 @kernel
-def _small_prep(q, known, near, merge, active):  # type: ignore[no-untyped-def]
-    """:func:`active_firsts` and :func:`near_known` by direct loops (few seeds)."""
+def _firsts(q, merge, active, idx):  # type: ignore[no-untyped-def]
+    """:func:`active_firsts` into ``idx``; returns how many.
+
+    The cells ``rint(q/merge)`` of the active seeds are ordered by two stable sorts
+    (last axis first); in each run of equal cells the first is the lowest index,
+    the one kept.  Equal float cells are equal integer cells (|cell| < 2⁶³).
+    """
     dim = q.shape[1]
     cand = np.flatnonzero(active)
     n = cand.shape[0]
-    cells = np.empty((n, dim))
+    cells = np.empty((dim, n))
     for a in range(n):
         for k in range(dim):
-            cells[a, k] = np.rint(q[cand[a], k] / merge)
-    keep = np.ones(n, dtype=np.bool_)
-    for a in range(1, n):
-        for b in range(a):
-            if keep[b]:
-                same = True
-                for k in range(dim):
-                    if cells[a, k] != cells[b, k]:
-                        same = False
-                        break
-                if same:
-                    keep[a] = False
-                    active[cand[a]] = False
+            cells[k, a] = np.rint(q[cand[a], k] / merge)
+    order = np.arange(n)
+    for k in range(dim - 1, -1, -1):
+        order = order[np.argsort(cells[k][order], kind="mergesort")]
+    first = np.zeros(n, dtype=np.bool_)
+    start = 0
+    for s in range(1, n + 1):
+        same = s < n
+        if same:
+            for k in range(dim):
+                if cells[k, order[s]] != cells[k, order[s - 1]]:
+                    same = False
                     break
-    idx = cand[keep]
-    close = np.zeros(idx.shape[0], dtype=np.bool_)
+        if not same:
+            first[order[start]] = True
+            start = s
+    m = 0
+    for a in range(n):
+        if first[a]:
+            idx[m] = cand[a]
+            m += 1
+        else:
+            active[cand[a]] = False
+    return m
+
+
+@kernel
+def _near_loop(q, idx, known, near, close):  # type: ignore[no-untyped-def]
+    """:func:`near_known` of ``q[idx]`` by a loop over all pairs, into ``close``."""
+    dim = q.shape[1]
     for a in range(idx.shape[0]):
         i = idx[a]
         for c in range(known.shape[0]):
@@ -88,16 +116,13 @@ def _small_prep(q, known, near, merge, active):  # type: ignore[no-untyped-def]
             if math.sqrt(s) < near:
                 close[a] = True
                 break
-    return idx, close
 
 
 @kernel
-def _plan(q, g, gp, gm, alpha, idx, close, scale, active, kink):  # type: ignore[no-untyped-def]
+def _plan(q, g, gp, gm, alpha, idx, close, scale, active, kink, j, trial, wn_out):  # type: ignore[no-untyped-def]
+    """The per-seed arithmetic of ``plan_step`` into ``j``, ``trial``, ``wn_out``; how many."""
     dim = q.shape[1]
     n = idx.shape[0]
-    j = np.empty(n, dtype=np.intp)
-    trial = np.empty((n, dim))
-    wn_out = np.empty(n)
     diff = np.empty(dim)
     w = np.empty(dim)
     smooth_tol = 1e-6 * scale
@@ -132,15 +157,23 @@ def _plan(q, g, gp, gm, alpha, idx, close, scale, active, kink):  # type: ignore
             trial[m, k] = q[i, k] - alpha[i] * (w[k] / wn)
         wn_out[m] = wn
         m += 1
-    return j[:m], trial[:m], wn_out[:m]
+    return m
+
+
+def accept_step(q, P, g, alpha, eps, active, kink, j, trial, wn, tv, tg, tc, eps_end, D):  # type: ignore[no-untyped-def]
+    """:func:`~sandbox.core.analysis.stationary_kinks.accept_step`, compiled (outputs
+    allocated here)."""
+    m = j.shape[0]
+    upd = np.empty(m, dtype=np.intp)
+    sides = np.empty((2 * m, q.shape[1]))
+    u = _accept(q, P, g, alpha, eps, active, kink, j, trial, wn, tv, tg, tc, eps_end, D, upd, sides)
+    return upd[:u], sides[: 2 * u]
 
 
 @kernel
-def accept_step(q, P, g, alpha, eps, active, kink, j, trial, wn, tv, tg, tc, eps_end, D):  # type: ignore[no-untyped-def]
-    """:func:`~sandbox.core.analysis.stationary_kinks.accept_step`, compiled."""
+def _accept(q, P, g, alpha, eps, active, kink, j, trial, wn, tv, tg, tc, eps_end, D, upd, sides):  # type: ignore[no-untyped-def]
     dim = q.shape[1]
     m = j.shape[0]
-    acc = np.empty(m, dtype=np.intp)
     stuck = np.empty(m, dtype=np.intp)
     na = 0
     ns = 0
@@ -154,7 +187,7 @@ def accept_step(q, P, g, alpha, eps, active, kink, j, trial, wn, tv, tg, tc, eps
             alpha[i] *= 1.5
             if tc[a] >= D:
                 active[i] = False
-            acc[na] = i
+            upd[na] = i
             na += 1
         else:
             alpha[i] *= 0.5
@@ -167,10 +200,7 @@ def accept_step(q, P, g, alpha, eps, active, kink, j, trial, wn, tv, tg, tc, eps
                 stuck[ns] = i
                 ns += 1
     u = na + ns
-    upd = np.empty(u, dtype=np.intp)
-    upd[:na] = acc[:na]
-    upd[na:] = stuck[:ns]
-    sides = np.empty((2 * u, dim))
+    upd[na:u] = stuck[:ns]
     for a in range(u):
         i = upd[a]
         den = max(_norm(g, i), 1e-300)
@@ -178,4 +208,4 @@ def accept_step(q, P, g, alpha, eps, active, kink, j, trial, wn, tv, tg, tc, eps
             step = eps[i] * (g[i, k] / den)
             sides[a, k] = q[i, k] + step
             sides[u + a, k] = q[i, k] - step
-    return upd, sides
+    return u
