@@ -13,6 +13,9 @@ they replace stays the reference in the tests.
   computes them through :func:`~sandbox.core.potentials.attractive`, the barrier sum
   and :func:`~sandbox.core.potentials.composite` (the many small batches of the
   kink-minimum descent pay for every numpy call).
+- :func:`barrier_derivatives`: ``Pri'(di)`` and ``Pri''(di)`` of every pair, as
+  :func:`~sandbox.core.potentials.log_barrier_profile` computes them (the Hessians of
+  the stationary-point search need no logarithm).
 - :func:`newton_rows`: one Newton step of
   :func:`sandbox.core.controllers.switching_plan.project_to_level` for the rows
   still iterating.
@@ -24,11 +27,12 @@ import math
 
 import numpy as np
 
+from sandbox.core import packed_jit
 from sandbox.core.constants import BARRIER_FLOOR, TINY
 from sandbox.core.packed_jit import kernel
 from sandbox.core.types import Array
 
-__all__ = ["field_values", "log_barrier_sum", "newton_rows"]
+__all__ = ["barrier_derivatives", "field_values", "log_barrier_sum", "newton_rows"]
 
 _FLOOR = BARRIER_FLOOR
 _TINY = TINY
@@ -137,6 +141,42 @@ def _field_values(q, goal, k1, value, normal, D, kr, logs):  # type: ignore[no-u
                 c = min(c, value[i, j])
             dmin[i] = c
     return pr, grad, dmin
+
+
+def barrier_derivatives(value: Array, D: float, kr: float) -> tuple[Array, Array]:
+    """``(dPr/dd, d²Pr/dd²)`` ``(N, M)`` of (2.1.5) at the clearances ``value``.
+
+    ``kr(1/D − 1/d)`` and ``kr/d²`` below ``D`` (``d`` floored at ``1e-9·D``), 0 beyond:
+    :func:`~sandbox.core.potentials.log_barrier_profile`'s operations, one element at
+    a time, so the same bits; that function itself without numba.
+    """
+    if not packed_jit.AVAILABLE:
+        from sandbox.core.potentials import log_barrier_profile
+
+        _, d1, d2 = log_barrier_profile(value, D, kr)
+        assert d2 is not None
+        return d1, d2
+    d1, d2 = np.empty_like(value), np.empty_like(value)
+    _derivatives_into(value, D, kr, d1, d2)
+    return d1, d2
+
+
+@kernel
+def _derivatives_into(value, D, kr, d1, d2):  # type: ignore[no-untyped-def]
+    n, m = value.shape
+    floor = _FLOOR * D
+    inv_d = 1.0 / D
+    for i in range(n):
+        for j in range(m):
+            d = value[i, j]
+            if d < D:
+                # np.maximum(d, floor): NaN stays NaN (d < D is then False anyway)
+                dd = d if d >= floor else floor
+                d1[i, j] = kr * (inv_d - 1.0 / dd)
+                d2[i, j] = kr / (dd * dd)
+            else:
+                d1[i, j] = 0.0
+                d2[i, j] = 0.0
 
 
 @kernel

@@ -59,6 +59,7 @@ import numpy.typing as npt
 
 from sandbox.core.analysis.field import PotentialField
 from sandbox.core.analysis.stationary_kinks import dedupe, first_rows, kink_minima, search_length
+from sandbox.core.analysis.stationary_newton import hessians, newton_step
 from sandbox.core.analysis.stationary_seeds import seed_points, seed_spacing
 from sandbox.core.types import Array
 
@@ -157,31 +158,6 @@ _ALPHAS = (np.ones(1), 0.5 ** np.arange(1, 4), 0.5 ** np.arange(4, 10))
 _PATIENCE = 4  # iterations without halving ‖∇P‖ before a seed is dropped
 
 
-def _newton_step(grad: Array, hess: Array, floor: float, cap: float) -> Array:
-    w, v = np.linalg.eigh(hess)
-    w = np.where(np.abs(w) < floor, np.where(w < 0.0, -floor, floor), w)
-    coef = np.einsum("nji,nj->ni", v, grad) / w
-    step = -np.einsum("nij,nj->ni", v, coef)
-    norm = np.linalg.norm(step, axis=1, keepdims=True)
-    return step * np.minimum(1.0, cap / np.maximum(norm, 1e-300))
-
-
-def _with_hessian(field: PotentialField, q: Array) -> tuple[Array, Array]:
-    """``(∇P, ∇²P)`` at ``q``, in the field's bounded :meth:`~PotentialField.parts`."""
-    parts = field.parts(q)
-    if len(parts) == 1 and parts[0][1] is field:
-        s = field.sample(q, hessian=True)
-        assert s.total.hessian is not None
-        return s.total.gradient, s.total.hessian
-    n, dim = q.shape
-    grad, hess = np.empty((n, dim)), np.empty((n, dim, dim))
-    for rows, sub, _ in parts:
-        s = sub.sample(q[rows], hessian=True)
-        assert s.total.hessian is not None
-        grad[rows], hess[rows] = s.total.gradient, s.total.hessian
-    return grad, hess
-
-
 def find_stationary_points(
     field: PotentialField,
     *,
@@ -228,7 +204,7 @@ def find_stationary_points(
     it = 0
     merge = 1e-4 * ell
     if n_seeds:
-        g, hess = _with_hessian(field, q)
+        g = field.values(q)[1]  # sample()'s gradient, to the last bit
         gn = np.linalg.norm(g, axis=1)
         slow = np.zeros(n_seeds, dtype=np.int64)
         for it in range(1, max_iter + 1):  # noqa: B007
@@ -239,13 +215,13 @@ def find_stationary_points(
             keep = np.zeros(q.shape[0], dtype=bool)
             keep[first_rows(np.round(q / merge).astype(np.int64))] = True
             keep &= ~done
-            q, g, gn, hess, slow = q[keep], g[keep], gn[keep], hess[keep], slow[keep]
+            q, g, gn, slow = q[keep], g[keep], gn[keep], slow[keep]
             if q.shape[0] == 0:
                 break
-            step = _newton_step(g, hess, floor, cap)
+            # Hessians of the seeds that step only (the trials need ‖∇P‖ alone).
+            step = newton_step(g, hessians(field, q), floor, cap)
             accepted = np.zeros(q.shape[0], dtype=bool)
             new_q, new_g, new_gn = q.copy(), g.copy(), gn.copy()
-            new_h = hess.copy()  # rows without a step keep theirs
             new_d = np.zeros(q.shape[0])
             todo = np.arange(q.shape[0])
             # Backtracking, several step lengths per field evaluation (the per-call
@@ -270,10 +246,6 @@ def find_stationary_points(
                 todo = todo[~ok]
                 if todo.size == 0:
                     break
-            # Hessians only where a step was taken (the trials need ‖∇P‖ alone).
-            took = np.flatnonzero(accepted)
-            if took.size:
-                new_h[took] = _with_hessian(field, new_q[took])[1]
             if progress is not None:  # the share of seeds done; the kink search last
                 progress(0.1 + 0.6 * (1.0 - q.shape[0] / n_seeds))
             # A seed that cannot improve but is within 1000·gtol is at round-off level.
@@ -288,7 +260,7 @@ def find_stationary_points(
             lost = (~accepted & ~stalled) | (accepted & inside & (new_d < field.D) & ~keep)
             if np.any(lost):
                 suspects.append(np.where(accepted[lost, None], new_q[lost], q[lost]))
-            q, g, gn, hess, slow = new_q[keep], new_g[keep], new_gn[keep], new_h[keep], slow[keep]
+            q, g, gn, slow = new_q[keep], new_g[keep], new_gn[keep], slow[keep]
             if q.shape[0] == 0:
                 break
         done = gn <= gtol
