@@ -116,18 +116,27 @@ def _barrier_into(value, normal, shift, D, kr, logs, total, grad):  # type: igno
 def field_values(
     q: Array, goal: Array, k1: float, value: Array, normal: Array, D: float, kr: float
 ) -> tuple[Array, Array, Array]:
-    """``(P (N,), ∇P (N, dim), min clearance (N,))`` from the clearances ``value (N, M)``."""
-    logs = np.log(D / np.maximum(value, _FLOOR * D))
-    return _field_values(q, goal, k1, value, normal, D, kr, logs)  # type: ignore[no-any-return]
+    """``(P (N,), ∇P (N, dim), min clearance (N,))`` from the clearances ``value (N, M)``.
+
+    The logarithms are numpy's (as :func:`log_barrier_sum`), computed in one buffer;
+    the outputs are allocated here and filled by one kernel (an array a kernel
+    creates costs more to hand back: the many small batches of the kink descent).
+    """
+    logs = np.maximum(value, _FLOOR * D)
+    np.divide(D, logs, out=logs)
+    np.log(logs, out=logs)
+    n, dim = q.shape
+    total, grad, dmin = np.empty(n), np.zeros((n, dim)), np.empty(n)
+    _field_values_into(q, goal, k1, value, normal, D, kr, logs, total, grad, dmin)
+    return total, grad, dmin
 
 
 @kernel
-def _field_values(q, goal, k1, value, normal, D, kr, logs):  # type: ignore[no-untyped-def]
-    pr, grad = _barrier_sum(value, normal, 0.0, D, kr, logs)
+def _field_values_into(q, goal, k1, value, normal, D, kr, logs, pr, grad, dmin):  # type: ignore[no-untyped-def]
+    _barrier_into(value, normal, 0.0, D, kr, logs, pr, grad)
     n, dim = q.shape
     m = value.shape[1]
     dk = 2.0 * k1
-    dmin = np.full(n, np.inf)
     for i in range(n):
         s = 0.0
         for k in range(dim):
@@ -135,12 +144,12 @@ def _field_values(q, goal, k1, value, normal, D, kr, logs):  # type: ignore[no-u
             s = s + e * e if k else e * e
             grad[i, k] = dk * e + grad[i, k]
         pr[i] = k1 * s + pr[i]
+        c = np.inf
         if m:
             c = value[i, 0]
             for j in range(1, m):
                 c = min(c, value[i, j])
-            dmin[i] = c
-    return pr, grad, dmin
+        dmin[i] = c
 
 
 def barrier_derivatives(value: Array, D: float, kr: float) -> tuple[Array, Array]:
