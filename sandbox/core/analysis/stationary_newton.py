@@ -11,23 +11,56 @@ the search, step 2).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from sandbox.core import packed_jit
 from sandbox.core.analysis.field import PotentialField
 from sandbox.core.barrier_jit import barrier_derivatives
+from sandbox.core.packed_jit import kernel
 from sandbox.core.types import Array
 
 __all__ = ["hessians", "newton_step"]
 
 
 def newton_step(grad: Array, hess: Array, floor: float, cap: float) -> Array:
-    """``−H⁻¹∇P`` with the eigenvalues floored in magnitude at ``floor``, capped at ``cap``."""
+    """``−H⁻¹∇P`` with the eigenvalues floored in magnitude at ``floor``, capped at ``cap``.
+
+    ``np.linalg.eigh`` on both paths; in 2-D the rest is one compiled loop when numba
+    is available.  Each of its sums has two terms, so one rounding whatever the order
+    (only the sign of a zero component may differ, which adding the step to ``q``
+    erases): the same steps as the numpy code, which stays the reference.
+    """
     w, v = np.linalg.eigh(hess)
+    if grad.shape[1] == 2 and packed_jit.AVAILABLE:
+        step = np.empty_like(grad)
+        _step_2d(w, v, grad, floor, cap, step)
+        return step
     w = np.where(np.abs(w) < floor, np.where(w < 0.0, -floor, floor), w)
     coef = np.einsum("nji,nj->ni", v, grad) / w
     step = -np.einsum("nij,nj->ni", v, coef)
     norm = np.linalg.norm(step, axis=1, keepdims=True)
-    return step * np.minimum(1.0, cap / np.maximum(norm, 1e-300))
+    return step * np.minimum(1.0, cap / np.maximum(norm, 1e-300))  # type: ignore[no-any-return]
+
+
+@kernel
+def _step_2d(w, v, grad, floor, cap, step):  # type: ignore[no-untyped-def]
+    """:func:`newton_step` after ``eigh`` in 2-D, into ``step``."""
+    for n in range(grad.shape[0]):
+        w0, w1 = w[n, 0], w[n, 1]
+        if abs(w0) < floor:
+            w0 = -floor if w0 < 0.0 else floor
+        if abs(w1) < floor:
+            w1 = -floor if w1 < 0.0 else floor
+        c0 = (v[n, 0, 0] * grad[n, 0] + v[n, 1, 0] * grad[n, 1]) / w0
+        c1 = (v[n, 0, 1] * grad[n, 0] + v[n, 1, 1] * grad[n, 1]) / w1
+        s0 = -(v[n, 0, 0] * c0 + v[n, 0, 1] * c1)
+        s1 = -(v[n, 1, 0] * c0 + v[n, 1, 1] * c1)
+        norm = math.sqrt(s0 * s0 + s1 * s1)
+        f = min(1.0, cap / max(norm, 1e-300))
+        step[n, 0] = s0 * f
+        step[n, 1] = s1 * f
 
 
 def hessians(field: PotentialField, q: Array) -> Array:
