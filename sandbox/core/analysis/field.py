@@ -288,6 +288,9 @@ class PotentialField:
         the kink-minimum descent.  Evaluated in :meth:`parts`.
         """
         q = np.asarray(q, dtype=float)
+        m = len(self.shapes)
+        if m < LOCAL_FROM and q.shape[0] <= max(1, PAIR_BLOCK // max(m, 1)):
+            return self._values(q)  # parts() would be this one block
         parts = self.parts(q)
         if len(parts) == 1 and parts[0][1] is self:
             return self._values(q)

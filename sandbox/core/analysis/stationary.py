@@ -316,26 +316,39 @@ def _describe_block(
     order = np.argsort(-w, axis=1)
     w = np.take_along_axis(w, order, axis=1)
     v = np.take_along_axis(v, order[:, None, :], axis=2)
+    # Per-point fields from whole-array operations first (the same numbers).
+    kinds: list[StationaryKind] = ["local_minimum"] * pts.shape[0]
+    if smooth:
+        neg, pos = np.all(w < 0.0, axis=1).tolist(), np.all(w > 0.0, axis=1).tolist()
+        kinds = [
+            "local_minimum" if a else "local_maximum" if b else "saddle"
+            for a, b in zip(neg, pos, strict=True)
+        ]
+    clearance = s.min_clearance.tolist()
+    value = s.total.value.tolist()
+    rows, obstacles = np.nonzero(s.clearance < field.D)
+    if cols is not None:
+        obstacles = cols[obstacles]
+    active: list[list[int]] = [[] for _ in range(pts.shape[0])]
+    for r, k in zip(rows.tolist(), obstacles.tolist(), strict=True):
+        active[r].append(k)
     out = []
     for i in range(pts.shape[0]):
         out.append(
             StationaryPoint(
                 position=pts[i].copy(),
-                kind=classify(w[i]) if smooth else "local_minimum",
+                kind=kinds[i],
                 eigenvalues=w[i].copy(),
                 eigenvectors=v[i].copy(),
-                potential=float(s.total.value[i]),
+                potential=value[i],
                 hessian=s.total.hessian[i].copy(),
                 grad_attractive=s.attractive.gradient[i].copy(),
                 grad_repulsive=s.repulsive.gradient[i].copy(),
                 hessian_attractive=s.attractive.hessian[i].copy(),
                 hessian_repulsive=s.repulsive.hessian[i].copy(),
                 residual=float(np.linalg.norm(s.total.gradient[i])),
-                clearance=float(s.min_clearance[i]),
-                active=tuple(
-                    int(k if cols is None else cols[k])
-                    for k in np.flatnonzero(s.clearance[i] < field.D)
-                ),
+                clearance=clearance[i],
+                active=tuple(active[i]),
                 smooth=smooth,
             )
         )
