@@ -128,14 +128,19 @@ def test_values_are_sample_bit_for_bit(make: object) -> None:
     rng = np.random.default_rng(2)
     lo, hi = field.bounds
     q = rng.uniform(lo, hi, (4000, field.dim))  # some inside obstacles (P = +inf)
-    for on in (True, False):
-        with _compiled(on):
-            s = field.sample(q)
-            p, g, c = field.values(q)
-        np.testing.assert_array_equal(p, s.total.value)
-        np.testing.assert_array_equal(g, s.total.gradient)
-        np.testing.assert_array_equal(c, s.min_clearance)
-        assert np.isinf(p).any() and np.isfinite(p).any()
+    # 4000 points: the bounding-box cull; 40 and 1: every pair exact, one kernel
+    # for every obstacle kind (analysis.field_jit).
+    assert not field.packed.exact_for(4000) and field.packed.exact_for(40)
+    for rows in (slice(None), slice(0, 40), slice(7, 8)):
+        for on in (True, False):
+            with _compiled(on):
+                s = field.sample(q[rows])
+                p, g, c = field.values(q[rows])
+            np.testing.assert_array_equal(p, s.total.value)
+            np.testing.assert_array_equal(g, s.total.gradient)
+            np.testing.assert_array_equal(c, s.min_clearance)
+    p = field.values(q)[0]
+    assert np.isinf(p).any() and np.isfinite(p).any()
 
 
 @needs_numba

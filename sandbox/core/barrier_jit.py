@@ -114,17 +114,26 @@ def _barrier_into(value, normal, shift, D, kr, logs, total, grad):  # type: igno
 
 
 def field_values(
-    q: Array, goal: Array, k1: float, value: Array, normal: Array, D: float, kr: float
+    q: Array,
+    goal: Array,
+    k1: float,
+    value: Array,
+    normal: Array,
+    D: float,
+    kr: float,
+    ratio: Array | None = None,
 ) -> tuple[Array, Array, Array]:
     """``(P (N,), ∇P (N, dim), min clearance (N,))`` from the clearances ``value (N, M)``.
 
-    The logarithms are numpy's (as :func:`log_barrier_sum`), computed in one buffer;
+    The logarithms are numpy's (as :func:`log_barrier_sum`), computed in one buffer:
+    ``ratio``, ``D/max(d, 1e-9·D)`` if the caller has it (it is then overwritten);
     the outputs are allocated here and filled by one kernel (an array a kernel
     creates costs more to hand back: the many small batches of the kink descent).
     """
-    logs = np.maximum(value, _FLOOR * D)
-    np.divide(D, logs, out=logs)
-    np.log(logs, out=logs)
+    if ratio is None:
+        ratio = np.maximum(value, _FLOOR * D)
+        np.divide(D, ratio, out=ratio)
+    logs = np.log(ratio, out=ratio)
     n, dim = q.shape
     total, grad, dmin = np.empty(n), np.zeros((n, dim)), np.empty(n)
     _field_values_into(q, goal, k1, value, normal, D, kr, logs, total, grad, dmin)

@@ -23,6 +23,7 @@ import numpy.typing as npt
 from pydantic import ValidationError
 
 from sandbox.core import packed_jit
+from sandbox.core.analysis import field_jit
 from sandbox.core.barrier_jit import field_values
 from sandbox.core.controllers import CONTROLLERS, ControllerSpec
 from sandbox.core.controllers.common import FieldGains
@@ -304,8 +305,15 @@ class PotentialField:
         if not packed_jit.AVAILABLE:
             s = self.sample(q)
             return s.total.value, s.total.gradient, s.min_clearance
-        dist = self.distances(q)
         goal = np.asarray(self.goal, dtype=float)
+        packed = self.packed
+        if packed.m and packed.exact_for(q.shape[0]):  # one kernel for every kind
+            args = self.__dict__.get("_kernel_args")
+            if args is None:
+                args = self.__dict__.setdefault("_kernel_args", field_jit.kernel_args(packed))
+            value, normal, ratio = field_jit.clearances(q, args, packed.m, self.radius, self.D)
+            return field_values(q, goal, self.k1, value, normal, self.D, self.k2, ratio)
+        dist = self.distances(q)
         return field_values(q, goal, self.k1, dist.value, dist.normal, self.D, self.k2)
 
     def potential(self, q: Array) -> Array:
