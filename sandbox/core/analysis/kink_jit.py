@@ -49,17 +49,32 @@ def plan_step(q, g, gp, gm, alpha, known, scale, near, merge, active, kink):  # 
     n = q.shape[0]
     idx = np.empty(n, dtype=np.intp)
     close = np.zeros(n, dtype=np.bool_)
+    j = np.empty(n, dtype=np.intp)
+    trial = np.empty((n, q.shape[1]))
+    wn = np.empty(n)
+    if n * known.shape[0] <= _SMALL:  # the usual case: one kernel call
+        k = _plan_small(
+            q, g, gp, gm, alpha, known, scale, near, merge, active, kink, idx, close, j, trial, wn
+        )  # fmt: skip
+        return j[:k], trial[:k], wn[:k]
     m = _firsts(q, merge, active, idx)
     idx = idx[:m]
     if m * known.shape[0] <= _SMALL:
         _near_loop(q, idx, known, near, close)
     else:
         close[:m] = near_known(q[idx], known, near)
-    j = np.empty(m, dtype=np.intp)
-    trial = np.empty((m, q.shape[1]))
-    wn = np.empty(m)
     k = _plan(q, g, gp, gm, alpha, idx, close, scale, active, kink, j, trial, wn)
     return j[:k], trial[:k], wn[:k]
+
+
+@kernel
+def _plan_small(
+    q, g, gp, gm, alpha, known, scale, near, merge, active, kink, idx, close, j, trial, wn
+):  # type: ignore[no-untyped-def]
+    """``plan_step`` in one call when the known-point test is a loop (``_SMALL``)."""
+    m = _firsts(q, merge, active, idx)
+    _near_loop(q, idx[:m], known, near, close)
+    return _plan(q, g, gp, gm, alpha, idx[:m], close, scale, active, kink, j, trial, wn)
 
 
 @kernel
