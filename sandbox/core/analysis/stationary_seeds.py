@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sandbox.core.analysis.field import PotentialField
+from sandbox.core.analysis.field import LOCAL_FROM, PotentialField
 from sandbox.core.analysis.stationary_kinks import first_rows, search_length
 from sandbox.core.geometry import Shape
 from sandbox.core.types import Array
@@ -83,6 +83,7 @@ def seed_points(
     # Where repelling regions overlap the single-obstacle balance is only a guess:
     # keep the raw grid seeds there too.
     raw = np.concatenate(multi) if multi else np.zeros((0, dim))
+    raw = raw[_near_two_boxes(field, raw, grow)]
     if raw.shape[0]:
         active = np.zeros(raw.shape[0], dtype=np.int64)
         for rows, sub, _ in field.parts(raw):
@@ -98,3 +99,24 @@ def seed_points(
         keep[b] = (d > 0.0) & (d < D) & facing
     keep[0] = True  # the goal
     return pts[keep]
+
+
+def _near_two_boxes(field: PotentialField, q: Array, reach: float) -> Array:
+    """Which points lie within ``reach`` (widened by ``1e-9`` of itself) of two or more
+    obstacles' bounding boxes.
+
+    The others cannot be inside two repelling regions (the box distance is a lower
+    bound of the distance), so the exact count of :func:`seed_points` skips them.
+    From :data:`~sandbox.core.analysis.field.LOCAL_FROM` obstacles on, every point.
+    """
+    packed = field.packed
+    if q.shape[0] == 0 or packed.m < 2:
+        return np.zeros(q.shape[0], dtype=bool)
+    if packed.m >= LOCAL_FROM:  # many obstacles: the tiles of parts() bound the work
+        return np.ones(q.shape[0], dtype=bool)
+    count = np.zeros(q.shape[0], dtype=np.int64)
+    limit = (reach * (1.0 + 1e-9)) ** 2
+    for j in range(packed.m):
+        rel = q - np.clip(q, packed.lo[j], packed.hi[j])
+        count += np.einsum("ij,ij->i", rel, rel) <= limit
+    return count >= 2
