@@ -20,7 +20,7 @@ import numpy as np
 from sandbox.core.analysis.stationary_kinks import near_known
 from sandbox.core.packed_jit import kernel
 
-__all__ = ["accept_step", "plan_step"]
+__all__ = ["accept_step", "first_cells", "plan_step"]
 
 # Up to this many seed-known pairs the known-point test runs as a compiled loop over
 # all pairs (beyond, the numpy path's cell hash).
@@ -75,6 +75,13 @@ def _plan_small(
     m = _firsts(q, merge, active, idx)
     _near_loop(q, idx[:m], known, near, close)
     return _plan(q, g, gp, gm, alpha, idx[:m], close, scale, active, kink, j, trial, wn)
+
+
+def first_cells(q, size):  # type: ignore[no-untyped-def]
+    """``first_rows(np.round(q / size).astype(np.int64))``, compiled (the same indices)."""
+    idx = np.empty(q.shape[0], dtype=np.intp)
+    m = _firsts(q, size, np.ones(q.shape[0], dtype=np.bool_), idx)
+    return idx[:m]
 
 
 @kernel

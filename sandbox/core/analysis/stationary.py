@@ -58,7 +58,7 @@ import numpy as np
 import numpy.typing as npt
 
 from sandbox.core.analysis.field import PotentialField
-from sandbox.core.analysis.stationary_kinks import dedupe, first_rows, kink_minima, search_length
+from sandbox.core.analysis.stationary_kinks import dedupe, first_cells, kink_minima, search_length
 from sandbox.core.analysis.stationary_newton import hessians, newton_step
 from sandbox.core.analysis.stationary_seeds import seed_points, seed_spacing
 from sandbox.core.types import Array
@@ -213,7 +213,7 @@ def find_stationary_points(
                 converged.append(q[done])
             # Seeds that met another one follow the same path from now on.
             keep = np.zeros(q.shape[0], dtype=bool)
-            keep[first_rows(np.round(q / merge).astype(np.int64))] = True
+            keep[first_cells(q, merge)] = True
             keep &= ~done
             q, g, gn, slow = q[keep], g[keep], gn[keep], slow[keep]
             if q.shape[0] == 0:

@@ -34,6 +34,7 @@ __all__ = [
     "dedupe",
     "descend",
     "directions",
+    "first_cells",
     "first_rows",
     "kink_minima",
     "near_known",
@@ -80,6 +81,16 @@ def first_rows(keys: npt.NDArray[np.int64]) -> IntArray:
     start[0] = True
     np.any(sk[1:] != sk[:-1], axis=1, out=start[1:])
     return np.sort(order[start])
+
+
+def first_cells(q: Array, size: float) -> IntArray:
+    """``first_rows(np.round(q / size).astype(np.int64))``: one point per cell of side
+    ``size`` (the first in index order); compiled when numba is available."""
+    if packed_jit.AVAILABLE:
+        from sandbox.core.analysis import kink_jit
+
+        return kink_jit.first_cells(q, size)  # type: ignore[no-any-return]
+    return first_rows(np.round(q / size).astype(np.int64))
 
 
 def _unit(x: Array) -> Array:
