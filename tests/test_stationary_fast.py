@@ -77,6 +77,26 @@ def test_first_rows_is_uniques_index_set() -> None:
             assert got.size < n or n < 300  # the large case has duplicates to drop
 
 
+@needs_numba
+def test_compiled_cell_merge_is_first_rows() -> None:
+    from sandbox.core.analysis import kink_jit
+
+    rng = np.random.default_rng(4)
+    for dim in (2, 3):
+        for n in (0, 1, 5, 700):
+            q = rng.integers(-3, 4, (n, dim)) * 0.25 + rng.normal(0.0, 1e-3, (n, dim))
+            want = first_rows(np.round(q / 0.25).astype(np.int64))
+            assert n < 700 or want.size < n  # the large case merges
+            np.testing.assert_array_equal(kink_jit.first_cells(q, 0.25), want)
+            active = rng.random(n) < 0.7
+            ref_active, fast_active = active.copy(), active.copy()
+            ref = active_firsts(q, 0.25, ref_active)
+            idx = np.empty(n, dtype=np.intp)
+            m = kink_jit._firsts(q, 0.25, fast_active, idx)
+            np.testing.assert_array_equal(idx[:m], ref)
+            np.testing.assert_array_equal(fast_active, ref_active)
+
+
 def _seeds(field: PotentialField, n: int = 60) -> np.ndarray:
     """Seeds in the repelling band of the concave corner (where Newton gives up)."""
     rng = np.random.default_rng(1)
