@@ -36,7 +36,12 @@ _FLOOR = BARRIER_FLOOR
 
 
 def _source_stamp() -> int:
-    return int(hashlib.sha256(Path(packed_jit.__file__).read_bytes()).hexdigest()[:15], 16)
+    """60 bits of the SHA-256 of ``packed_jit.py`` (0 if it cannot be read)."""
+    try:
+        source = Path(packed_jit.__file__).read_bytes()
+    except OSError:  # pragma: no cover - e.g. a zipped install
+        return 0
+    return int(hashlib.sha256(source).hexdigest()[:15], 16)
 
 
 def _build() -> Any:
