@@ -14,7 +14,7 @@ import numpy as np
 from sandbox.core.analysis.field import LOCAL_FROM, PotentialField
 from sandbox.core.analysis.stationary_kinks import first_rows, search_length
 from sandbox.core.geometry import Shape
-from sandbox.core.types import Array
+from sandbox.core.types import Array, BoolArray
 
 __all__ = ["seed_points", "seed_spacing"]
 
@@ -101,7 +101,7 @@ def seed_points(
     return pts[keep]
 
 
-def _near_two_boxes(field: PotentialField, q: Array, reach: float) -> Array:
+def _near_two_boxes(field: PotentialField, q: Array, reach: float) -> BoolArray:
     """Which points lie within ``reach`` (widened by ``1e-9`` of itself) of two or more
     obstacles' bounding boxes.
 
