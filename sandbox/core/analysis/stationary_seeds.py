@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sandbox.core.analysis.field import LOCAL_FROM, PotentialField
+from sandbox.core.analysis.field import LOCAL_FROM, PAIR_BLOCK, PotentialField
 from sandbox.core.analysis.stationary_kinks import first_rows, search_length
 from sandbox.core.geometry import Shape
 from sandbox.core.types import Array, BoolArray
@@ -114,9 +114,15 @@ def _near_two_boxes(field: PotentialField, q: Array, reach: float) -> BoolArray:
         return np.zeros(q.shape[0], dtype=bool)
     if packed.m >= LOCAL_FROM:  # many obstacles: the tiles of parts() bound the work
         return np.ones(q.shape[0], dtype=bool)
-    count = np.zeros(q.shape[0], dtype=np.int64)
+    out = np.empty(q.shape[0], dtype=bool)
     limit = (reach * (1.0 + 1e-9)) ** 2
-    for j in range(packed.m):
-        rel = q - np.clip(q, packed.lo[j], packed.hi[j])
-        count += np.einsum("ij,ij->i", rel, rel) <= limit
-    return count >= 2
+    rows = max(1, PAIR_BLOCK // packed.m)
+    for s in range(0, q.shape[0], rows):
+        qt = q[s : s + rows].T  # (dim, n): long inner loops
+        gap2 = np.zeros((packed.m, qt.shape[1]))
+        for k in range(q.shape[1]):
+            gap = np.maximum(packed.lo[:, k, None] - qt[k], qt[k] - packed.hi[:, k, None])
+            np.maximum(gap, 0.0, out=gap)
+            gap2 += gap * gap
+        out[s : s + rows] = np.count_nonzero(gap2 <= limit, axis=0) >= 2
+    return out
