@@ -84,14 +84,6 @@ def log_barrier_sum(
 
 
 @kernel
-def _barrier_sum(value, normal, shift, D, kr, logs):  # type: ignore[no-untyped-def]
-    total = np.empty(value.shape[0])
-    grad = np.zeros((value.shape[0], normal.shape[2]))
-    _barrier_into(value, normal, shift, D, kr, logs, total, grad)
-    return total, grad
-
-
-@kernel
 def _barrier_into(value, normal, shift, D, kr, logs, total, grad):  # type: ignore[no-untyped-def]
     n, m = value.shape
     dim = normal.shape[2]
