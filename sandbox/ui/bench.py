@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import statistics
 import sys
@@ -231,10 +232,12 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     out: dict[str, object] = {"field": bench_field()}
     if not args.no_browser:
-        try:
-            out["session"] = bench_session(args.scenario, speed=args.speed)
-        except Exception as e:  # report instead of a traceback
-            out["session"] = {"error": f"{type(e).__name__}: {e}"}
+        # viser prints its own status lines: keep them off a --json stdout.
+        with contextlib.redirect_stdout(sys.stderr):
+            try:
+                out["session"] = bench_session(args.scenario, speed=args.speed)
+            except Exception as e:  # report instead of a traceback
+                out["session"] = {"error": f"{type(e).__name__}: {e}"}
     if args.json:
         print(json.dumps(out, indent=2))
     else:
