@@ -10,6 +10,13 @@ test asks for the finished run.  The scenarios in :data:`RECORDED` also keep eve
 step's state (``record=True``) for the Ch. 2 tests that read the history; recording
 changes no number, which ``test_regression`` checks for them against the traces and
 against the ``run --json`` output of the command itself.
+
+The Ch. 5 figures of ``test_polar`` read robot 0 after every step (:class:`Trace`,
+for the runs in :data:`TRACED`), and Fig. 5.6 also as a run of 280 s would end: a run
+keeps a copy of its statistics when its clock passes each duration of :data:`MARKS`
+(the step at which :meth:`~sandbox.sim.engine.Simulation.done` of a run that short
+holds, as ``t = steps * dt`` and nothing else reads the duration), so that run is the
+first steps of the whole one.  Reading the telemetry changes no number either.
 """
 
 from __future__ import annotations
@@ -25,6 +32,7 @@ from sandbox.cli_io import strict_dumps
 from sandbox.scenario import load_scenario
 from sandbox.sim.engine import Simulation
 from sandbox.sim.setup import setup_from_scenario
+from sandbox.sim.stats import RunStats
 from sandbox.sim.trace import summary
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
@@ -32,6 +40,40 @@ SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 STEPS, EVERY = 3000, 10
 #: Runs that keep their history (``Simulation.history``), read by ``test_ch2_scenarios``.
 RECORDED = frozenset({"ch2_escape_2d", "ch2_escape_3d", "ch2_experiment_unicycle"})
+#: Runs that keep robot 0's :class:`Trace`, with these telemetry scalars (``test_polar``).
+TRACED: dict[str, tuple[str, ...]] = {
+    "ch5_fig5_5_detour": ("rho_rg",),
+    "ch5_fig5_6_sine_target": ("rho_rg",),
+}
+#: Durations (s) at which a run keeps a copy of its statistics (:meth:`ScenarioRun.at`).
+MARKS: dict[str, tuple[float, ...]] = {"ch5_fig5_6_sine_target": (280.0,)}
+
+
+@dataclass
+class Trace:
+    """Robot 0 after every step: time, position, velocity, command, stage and scalars."""
+
+    scalars: tuple[str, ...]
+    rows: dict[str, list[Any]] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.rows = {k: [] for k in ("t", "p", "v", "cmd", "stage", *self.scalars)}
+
+    def add(self, sim: Simulation) -> None:
+        tel, command = sim.telemetry[0], sim.commands[0]
+        assert tel is not None and command is not None
+        r = self.rows
+        r["t"].append(sim.t)
+        r["p"].append(sim.positions()[0])
+        r["v"].append(sim.velocities()[0])
+        r["cmd"].append(command.value[0].copy())
+        r["stage"].append(int(tel.stage[0]))
+        for k in self.scalars:
+            r[k].append(tel.scalars[k][0])
+
+    def arrays(self, steps: int | None = None) -> dict[str, np.ndarray]:
+        """The first ``steps`` rows (all by default), one array per quantity."""
+        return {k: np.array(v[:steps]) for k, v in self.rows.items()}
 
 
 @dataclass
@@ -40,17 +82,43 @@ class ScenarioRun:
 
     sim: Simulation
     rows: list[np.ndarray] = field(default_factory=list)
+    trace: Trace | None = None
+    marks: tuple[float, ...] = ()
+    #: ``duration: (steps, statistics)`` as a run of that duration ends.
+    stats_at: dict[float, tuple[int, RunStats]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.rows.append(self.sim.positions())
+        self._mark()
         while self.sim.steps < STEPS and not self.sim.done():
-            self.sim.step()
+            self._step()
             if self.sim.steps % EVERY == 0:
                 self.rows.append(self.sim.positions())
 
+    def _step(self) -> None:
+        self.sim.step()
+        if self.trace is not None:
+            self.trace.add(self.sim)
+        self._mark()
+
+    def _mark(self) -> None:
+        for d in self.marks:
+            if d not in self.stats_at and self.sim.t >= d - 1e-9:
+                self.stats_at[d] = (self.sim.steps, self.sim.stats.copy())
+
     def finish(self) -> Simulation:
-        self.sim.run()
+        if self.trace is None and not self.marks:
+            self.sim.run()  # the same steps, without the per-step reads
+        while not self.sim.done():
+            self._step()
+        for d in self.marks:  # every robot finished before ``d``: a run that short too
+            self.stats_at.setdefault(d, (self.sim.steps, self.sim.stats.copy()))
         return self.sim
+
+    def at(self, duration: float) -> tuple[int, RunStats]:
+        """The steps and statistics of the run cut at ``duration`` (one of its marks)."""
+        self.finish()
+        return self.stats_at[duration]
 
     def summary(self) -> dict[str, Any]:
         """The whole run's ``run --json`` summary, as the command prints it."""
@@ -66,5 +134,7 @@ class ScenarioRuns:
     def __getitem__(self, name: str) -> ScenarioRun:
         if name not in self._runs:
             setup = setup_from_scenario(load_scenario(SCENARIOS / f"{name}.json"))
-            self._runs[name] = ScenarioRun(Simulation(setup, record=name in RECORDED))
+            sim = Simulation(setup, record=name in RECORDED)
+            trace = Trace(TRACED[name]) if name in TRACED else None
+            self._runs[name] = ScenarioRun(sim, trace=trace, marks=MARKS.get(name, ()))
         return self._runs[name]

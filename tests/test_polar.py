@@ -17,50 +17,43 @@ from sandbox.core.types import RobotState
 from sandbox.core.world import Limits, Obstacle, Target, World
 from sandbox.scenario import load_scenario
 from sandbox.sim.engine import Simulation
-from sandbox.sim.setup import setup_from_scenario
+from sandbox.sim.stats import RunStats
+from tests.runs import ScenarioRuns
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 V_BAR, W_BAR = 0.2, 6.0
 LIMITS = Limits(max_speed=V_BAR, max_turn_rate=W_BAR)
 
 
-def simulate(name: str, duration: float | None = None) -> tuple[Simulation, dict[str, np.ndarray]]:
-    """Run a scenario, collecting robot 0's trace by hand (cheaper than ``record``)."""
-    sim = Simulation(
-        setup_from_scenario(load_scenario(SCENARIOS / name), duration=duration), record=False
-    )
-    t, p, v, cmd, rho, avoid = [], [], [], [], [], []
-    while not sim.done():
-        sim.step()
-        tel, command = sim.telemetry[0], sim.commands[0]
-        assert tel is not None and command is not None
-        t.append(sim.t)
-        p.append(sim.positions()[0])
-        v.append(sim.velocities()[0])
-        cmd.append(command.value[0].copy())
-        rho.append(tel.scalars["rho_rg"][0])
-        avoid.append(tel.stage[0] == 1)
-    tr = {
-        "t": np.array(t),
-        "p": np.array(p),
-        "v": np.array(v),
-        "cmd": np.array(cmd),
-        "rho": np.array(rho),
-        "avoid": np.array(avoid),
-    }
-    return sim, tr
+Trace = dict[str, np.ndarray]
+
+
+def traced(runs: ScenarioRuns, name: str, steps: int | None = None) -> Trace:
+    """Robot 0's trace of the session's run (tests/runs.py) over its first ``steps``."""
+    run = runs[name]
+    assert run.trace is not None
+    steps = run.finish().steps if steps is None else steps
+    tr = run.trace.arrays(steps)
+    assert len(tr["t"]) == steps
+    tr["rho"] = tr.pop("rho_rg")
+    tr["avoid"] = tr.pop("stage") == 1
+    return tr
 
 
 @pytest.fixture(scope="module")
-def fig5_5() -> tuple[Simulation, dict[str, np.ndarray]]:
-    return simulate("ch5_fig5_5_detour.json")
+def fig5_5(runs: ScenarioRuns) -> tuple[Simulation, Trace]:
+    name = "ch5_fig5_5_detour"
+    return runs[name].finish(), traced(runs, name)
 
 
 @pytest.fixture(scope="module")
-def fig5_6() -> tuple[Simulation, dict[str, np.ndarray]]:
+def fig5_6(runs: ScenarioRuns) -> tuple[RunStats, Trace]:
     # 280 of the 400 s: both obstacles on the target's path are passed by then
     # (the third, (25, 20), lies 3.5 m off it and never triggers avoidance).
-    return simulate("ch5_fig5_6_sine_target.json", duration=280.0)
+    # The statistics and trace are those of a 280-s run: the first steps of the 400-s one.
+    name = "ch5_fig5_6_sine_target"
+    steps, stats = runs[name].at(280.0)
+    return stats, traced(runs, name, steps)
 
 
 def test_registered_with_thesis_defaults() -> None:
