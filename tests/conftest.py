@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import pytest
 
+from tests.analyses import Analyses
 from tests.browser_util import app, browser, shared_tab, tab  # noqa: F401
 from tests.runs import ScenarioRuns
 
@@ -37,3 +38,9 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
 def runs() -> ScenarioRuns:
     """The shipped scenarios' runs, each simulated once per session (tests/runs.py)."""
     return ScenarioRuns()
+
+
+@pytest.fixture(scope="session")
+def analyses() -> Analyses:
+    """``analyze --json`` of a scenario file, run once per session (tests/analyses.py)."""
+    return Analyses()

@@ -271,9 +271,8 @@ def test_differential_drive_experiment_escapes_twice_and_arrives(experiment: Sim
 # -- Theorem 2.2.1 --------------------------------------------------------------
 
 
-def test_example_1_saddle_is_passed() -> None:
-    sim = simulate("ch2_example1_saddle.json", record=False)
-    r = summary(sim, 0.0)["robots"][0]
+def test_example_1_saddle_is_passed(runs: ScenarioRuns) -> None:
+    r = runs["ch2_example1_saddle"].summary()["robots"][0]  # the session's run (tests/runs.py)
     assert r["reached_goal"] and not r["collided"]
 
 

@@ -5,7 +5,8 @@ The fixtures in ``tests/data/regression`` were written by the previous engine
 (commit 847f4e4): ``traces.npz`` holds every robot's position every 10th step
 over the first 3,000 steps of each shipped scenario, ``run_*.json`` the full
 ``run --json`` summaries and ``analyze_*.json`` the ``analyze --json`` reports.
-Each scenario is simulated once for its trace and its summary (tests/runs.py).
+Each scenario is simulated once for its trace and its summary (tests/runs.py), and
+analysed once (tests/analyses.py, shared with test_ui_teach).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import numpy as np
 import pytest
 
 from sandbox.cli import main
+from tests.analyses import Analyses
 from tests.runs import ScenarioRuns
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -93,9 +95,8 @@ def test_the_run_command_prints_the_summary(
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_stationary_points_are_unchanged(name: str, capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["analyze", str(ROOT / "scenarios" / f"{name}.json"), "--json"]) == 0
-    new = json.loads(capsys.readouterr().out)
+def test_stationary_points_are_unchanged(name: str, analyses: Analyses) -> None:
+    new = analyses[ROOT / "scenarios" / f"{name}.json"]  # the command's output (exit 0)
     old = json.loads((DATA / f"analyze_{name}.json").read_text())
     _close(old["stationary_points"], new["stationary_points"], f"{name}.stationary_points")
     _close(old["field"], new["field"], f"{name}.field")

@@ -8,16 +8,15 @@ condition, refused gain values, the top-down 2-D view, the Space key and the leg
 
 from __future__ import annotations
 
-import json
 import re
 
 import numpy as np
 import pytest
 
-from sandbox.cli import main
 from sandbox.ui.app import SandboxApp
 from sandbox.ui.loader import default_path
 from sandbox.ui.panel import _OVERLAY_LABELS
+from tests.analyses import Analyses
 from tests.browser_util import GAP_MS, LOAD_MS, Tab, free_port, wait_for
 
 pytestmark = [pytest.mark.browser, pytest.mark.filterwarnings("ignore:Queued a")]
@@ -43,11 +42,10 @@ def sig4(x: float) -> str:
     return f"{x:.4g}"
 
 
-def test_analysis_panel_matches_analyze_json(tab: Tab, capsys):
+def test_analysis_panel_matches_analyze_json(tab: Tab, analyses: Analyses):
     path = default_path()
     assert path is not None
-    assert main(["analyze", str(path), "--json"]) == 0  # the command, in this process
-    doc = json.loads(capsys.readouterr().out)
+    doc = analyses[path]  # the command, in this process (shared with test_regression)
     analysed(tab)
     rows = table_rows(tab)
     points = doc["stationary_points"]
