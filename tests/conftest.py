@@ -4,14 +4,18 @@ The browser fixtures (tests/browser_util.py) are session-scoped: one Chromium
 process, one server on the default scenario and one page on it serve every browser
 module.  So that an idle page does not load the machine while the headless tests
 run, and the modules on the shared page follow one another, the browser modules run
-last: headless modules first, then browser modules with their own servers, then
-those on the shared default page (each group in collection order, whole modules).
+last: headless modules first (those that read the long runs, which
+tests/background_runs.py can simulate in the background, after the others), then browser modules with
+their own servers, then those on the shared default page (each group in collection
+order, whole modules).
 """
 
 from __future__ import annotations
 
 import pytest
 
+from tests import background_runs
+from tests.analyses import Analyses
 from tests.browser_util import app, browser, shared_tab, tab  # noqa: F401
 from tests.runs import ScenarioRuns
 
@@ -20,11 +24,12 @@ _SHARED = {"app", "shared_tab", "tab"}
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
-    """Reorder whole modules (stable): headless, browser, browser on the shared page."""
-    group: dict[str, int] = {}
+    """Reorder whole modules (stable): headless, the headless readers of the background
+    runs (tests/background_runs.py), browser, browser on the shared page."""
+    group: dict[str, float] = {}
     for item in items:
         path = str(item.path)
-        rank = 0
+        rank = 0.5 if item.path.name in background_runs.READERS else 0.0
         if item.get_closest_marker("browser") is not None:
             # A module's own ``app`` or ``tab`` fixture (test_ui_formation) is not shared.
             own = set(vars(item.module)) if item.module is not None else set()
@@ -33,7 +38,42 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     items.sort(key=lambda item: group[str(item.path)])
 
 
+def pytest_collection_finish(session: pytest.Session) -> None:
+    """With ``RUNS_IN_BACKGROUND=1``, start simulating the long runs the collected tests
+    read on the second core (tests/background_runs.py)."""
+    modules = {
+        item.path.name for item in session.items if "runs" in getattr(item, "fixturenames", ())
+    }
+    names = background_runs.wanted(modules)
+    if session.config.option.collectonly or not names or not background_runs.enabled():
+        return
+    if background_runs.CURRENT is None:
+        background_runs.CURRENT = background_runs.Background(names)
+
+
+def _stop_background() -> None:
+    bg, background_runs.CURRENT = background_runs.CURRENT, None
+    if bg is not None:
+        bg.stop()
+
+
+def pytest_runtest_setup(item: pytest.Item) -> None:
+    """No background simulation beside Chromium (the headless readers came before)."""
+    if background_runs.CURRENT is not None and item.get_closest_marker("browser") is not None:
+        _stop_background()
+
+
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    _stop_background()
+
+
 @pytest.fixture(scope="session")
 def runs() -> ScenarioRuns:
     """The shipped scenarios' runs, each simulated once per session (tests/runs.py)."""
     return ScenarioRuns()
+
+
+@pytest.fixture(scope="session")
+def analyses() -> Analyses:
+    """``analyze --json`` of a scenario file, run once per session (tests/analyses.py)."""
+    return Analyses()
