@@ -1,10 +1,5 @@
 """The longest shipped runs, simulated on the machine's second core meanwhile.
 
-Off unless ``RUNS_IN_BACKGROUND=1``: on the shared 2-core development machine it
-did not measurably help (a 16-module headless subset took 253 and 261 s with it,
-209 and 278 s without, the other engineers' load varying), so it waits for a
-measurement on an idle CI machine.
-
 ``pytest`` runs on one core; the CI machine has two.  The Ch. 2, 4 and 5 runs to
 the end (:data:`LONG`, about 125,000 steps) are what the session's tests wait for
 longest, so when the collected tests read them (:data:`READERS`), a forked process
@@ -15,8 +10,8 @@ same: it sends each finished :class:`~tests.runs.ScenarioRun` back (the
 simulation's state without its setup, which the parent rebuilds from the same
 file), and the parent takes it when a test first asks.  Each process claims a run
 before it begins it: a run the child has not begun when a test asks, the parent
-simulates itself, and so it does without the child (the default, or one core) or
-when the child failed.  The browser modules come after the readers, and
+simulates itself, and so it does without the child (``RUNS_IN_BACKGROUND=0``, one
+core) or when the child failed.  The browser modules come after the readers, and
 the first of them stops the child: it never runs beside Chromium.
 """
 
@@ -64,8 +59,8 @@ def wanted(modules: set[str]) -> tuple[str, ...]:
 
 
 def enabled() -> bool:
-    """Asked for (``RUNS_IN_BACKGROUND=1``), on a machine with a second core."""
-    return os.environ.get("RUNS_IN_BACKGROUND") == "1" and (os.cpu_count() or 1) >= 2
+    """A second core, and not switched off by ``RUNS_IN_BACKGROUND=0``."""
+    return os.environ.get("RUNS_IN_BACKGROUND", "1") != "0" and (os.cpu_count() or 1) >= 2
 
 
 def _state(run: ScenarioRun) -> dict[str, Any]:

@@ -4,8 +4,8 @@ The browser fixtures (tests/browser_util.py) are session-scoped: one Chromium
 process, one server on the default scenario and one page on it serve every browser
 module.  So that an idle page does not load the machine while the headless tests
 run, and the modules on the shared page follow one another, the browser modules run
-last: headless modules first (those that read the long runs, which
-tests/background_runs.py can simulate in the background, after the others), then browser modules with
+last: headless modules first (those that read the long runs simulated in the
+background, tests/background_runs.py, after the others), then browser modules with
 their own servers, then those on the shared default page (each group in collection
 order, whole modules).
 """
@@ -39,8 +39,7 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
 
 
 def pytest_collection_finish(session: pytest.Session) -> None:
-    """With ``RUNS_IN_BACKGROUND=1``, start simulating the long runs the collected tests
-    read on the second core (tests/background_runs.py)."""
+    """Start simulating the long runs the collected tests read on the second core."""
     modules = {
         item.path.name for item in session.items if "runs" in getattr(item, "fixturenames", ())
     }
