@@ -42,20 +42,16 @@ LONG = (
     "ch5_fig5_6_sine_target",
     "ch5_fig5_7_moving_obstacles",
 )
-#: The modules that read them (through the ``runs`` fixture), and which they read.
-READERS: dict[str, frozenset[str]] = {
-    "test_ch2_scenarios.py": frozenset(n for n in LONG if n.startswith("ch2_")),
-    "test_ch4_ch5_runs.py": frozenset(n for n in LONG if n.startswith(("ch4_", "ch5_"))),
-    "test_polar.py": frozenset({"ch5_fig5_5_detour", "ch5_fig5_6_sine_target"}),
-    "test_regression.py": frozenset(LONG),
-    "test_tracking.py": frozenset({"ch4_fig4_7_static", "ch4_fig4_8_moving"}),
-}
-
-
-def wanted(modules: set[str]) -> tuple[str, ...]:
-    """The runs of :data:`LONG` that the reading ``modules`` (file names) read."""
-    read = set().union(*(READERS.get(m, frozenset()) for m in modules))
-    return tuple(n for n in LONG if n in read)
+#: The modules that read them (through the ``runs`` fixture).
+READERS = frozenset(
+    {
+        "test_ch2_scenarios.py",
+        "test_ch4_ch5_runs.py",
+        "test_polar.py",
+        "test_regression.py",
+        "test_tracking.py",
+    }
+)
 
 
 def enabled() -> bool:

@@ -40,14 +40,15 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
 
 def pytest_collection_finish(session: pytest.Session) -> None:
     """Start simulating the long runs the collected tests read on the second core."""
-    modules = {
-        item.path.name for item in session.items if "runs" in getattr(item, "fixturenames", ())
-    }
-    names = background_runs.wanted(modules)
-    if session.config.option.collectonly or not names or not background_runs.enabled():
+    readers = [
+        item
+        for item in session.items
+        if item.path.name in background_runs.READERS and "runs" in getattr(item, "fixturenames", ())
+    ]
+    if session.config.option.collectonly or not readers or not background_runs.enabled():
         return
     if background_runs.CURRENT is None:
-        background_runs.CURRENT = background_runs.Background(names)
+        background_runs.CURRENT = background_runs.Background(background_runs.LONG)
 
 
 def _stop_background() -> None:
