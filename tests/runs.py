@@ -87,8 +87,7 @@ class ScenarioRun:
     #: ``duration: (steps, statistics)`` as a run of that duration ends.
     stats_at: dict[float, tuple[int, RunStats]] = field(default_factory=dict)
 
-    def advance(self) -> None:
-        """The first :data:`STEPS` steps, keeping the regression trace's rows."""
+    def __post_init__(self) -> None:
         self.rows.append(self.sim.positions())
         self._mark()
         while self.sim.steps < STEPS and not self.sim.done():
@@ -126,29 +125,16 @@ class ScenarioRun:
         return json.loads(strict_dumps(summary(self.finish(), 0.0)))
 
 
-def new_run(name: str, *, advance: bool = True) -> ScenarioRun:
-    """The run of ``scenarios/<name>.json`` at its start (``advance``: :data:`STEPS` on)."""
-    setup = setup_from_scenario(load_scenario(SCENARIOS / f"{name}.json"))
-    sim = Simulation(setup, record=name in RECORDED)
-    trace = Trace(TRACED[name]) if name in TRACED else None
-    run = ScenarioRun(sim, trace=trace, marks=MARKS.get(name, ()))
-    if advance:
-        run.advance()
-    return run
-
-
 class ScenarioRuns:
-    """``runs[name]``: the run of ``scenarios/<name>.json``, simulated on first use
-    (or taken from the session's background process, tests/background_runs.py)."""
+    """``runs[name]``: the run of ``scenarios/<name>.json``, simulated on first use."""
 
     def __init__(self) -> None:
         self._runs: dict[str, ScenarioRun] = {}
 
     def __getitem__(self, name: str) -> ScenarioRun:
         if name not in self._runs:
-            from tests import background_runs
-
-            bg = background_runs.CURRENT
-            run = bg.take(name) if bg is not None else None
-            self._runs[name] = run if run is not None else new_run(name)
+            setup = setup_from_scenario(load_scenario(SCENARIOS / f"{name}.json"))
+            sim = Simulation(setup, record=name in RECORDED)
+            trace = Trace(TRACED[name]) if name in TRACED else None
+            self._runs[name] = ScenarioRun(sim, trace=trace, marks=MARKS.get(name, ()))
         return self._runs[name]
