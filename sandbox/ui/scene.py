@@ -409,8 +409,7 @@ class SceneView:
                 q = _yaw(float(headings[i]))  # type: ignore[arg-type]
                 if tuple(frame.wxyz) != q:
                     frame.wxyz = q
-            if self.sensors[i].visible != sensors:
-                self.sensors[i].visible = sensors
+            self.sensors[i].visible = sensors  # a scene node's setter is cheap (~1 µs)
             self._update_label(state, i)
         self.tracks.update(state)
 

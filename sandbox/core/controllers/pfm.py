@@ -57,9 +57,8 @@ def step(
 ) -> tuple[Command, PfmMemory, Telemetry]:
     """(2.1.6) for a batch (compiled by :mod:`.pfm_fast` when numba is there)."""
     if packed_jit.AVAILABLE:
-        k = params
         pa_v, pr_v, u, V, trapped, entered = standard_law(
-            state, world, k.k1, k.k2, k.D, k.xi, k.sigma, memory.trapped
+            state, world, params.k1, params.k2, params.D, params.xi, params.sigma, memory.trapped
         )
         return Command("accel", u), PfmMemory(trapped), _telemetry(pa_v, pr_v, V, entered)
     pa, pr, p = standard_field(state.position, world.goal, world, params.k1, params.k2, params.D)
