@@ -251,11 +251,7 @@ class AnalysisView:
         img = np.zeros((*r.mask.T.shape, 4), dtype=np.uint8)
         img[..., :3] = COLORS["attraction"]
         img[..., 3] = np.where(r.mask.T, 70, 0)
-        self.scene.add_image(
-            name, img[::-1], float(hi[0] - lo[0]), float(hi[1] - lo[1]), format="png",
-            position=(float(lo[0] + hi[0]) / 2, float(lo[1] + hi[1]) / 2, 0.0005 * float(np.max(hi - lo))),
-            cast_shadow=False, receive_shadow=False,
-        )  # fmt: skip
+        self._floor_image(name, img, lo, hi, 0.0005)
 
     # -- basin map -----------------------------------------------------------------
 
@@ -289,12 +285,23 @@ class AnalysisView:
             [palette[bm.labels], np.full((*bm.labels.shape, 1), 110, np.uint8)], axis=2
         )
         lo, hi = (np.asarray(b, dtype=float) for b in state.setup.world.bounds)
+        self._floor_image(name, img, lo, hi, 0.0002)
+        self._basin_drawn = key
+
+    def _floor_image(
+        self, name: str, rows_up: np.ndarray, lo: np.ndarray, hi: np.ndarray, lift: float
+    ) -> None:
+        """Lay ``rows_up`` (row ``i`` at the ``i``-th smallest y) over the bounds' floor.
+
+        viser's image plane is turned by π about its x axis, so the image's first row
+        lies at the plane's −y edge: rows in ascending y need no flip (a flip mirrors
+        the picture top to bottom).
+        """
         self.scene.add_image(
-            name, img[::-1], float(hi[0] - lo[0]), float(hi[1] - lo[1]), format="png",
-            position=(float(lo[0] + hi[0]) / 2, float(lo[1] + hi[1]) / 2, 0.0002 * float(np.max(hi - lo))),
+            name, rows_up, float(hi[0] - lo[0]), float(hi[1] - lo[1]), format="png",
+            position=(float(lo[0] + hi[0]) / 2, float(lo[1] + hi[1]) / 2, lift * float(np.max(hi - lo))),
             cast_shadow=False, receive_shadow=False,
         )  # fmt: skip
-        self._basin_drawn = key
 
     def _basin_job(self, setup: Setup, index: int, gen: int) -> Callable[[], Any]:
         def progress(fraction: float) -> None:
