@@ -229,7 +229,7 @@ def accept_step(
     eps: Array,
     active: BoolArray,
     kink: BoolArray,
-    j: Array,
+    j: IntArray,
     trial: Array,
     wn: Array,
     tv: Array,
@@ -237,7 +237,7 @@ def accept_step(
     tc: Array,
     eps_end: float,
     D: float,
-) -> tuple[Array, Array]:
+) -> tuple[IntArray, Array]:
     """Armijo test of the trial steps; ``(seeds to resample, their side points)``.
 
     Accepted steps grow ``α`` by 1.5, rejected ones halve it; when ``α`` falls

@@ -64,7 +64,7 @@ class Pairs:
     vo: Array
     ao: Array
     ref: Array
-    agent: Array
+    agent: BoolArray
 
 
 @dataclass(frozen=True)
