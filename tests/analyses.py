@@ -2,7 +2,7 @@
 
 ``test_regression`` pins the shipped scenarios' reports and ``test_ui_teach`` holds
 the default scenario's panel against the same report: one in-process run of the
-command (:func:`sandbox.cli.main`, stdout captured) serves both.
+command (:func:`sandbox.cli.main.main`, stdout captured) serves both.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from sandbox.cli import main
+from sandbox.cli.main import main
 
 
 class Analyses:

@@ -19,10 +19,10 @@ from typing import Any
 import numpy as np
 import pytest
 
-from sandbox.ui import commands as c
+from benchmarks.browser import CHROMIUM, CHROMIUM_ARGS
+from sandbox.session import commands as c
 from sandbox.ui.app import SandboxApp
-from sandbox.ui.bench import CHROMIUM, CHROMIUM_ARGS
-from sandbox.ui.session import Session
+from sandbox.ui.tab import Session
 
 VIEWPORT = {"width": 1400, "height": 860}
 #: viser throttles GUI input; interactions are spaced at least this far apart (ms).

@@ -6,7 +6,7 @@ import numpy as np
 
 from sandbox.core.controllers import get_controller
 from sandbox.core.geometry import Shape
-from sandbox.core.models import DoubleIntegratorParams, get_model
+from sandbox.core.robots.models import DoubleIntegratorParams, get_model
 from sandbox.core.world import Obstacle, Target, World
 from sandbox.sim.engine import RobotSetup, Setup, SimConfig
 

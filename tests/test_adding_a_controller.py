@@ -27,7 +27,7 @@ SCRIPT = textwrap.dedent(
     from pydantic import BaseModel, ConfigDict, Field
 
     from sandbox.core import controllers
-    from sandbox.core.channels import ClearanceRings, Marker, Ring, point
+    from sandbox.core.controllers.channels import ClearanceRings, Marker, Ring, point
     from sandbox.core.controllers.registry import ControllerSpec, FieldSpec
     from sandbox.core.types import Command, Telemetry
 
@@ -66,7 +66,7 @@ SCRIPT = textwrap.dedent(
     )
     controllers.CONTROLLERS[SPEC.kind] = SPEC  # the one registry line
 
-    from sandbox.cli_analysis import analyze_setup
+    from sandbox.cli.analyze import analyze_setup
     from sandbox.scenario.load import load_scenario, parse_scenario, scenario_schema
     from sandbox.sim.setup import setup_from_scenario
     from sandbox.ui.panel import controller_options
@@ -82,10 +82,10 @@ SCRIPT = textwrap.dedent(
     for _ in range(200):
         sim.step()
 
-    from sandbox.ui.loader import from_setup
+    from sandbox.session.loader import from_setup
     from sandbox.ui.overlay_source import OverlaySource
-    from sandbox.ui.state import SessionState
-    from sandbox.ui.style import Scale
+    from sandbox.session.state import SessionState
+    from sandbox.report.style import Scale
     from sandbox.ui.teach import legend
     doc = json.loads(open("scenarios/round_obstacle.json").read())
     for r in doc["robots"]:

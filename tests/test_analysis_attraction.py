@@ -11,10 +11,10 @@ from sandbox.core.analysis.attraction import (
     region_of_attraction,
 )
 from sandbox.core.analysis.field import PotentialField
-from sandbox.core.analysis.stationary import find_stationary_points
+from sandbox.core.analysis.stationary.search import find_stationary_points
 from sandbox.core.controllers import get_controller
 from sandbox.core.geometry import Circle, Rectangle
-from sandbox.core.models import DoubleIntegratorParams, get_model
+from sandbox.core.robots.models import DoubleIntegratorParams, get_model
 from sandbox.core.world import Obstacle, Target, World
 from sandbox.sim.engine import RobotSetup, Setup, SimConfig, Simulation
 

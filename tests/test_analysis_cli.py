@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from sandbox.cli import main
+from sandbox.cli.main import main
 from sandbox.core.controllers import CONTROLLERS
 
 EXAMPLE = {
@@ -223,7 +223,7 @@ def test_png_without_pillow_is_valid(tmp_path):
 
     import numpy as np
 
-    from sandbox.cli_analysis import _png_bytes
+    from sandbox.cli.analyze import _png_bytes
 
     rgb = np.arange(2 * 3 * 3, dtype=np.uint8).reshape(2, 3, 3)
     data = _png_bytes(rgb)
@@ -285,7 +285,7 @@ def test_field_gains_default_to_pfm_for_controllers_without_them():
 
     from pydantic import BaseModel
 
-    from sandbox.cli_analysis import analyze_setup
+    from sandbox.cli.analyze import analyze_setup
     from sandbox.core.controllers import get_controller
     from sandbox.core.geometry import Circle
     from tests.engine_util import point_mass_setup

@@ -8,8 +8,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from sandbox.core.analysis import conditions as cond
-from sandbox.core.analysis.conditions import (
+from sandbox.core.analysis.conditions import base as cond
+from sandbox.core.analysis.conditions.base import (
     CONDITIONS,
     ConditionInputs,
     Outcome,
@@ -111,7 +111,7 @@ def test_remark_232_3_flips_with_the_barrier_cap():
 
 
 def test_delta_bound_flips_and_matches_the_controller():
-    from sandbox.core.controllers.switching import SwitchingParams, delta_bound
+    from sandbox.core.controllers.switching.controller import SwitchingParams, delta_bound
 
     params = SwitchingParams()
     bound = delta_bound(params, 2.0)

@@ -7,7 +7,7 @@ import pytest
 
 from sandbox.core.analysis.curvature import curvature_test, tangent_basis
 from sandbox.core.analysis.field import PotentialField
-from sandbox.core.analysis.stationary import find_stationary_points
+from sandbox.core.analysis.stationary.search import find_stationary_points
 from sandbox.core.geometry import Box, Circle, Polygon, Rectangle, Sphere
 
 

@@ -8,16 +8,12 @@ import numpy as np
 import pytest
 from pydantic import BaseModel
 
-from sandbox.core.analysis.conditions import ConditionInputs
-from sandbox.core.analysis.field import (
-    FIELD_DEFAULTS,
-    field_gain_sources,
-    field_gains,
-)
+from sandbox.core.analysis.conditions.base import ConditionInputs
+from sandbox.core.analysis.field import FIELD_DEFAULTS, field_gain_sources, field_gains
 from sandbox.core.controllers import get_controller
 from sandbox.core.geometry import Circle
+from sandbox.report.field_grid import compute_field
 from sandbox.sim.batch import PFM_DEFAULTS, field_for_robot
-from sandbox.ui.overlays import compute_field
 from tests.engine_util import point_mass_setup
 
 

@@ -15,7 +15,7 @@ import pytest
 
 from sandbox.core.analysis.curvature import curvature_test
 from sandbox.core.analysis.field import PotentialField
-from sandbox.core.analysis.stationary import classify, find_stationary_points, seed_points
+from sandbox.core.analysis.stationary.search import classify, find_stationary_points, seed_points
 from sandbox.core.geometry import Box, Circle, Polygon, Rectangle, Sphere
 
 K1, K2, DI = 1.0, 100.0, 10.0

@@ -14,7 +14,7 @@ within the limit".
 - region entries (the ``switches`` telemetry counts entries and exits), with the
   hysteresis h = 0.3 m, at most :data:`PER_OBSTACLE` per obstacle passed: 6 in
   Ch. 4, 2 in Ch. 5.  Ch. 5 meets its bound with the boundary-following avoidance
-  heading (``avoidance: "tangential"``, sandbox/core/controllers/polar_avoid.py);
+  heading (``avoidance: "tangential"``, sandbox/core/controllers/polar/avoid.py);
   with the thesis's radial heading (5.3.16) it U-turns at the band's edge (75 /
   223 / 351 entries at h = 0, and h alone does not cure it: Fig. 5.5 at h = 0.3 m
   made 15);

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sandbox.cli import main
+from sandbox.cli.main import main
 from sandbox.scenario.catalog import scenario_files
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from sandbox.cli import main
+from sandbox.cli.main import main
 from sandbox.sim.trace import atomic_output
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -137,7 +137,7 @@ def slow(sim, ids, fh):
     print("mid", flush=True)
     time.sleep(60)
 trace._write_csv = slow
-from sandbox.cli import main
+from sandbox.cli.main import main
 main(["run", sys.argv[2], "--duration", "0.5", "--out", sys.argv[1]])
 """
 

@@ -22,8 +22,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from sandbox.cli import main
-from sandbox.cli_io import Progress, strict_dumps
+from sandbox.cli.io import Progress, strict_dumps
+from sandbox.cli.main import main
 
 ROOT = Path(__file__).resolve().parents[1]
 ROUND_PATH = ROOT / "scenarios" / "round_obstacle.json"
@@ -77,7 +77,7 @@ HEAVY = ("viser", "PIL", "sandbox.ui", "sandbox.core.analysis")
 def test_light_commands_do_not_import_viser(args: list[str]) -> None:
     code = (
         "import contextlib, io, sys\n"
-        "from sandbox.cli import main\n"
+        "from sandbox.cli.main import main\n"
         "with contextlib.redirect_stdout(io.StringIO()):\n"
         f"    rc = main({args!r})\n"
         f"heavy = [m for m in sys.modules if m.split('.')[0] in {HEAVY!r} or m.startswith({HEAVY!r})]\n"
@@ -126,7 +126,7 @@ def test_strict_dumps_maps_non_finite_to_null() -> None:
 
 
 def test_a_bug_is_one_line_and_exit_1(monkeypatch: pytest.MonkeyPatch) -> None:
-    import sandbox.cli as cli_module
+    import sandbox.cli.main as cli_module
 
     def boom(args: object) -> int:
         raise RuntimeError("unexpected")
@@ -221,7 +221,7 @@ def test_when_only_conditions_fail_the_points_are_still_reported(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """A condition that raises leaves the stationary points reported, with a warning."""
-    import sandbox.cli_analysis as cli_analysis
+    import sandbox.cli.analyze as cli_analysis
 
     def broken(inputs: object) -> list[object]:
         raise ZeroDivisionError("float division by zero")
@@ -247,7 +247,7 @@ def test_when_only_conditions_fail_the_points_are_still_reported(
 def test_a_failing_stationary_search_exits_2_naming_the_gains(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    import sandbox.cli_analysis as analysis
+    import sandbox.cli.analyze as analysis
 
     def broken(field: object, **_: object) -> None:
         raise ZeroDivisionError("float division by zero")
@@ -263,7 +263,7 @@ def test_a_failing_stationary_search_exits_2_naming_the_gains(
 
 
 def test_an_analysis_out_of_memory_exits_2(monkeypatch: pytest.MonkeyPatch) -> None:
-    import sandbox.cli_analysis as analysis
+    import sandbox.cli.analyze as analysis
 
     def hungry(field: object, **_: object) -> None:
         raise MemoryError("Unable to allocate 298. GiB")

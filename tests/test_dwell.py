@@ -15,7 +15,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from sandbox.cli import main
+from sandbox.cli.main import main
 from sandbox.scenario import load_scenario
 from sandbox.sim.basin_labels import REACHED, label_outcomes
 from sandbox.sim.engine import Simulation

@@ -115,7 +115,7 @@ def test_trace_export(tmp_path, suffix: str) -> None:
 def test_importing_core_does_not_import_viser() -> None:
     code = (
         "import sys, sandbox.core, sandbox.core.controllers, sandbox.core.geometry, "
-        "sandbox.core.potentials, sandbox.core.models, sandbox.core.world, sandbox.core.analysis; "
+        "sandbox.core.fields.potentials, sandbox.core.robots.models, sandbox.core.world, sandbox.core.analysis; "
         "bad = [m for m in sys.modules if m.split('.')[0] in ('viser', 'sandbox') and "
         "(m.startswith('viser') or m.startswith('sandbox.ui') or m.startswith('sandbox.sim') "
         "or m.startswith('sandbox.scenario'))]; print(bad); sys.exit(1 if bad else 0)"

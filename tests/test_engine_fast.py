@@ -1,7 +1,7 @@
 """The engine's compiled bookkeeping gives the numpy reference's numbers, bit for bit.
 
-:func:`sandbox.core.models_jit.di_step`, :func:`~sandbox.core.models_jit.point_flags`
-and :func:`sandbox.sim.stats_jit.account` replace ≈ 40 small numpy calls per step;
+:func:`sandbox.core.robots.models_compiled.di_step`, :func:`~sandbox.core.robots.models_compiled.point_flags`
+and :func:`sandbox.sim.stats_compiled.account` replace ≈ 40 small numpy calls per step;
 a run with every kernel compiled must equal the run with every kernel as numpy in
 its states and in every statistic, for each kind of robot model.
 """
@@ -13,15 +13,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sandbox.core import packed_jit
-from sandbox.core.model_limits import StepUsage
+from sandbox.core.geometry import packed_compiled as packed_jit
+from sandbox.core.robots.limits import StepUsage
 from sandbox.core.types import RobotState
 from sandbox.scenario import load_scenario
-from sandbox.sim import stats_jit
+from sandbox.sim import stats_compiled as stats_jit
 from sandbox.sim.engine import Simulation
 from sandbox.sim.setup import setup_from_scenario
 from sandbox.sim.stats import RunStats
-from sandbox.sim.stats_jit import account
+from sandbox.sim.stats_compiled import account
 from tests.test_geometry import _compiled
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"

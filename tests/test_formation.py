@@ -9,15 +9,15 @@ import numpy as np
 import pytest
 
 from sandbox.core.controllers import CONTROLLERS
-from sandbox.core.controllers.formation import leader_frame
-from sandbox.core.controllers.formation_graph import (
+from sandbox.core.controllers.formation.controller import leader_frame
+from sandbox.core.controllers.formation.graph import (
     consensus_step,
     edges_at,
     link_matrix,
     never_connected,
 )
-from sandbox.core.controllers.formation_params import FormationParams, FormationTeam
-from sandbox.core.models import DoubleIntegratorParams
+from sandbox.core.controllers.formation.params import FormationParams, FormationTeam
+from sandbox.core.robots.models import DoubleIntegratorParams
 from sandbox.sim.engine import Simulation
 from tests.engine_util import point_mass_setup
 

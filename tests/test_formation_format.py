@@ -11,13 +11,9 @@ from typing import Any
 
 import pytest
 
-from sandbox.cli import main
-from sandbox.core.controllers.formation_graph import (
-    edges_at,
-    never_connected,
-    switch_index,
-)
-from sandbox.core.controllers.formation_params import FormationParams
+from sandbox.cli.main import main
+from sandbox.core.controllers.formation.graph import edges_at, never_connected, switch_index
+from sandbox.core.controllers.formation.params import FormationParams
 from sandbox.scenario import load_scenario
 from sandbox.sim.setup import setup_from_scenario
 

@@ -374,7 +374,7 @@ def test_stack_distances_matches_each_shape(shapes: list[Shape], seed: int) -> N
 @contextlib.contextmanager
 def _compiled(on: bool) -> Iterator[None]:
     """Run the packed kernels compiled (numba) or as numpy (the reference)."""
-    from sandbox.core import packed_jit
+    from sandbox.core.geometry import packed_compiled as packed_jit
 
     saved = packed_jit.AVAILABLE
     packed_jit.AVAILABLE = on and saved

@@ -6,11 +6,11 @@ import math
 
 import numpy as np
 
-from sandbox.core.controllers.polar import AVOIDANCE, TRACKING, PolarParams
-from sandbox.core.controllers.polar import init as polar_init
-from sandbox.core.controllers.polar import step as polar_step
-from sandbox.core.controllers.tracking import TrackingParams, init, step
-from sandbox.core.shapes2d import Circle
+from sandbox.core.controllers.polar.controller import AVOIDANCE, TRACKING, PolarParams
+from sandbox.core.controllers.polar.controller import init as polar_init
+from sandbox.core.controllers.polar.controller import step as polar_step
+from sandbox.core.controllers.tracking.controller import TrackingParams, init, step
+from sandbox.core.geometry.shapes2d import Circle
 from sandbox.core.types import RobotState
 from sandbox.core.world import Limits, WorldView
 

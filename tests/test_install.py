@@ -22,7 +22,7 @@ from pathlib import Path
 
 import pytest
 
-from sandbox.cli import main
+from sandbox.cli.main import main
 from sandbox.scenario.catalog import builtin_dir, builtin_path, resolve_scenario, scenario_files
 from tests.browser_util import free_port
 

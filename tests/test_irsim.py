@@ -11,11 +11,11 @@ import pytest
 import shapely
 import yaml
 
-from sandbox.cli import main
+from sandbox.cli.main import main
+from sandbox.export.irsim import CUSTOM_KEY, POINT_RADIUS, dump_yaml, to_irsim
+from sandbox.export.irsim_import import IrsimError, from_irsim, load_yaml
 from sandbox.scenario import load_scenario, validate_scenario
 from sandbox.scenario.catalog import builtin_dir, scenario_files
-from sandbox.scenario.irsim import CUSTOM_KEY, POINT_RADIUS, dump_yaml, to_irsim
-from sandbox.scenario.irsim_import import IrsimError, from_irsim, load_yaml
 
 TWO_D = [p for p in sorted(builtin_dir().glob("*.json")) if load_scenario(p).dimension == 2]
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sandbox.core.models import (
+from sandbox.core.robots.models import (
     MODELS,
     DifferentialDriveParams,
     DoubleIntegratorParams,

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from sandbox.core.controllers import get_controller
-from sandbox.core.controllers.polar import PolarMemory, PolarParams, init, saturate, step
+from sandbox.core.controllers.polar.controller import PolarMemory, PolarParams, init, saturate, step
 from sandbox.core.geometry import Circle, Rectangle
-from sandbox.core.models import UnicycleParams, get_model, wrap_angle
 from sandbox.core.motion import ConstantVelocity
+from sandbox.core.robots.models import UnicycleParams, get_model, wrap_angle
 from sandbox.core.types import RobotState
 from sandbox.core.world import Limits, Obstacle, Target, World
 from sandbox.scenario import load_scenario

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from sandbox.core.controllers.polar import AVOIDANCE, PolarParams, init, step
-from sandbox.core.controllers.polar_avoid import avoidance_heading, cone_half_angle
-from sandbox.core.shapes2d import Circle
+from sandbox.core.controllers.polar.avoid import avoidance_heading, cone_half_angle
+from sandbox.core.controllers.polar.controller import AVOIDANCE, PolarParams, init, step
+from sandbox.core.geometry.shapes2d import Circle
 from sandbox.core.types import RobotState
 from sandbox.core.world import Limits, WorldView
 

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from sandbox.core.controllers.polar import PolarParams, init, step
+from sandbox.core.controllers.polar.controller import PolarParams, init, step
 from sandbox.core.geometry import Circle
-from sandbox.core.models import UnicycleParams, get_model
+from sandbox.core.robots.models import UnicycleParams, get_model
 from sandbox.core.world import Limits, WorldView
 
 V_BAR, W_BAR, KV = 0.5, 6.0, 1.0

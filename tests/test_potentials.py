@@ -5,8 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sandbox.core.geometry import Circle, Polygon, Rectangle, stack_distances
-from sandbox.core.potentials import (
+from sandbox.core.fields.potentials import (
     attractive,
     bump,
     khatib_profile,
@@ -15,6 +14,7 @@ from sandbox.core.potentials import (
     saturated_distance,
     smooth_step_g,
 )
+from sandbox.core.geometry import Circle, Polygon, Rectangle, stack_distances
 
 
 def test_attractive_value_gradient_hessian() -> None:

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from sandbox.cli import main
+from sandbox.cli.main import main
 from tests.analyses import Analyses
 from tests.runs import ScenarioRuns
 

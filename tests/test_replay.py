@@ -10,15 +10,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sandbox.cli import main
-from sandbox.gallery import build_gallery, figure_of, look_for, markdown_inline
+from sandbox.cli.main import main
+from sandbox.export.thumbnail import thumbnail_svg
 from sandbox.scenario.catalog import scenario_files
-from sandbox.thumbnail import thumbnail_svg
-from sandbox.ui import commands as c
-from sandbox.ui.loader import load
+from sandbox.session import commands as c
+from sandbox.session.loader import load
+from sandbox.session.state import SessionState
+from sandbox.ui.gallery import build_gallery, figure_of, look_for, markdown_inline
 from sandbox.ui.replay import MAX_PLAYBACK, ReplayOptions, playback_speed, record_replay
 from sandbox.ui.replay_button import replay_request
-from sandbox.ui.state import SessionState
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 EMBED = re.compile(r'window\.__VISER_EMBED_DATA__="([A-Za-z0-9+/=]+)"')

@@ -10,8 +10,8 @@ from typing import Any
 import numpy as np
 import pytest
 
-from sandbox.cli import main
-from sandbox.ui import commands as c
+from sandbox.cli.main import main
+from sandbox.session import commands as c
 from tests.browser_util import LOAD_MS, Tab, wait_for
 
 pytestmark = [pytest.mark.browser, pytest.mark.filterwarnings("ignore:Queued a")]

@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 from sandbox.core import geometry
 from sandbox.core.controllers import CONTROLLERS, ControllerSpec
-from sandbox.core.models import MODELS
+from sandbox.core.robots.models import MODELS
 from sandbox.core.world import World
 from sandbox.scenario import (
     Scenario,

@@ -1,8 +1,8 @@
 """The fast paths of the stationary-point search give the reference's numbers (issue #9).
 
-- :func:`~sandbox.core.analysis.stationary_kinks.first_rows` is the index set of
+- :func:`~sandbox.core.analysis.stationary.kinks.first_rows` is the index set of
   ``np.unique(axis=0, return_index=True)``;
-- the compiled kink-descent steps (:mod:`sandbox.core.analysis.kink_jit`) descend to
+- the compiled kink-descent steps (:mod:`sandbox.core.analysis.stationary.kinks_compiled`) descend to
   the same points as the numpy steps, to the last bit (2-D and 3-D);
 - :meth:`PotentialField.values` is :meth:`PotentialField.sample` to the last bit;
 - the compiled bounding-box cull (``packed_jit.box_fill``) writes what the numpy
@@ -14,10 +14,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sandbox.core import packed_jit
 from sandbox.core.analysis.field import PotentialField
-from sandbox.core.analysis.stationary import find_stationary_points
-from sandbox.core.analysis.stationary_kinks import (
+from sandbox.core.analysis.stationary.kinks import (
     active_firsts,
     dedupe,
     descend,
@@ -26,8 +24,10 @@ from sandbox.core.analysis.stationary_kinks import (
     near_known,
     search_length,
 )
+from sandbox.core.analysis.stationary.search import find_stationary_points
 from sandbox.core.geometry import Box, Circle, Polygon, Rectangle, Sphere
-from sandbox.core.packed import PackedObstacles, _empty
+from sandbox.core.geometry import packed_compiled as packed_jit
+from sandbox.core.geometry.packed import PackedObstacles, _empty
 from tests.test_geometry import _compiled
 
 needs_numba = pytest.mark.skipif(not packed_jit.AVAILABLE, reason="numba is not installed")
@@ -79,7 +79,7 @@ def test_first_rows_is_uniques_index_set() -> None:
 
 @needs_numba
 def test_compiled_cell_merge_is_first_rows() -> None:
-    from sandbox.core.analysis import kink_jit
+    from sandbox.core.analysis.stationary import kinks_compiled as kink_jit
 
     rng = np.random.default_rng(4)
     for dim in (2, 3):

@@ -10,7 +10,7 @@ from typing import Any
 
 import pytest
 
-from sandbox.cli import main
+from sandbox.cli.main import main
 from sandbox.scenario import ScenarioError, parse_scenario, scenario_schema, validate_scenario
 from sandbox.scenario import faults as faults_module
 from sandbox.scenario.limits import (

@@ -12,10 +12,10 @@ import pytest
 from pydantic import ValidationError
 
 from sandbox.core.controllers import get_controller
-from sandbox.core.controllers import switching as sw
-from sandbox.core.controllers.switching_plan import escape_tangent, perp_direction
+from sandbox.core.controllers.switching import controller as sw
+from sandbox.core.controllers.switching.plan import escape_tangent, perp_direction
+from sandbox.core.fields.potentials import attractive, repulsive
 from sandbox.core.geometry import Box, Circle, Rectangle
-from sandbox.core.potentials import attractive, repulsive
 from sandbox.core.types import RobotState
 from sandbox.core.world import Limits, Obstacle, Target, World, WorldView
 from sandbox.sim.engine import Simulation

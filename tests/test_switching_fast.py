@@ -1,6 +1,6 @@
 """The compiled switching step and barrier kernels give the numpy reference's numbers.
 
-:mod:`sandbox.core.controllers.switching_fast` and :mod:`sandbox.core.barrier_jit`
+:mod:`sandbox.core.controllers.switching.compiled` and :mod:`sandbox.core.fields.barrier_compiled`
 replace ≈ 150 small numpy calls per step; they must not change a single bit of a
 trajectory, a memory or a telemetry channel, through every stage switch.
 """
@@ -14,11 +14,11 @@ from typing import Any
 import numpy as np
 import pytest
 
-from sandbox.core import packed_jit
-from sandbox.core.barrier_jit import log_barrier_sum
-from sandbox.core.controllers import switching
+from sandbox.core.controllers.switching import controller as switching
+from sandbox.core.fields.barrier_compiled import log_barrier_sum
+from sandbox.core.fields.potentials import repulsive
 from sandbox.core.geometry import Distance
-from sandbox.core.potentials import repulsive
+from sandbox.core.geometry import packed_compiled as packed_jit
 from sandbox.core.types import Telemetry
 from sandbox.scenario import load_scenario
 from sandbox.sim.engine import Simulation

@@ -18,13 +18,13 @@ import pytest
 import shapely
 from pydantic import ValidationError
 
-from sandbox.core.analysis.conditions import ConditionInputs, check_conditions
+from sandbox.core.analysis.conditions.base import ConditionInputs, check_conditions
 from sandbox.core.controllers import CONTROLLERS
-from sandbox.core.controllers.time_varying import TimeVaryingParams, virtual_circle
-from sandbox.core.controllers.time_varying_geometry import obstacle_outlines, round_shape
-from sandbox.core.controllers.time_varying_law import blend, dis, f1, rate, saturate
+from sandbox.core.controllers.time_varying.controller import TimeVaryingParams, virtual_circle
+from sandbox.core.controllers.time_varying.geometry import obstacle_outlines, round_shape
+from sandbox.core.controllers.time_varying.law import blend, dis, f1, rate, saturate
+from sandbox.core.fields.potentials import saturated_distance
 from sandbox.core.geometry import Circle, Polygon, Rectangle
-from sandbox.core.potentials import saturated_distance
 from sandbox.core.types import RobotState
 from sandbox.core.world import Limits, World
 from sandbox.scenario import load_scenario
@@ -370,7 +370,7 @@ def test_batch_rows_match_single_robots_and_dt_zero_holds_qd() -> None:
 
 
 def test_memory_is_rows_of_robots_and_follows_a_moving_obstacle() -> None:
-    from sandbox.core.controllers.time_varying_geometry import Prepared
+    from sandbox.core.controllers.time_varying.geometry import Prepared
     from sandbox.core.motion import ConstantVelocity
     from sandbox.core.world import Obstacle, Target
 

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from sandbox.core.controllers import get_controller
-from sandbox.core.controllers.tracking import TrackingParams, boundary_point, init, step
-from sandbox.core.models import DoubleIntegratorParams, get_model
+from sandbox.core.controllers.tracking.controller import TrackingParams, boundary_point, init, step
+from sandbox.core.fields.potentials import repulsive
+from sandbox.core.geometry.shapes2d import Circle, Rectangle
 from sandbox.core.motion import Waypoints
-from sandbox.core.potentials import repulsive
-from sandbox.core.shapes2d import Circle, Rectangle
+from sandbox.core.robots.models import DoubleIntegratorParams, get_model
 from sandbox.core.types import RobotState
 from sandbox.core.world import Limits, Obstacle, Target, World, WorldView
 from sandbox.sim.engine import RobotSetup, Setup, SimConfig, Simulation

@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 
 from sandbox.scenario import load_scenario
-from sandbox.ui import authoring as a
-from sandbox.ui import commands as c
-from sandbox.ui import edits as e
-from sandbox.ui.loader import catalog
-from sandbox.ui.savefiles import SaveError, save, save_path
-from sandbox.ui.state import SessionState
-from sandbox.ui.undo import History
+from sandbox.session import authoring as a
+from sandbox.session import commands as c
+from sandbox.session import edit_commands as e
+from sandbox.session.loader import catalog
+from sandbox.session.savefiles import SaveError, save, save_path
+from sandbox.session.state import SessionState
+from sandbox.session.undo import History
 
 ROOT = Path(__file__).resolve().parents[1]
 ESCAPE = ROOT / "scenarios" / "ch2_escape_2d.json"

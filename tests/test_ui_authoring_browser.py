@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from sandbox.ui import edits as e
+from sandbox.session import edit_commands as e
 from sandbox.ui.app import SandboxApp
 from tests.browser_util import GAP_MS, Tab, free_port, require_browser, wait_for
 

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from sandbox.core.controllers import CONTROLLERS
-from sandbox.ui import commands as c
+from sandbox.session import commands as c
 from sandbox.ui.app import SandboxApp
 from tests.browser_util import GAP_MS, Tab, free_port, wait_for
 
@@ -27,7 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def curves_signature(tab: Tab) -> tuple[int, float]:
     field = tab.session.field
     assert field is not None and field.grid is not None
-    from sandbox.ui.overlays import level_curves
+    from sandbox.report.field_grid import level_curves
 
     curves = level_curves(field.grid, "composite")
     return curves.count, float(np.round(curves.segments.sum(), 6))
@@ -157,7 +157,7 @@ def test_dragging_with_the_real_mouse(tab: Tab):
     )
     gm = tab.session.state.setup.world.targets[goal_id].position - g0
     assert gm[0] < 0 and gm[1] < 0  # screen left/down = world −x/−y
-    assert tab.session.latencies  # each drag frame was timed (figures: sandbox.ui.bench)
+    assert tab.session.latencies  # each drag frame was timed (figures: benchmarks.browser)
 
 
 def test_two_tabs_do_not_share_state_and_closing_one_ends_its_session(

@@ -1,6 +1,6 @@
 """The overlays a controller's spec declares, and how the browser draws them (no browser).
 
-The spec declares its telemetry channels and overlays (:mod:`sandbox.core.channels`);
+The spec declares its telemetry channels and overlays (:mod:`sandbox.core.controllers.channels`);
 :class:`~sandbox.ui.overlay_source.OverlaySource` turns them into items and
 :class:`~sandbox.ui.tracks.TrackView` into viser nodes, whatever the controller.
 """
@@ -18,7 +18,8 @@ import pytest
 import viser
 from pydantic import BaseModel, ConfigDict
 
-from sandbox.core.channels import (
+from sandbox.core.controllers import CONTROLLERS
+from sandbox.core.controllers.channels import (
     Channel,
     CircleAbout,
     ClearanceRings,
@@ -27,19 +28,18 @@ from sandbox.core.channels import (
     Ring,
     point,
 )
-from sandbox.core.controllers import CONTROLLERS
 from sandbox.core.controllers.registry import ControllerSpec
 from sandbox.core.geometry import Circle
 from sandbox.core.types import Command, Telemetry
+from sandbox.report.style import Scale
 from sandbox.scenario.load import parse_scenario
+from sandbox.session.loader import from_setup, load
+from sandbox.session.state import SessionState
 from sandbox.sim.engine import Simulation
 from sandbox.sim.setup import setup_from_scenario
 from sandbox.ui.fieldview import FieldView
-from sandbox.ui.loader import from_setup, load
 from sandbox.ui.overlay_source import OverlaySource, dashed
 from sandbox.ui.scene import SceneView
-from sandbox.ui.state import SessionState
-from sandbox.ui.style import Scale
 from sandbox.ui.teach import legend
 from tests.browser_util import free_port
 from tests.engine_util import point_mass_setup

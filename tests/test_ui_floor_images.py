@@ -18,10 +18,10 @@ from unittest.mock import MagicMock
 import numpy as np
 import pytest
 
+from sandbox.session.loader import load
+from sandbox.session.state import SessionState
 from sandbox.sim.batch import LABELS
 from sandbox.ui.analysisview import AnalysisView, analysis_job
-from sandbox.ui.loader import load
-from sandbox.ui.state import SessionState
 
 #: One disc near the top edge: the picture is not symmetric top to bottom.
 TOP_DISC: dict[str, Any] = {
@@ -118,7 +118,7 @@ def test_basin_map_is_drawn_where_it_is(top_disc: SessionState):
 
 
 def _basin_colour(label: int) -> tuple[int, int, int]:
-    from sandbox.ui.style import BASIN_COLORS
+    from sandbox.report.style import BASIN_COLORS
 
     return tuple(BASIN_COLORS[LABELS[label]])
 
@@ -127,7 +127,7 @@ def test_cli_basin_png_is_the_right_way_up(top_disc: SessionState, tmp_path: Pat
     """The CLI's PNG (top row = largest y, as a picture is read) shows the same."""
     from PIL import Image
 
-    from sandbox.cli_basin import COLOURS, write_basin_png
+    from sandbox.cli.basin import COLOURS, write_basin_png
     from sandbox.sim.batch import BLOCKED, basin_map
 
     assert top_disc.setup is not None

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from sandbox.ui import commands as c
+from sandbox.session import commands as c
 from sandbox.ui.app import SandboxApp
 from tests.browser_util import Tab, free_port, wait_for
 from tests.test_ui_floor_images import HOLE, MIRROR, write_top_disc

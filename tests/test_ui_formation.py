@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from sandbox.ui.app import SandboxApp
-from sandbox.ui.session import frame_camera
+from sandbox.ui.tab import frame_camera
 from tests.browser_util import Tab, free_port, require_browser, wait_for
 
 pytestmark = [pytest.mark.browser, pytest.mark.filterwarnings("ignore:Queued a")]

@@ -24,11 +24,11 @@ import pytest
 import viser
 from websockets.sync.client import connect
 
-from sandbox.ui import commands as c
+from sandbox.session import commands as c
+from sandbox.session.inputs import gain_refusal
 from sandbox.ui.app import SandboxApp
 from sandbox.ui.guard import FRAMES, OriginPolicy
-from sandbox.ui.inputs import gain_refusal
-from sandbox.ui.session import Session
+from sandbox.ui.tab import Session
 from tests.browser_util import free_port, wait_for
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -328,8 +328,8 @@ def test_unusable_gains_tell_the_analysis_panel_why(tmp_path: Path, gains, path)
     (shown as "Analysis failed: …") instead of silently showing no stationary points."""
     import json
 
+    from sandbox.session.loader import load
     from sandbox.ui.analysisview import analysis_job
-    from sandbox.ui.loader import load
 
     doc = json.loads((ROOT / "scenarios" / "round_obstacle.json").read_text())
     doc["robots"][0]["controller"].update(gains)

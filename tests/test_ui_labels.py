@@ -6,11 +6,11 @@ import json
 from pathlib import Path
 from unittest.mock import MagicMock
 
+from sandbox.session.loader import default_path, load
+from sandbox.session.state import SessionState
 from sandbox.ui.analysisview import AnalysisResult, AnalysisView
 from sandbox.ui.labels import LabelLayout
-from sandbox.ui.loader import default_path, load
 from sandbox.ui.scene import SceneView
-from sandbox.ui.state import SessionState
 
 REGRESSION = Path(__file__).resolve().parent / "data" / "regression"
 

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 import shapely
 
+from benchmarks.browser import random_polygons
 from sandbox.core.analysis.field import PotentialField
 from sandbox.core.geometry import Sphere
-from sandbox.ui.bench import random_polygons
-from sandbox.ui.overlays import (
+from sandbox.report.field_grid import (
     DRAWN_STEEP,
     POTENTIALS,
     FieldGrid,

@@ -27,7 +27,7 @@ def test_a_short_load_run_is_clean_and_frees_closed_tabs():
     args += ["--close-every", "6", "--json"]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     proc = subprocess.run(
-        [sys.executable, "-m", "sandbox.ui.loadtest", *args],
+        [sys.executable, "-m", "benchmarks.loadtest", *args],
         cwd=ROOT, env=env, capture_output=True, text=True, timeout=240,
     )  # fmt: skip
     assert proc.stdout.strip(), proc.stderr

@@ -7,14 +7,14 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from benchmarks.browser import bench_field
 from sandbox.core.analysis.field import PotentialField
 from sandbox.core.controllers import get_controller
+from sandbox.core.fields.potentials import attractive, repulsive
 from sandbox.core.geometry import Circle, Polygon, Rectangle, Sphere, stack_distances
-from sandbox.core.potentials import attractive, repulsive
+from sandbox.report.field_grid import STEEP, choose_levels, compute_field, level_curves
 from sandbox.sim.batch import field_for_robot
-from sandbox.ui.bench import bench_field
 from sandbox.ui.meshes import extrude, obstacle_mesh, region_outline
-from sandbox.ui.overlays import STEEP, choose_levels, compute_field, level_curves
 from tests.engine_util import point_mass_setup
 
 BOUNDS = (np.zeros(2), np.array([20.0, 16.0]))
@@ -32,7 +32,7 @@ def field_on(shapes, bounds=BOUNDS, field=PARAMS):
 
 
 def reference(shapes, params, pts):
-    """Pa and Pr straight from sandbox.core.potentials (no windows, no cutoff)."""
+    """Pa and Pr straight from sandbox.core.fields.potentials (no windows, no cutoff)."""
     pa = attractive(pts, np.asarray(params.goal), params.k1).value
     dist = stack_distances(shapes, pts)
     dist = type(dist)(dist.value - params.radius, dist.normal, dist.nearest)

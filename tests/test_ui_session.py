@@ -15,13 +15,13 @@ import viser
 
 from sandbox.core.controllers import CONTROLLERS
 from sandbox.core.geometry import Circle, Rectangle
-from sandbox.ui import commands as c
-from sandbox.ui.editing import move_obstacle, rebuild
-from sandbox.ui.history import Decimating, Trail
-from sandbox.ui.loader import LoadError, ScenarioChoice, catalog, from_setup, load
+from sandbox.session import commands as c
+from sandbox.session.live_edits import move_obstacle, rebuild
+from sandbox.session.loader import LoadError, ScenarioChoice, catalog, from_setup, load
+from sandbox.session.recordings import Decimating, Trail
+from sandbox.session.state import SessionState
 from sandbox.ui.scene import SceneView, gizmo_drag_command, node_drag_command
-from sandbox.ui.session import Session
-from sandbox.ui.state import SessionState
+from sandbox.ui.tab import Session
 from tests.browser_util import free_port
 from tests.engine_util import point_mass_setup
 
@@ -294,7 +294,7 @@ def test_headless_session_thread_runs_and_stops():
     time.sleep(0.3)
     frames0 = session.frames
     time.sleep(0.2)
-    assert session.frames > frames0  # frames keep coming (their rate: sandbox.ui.bench)
+    assert session.frames > frames0  # frames keep coming (their rate: benchmarks.browser)
     assert session.state.sim.t > 0.2
     session.put(c.MoveObstacle(0, (12.0, 9.0)))
     time.sleep(0.1)

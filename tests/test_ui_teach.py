@@ -13,8 +13,8 @@ import re
 import numpy as np
 import pytest
 
+from sandbox.session.loader import default_path
 from sandbox.ui.app import SandboxApp
-from sandbox.ui.loader import default_path
 from sandbox.ui.panel import _OVERLAY_LABELS
 from tests.analyses import Analyses
 from tests.browser_util import GAP_MS, LOAD_MS, Tab, free_port, wait_for

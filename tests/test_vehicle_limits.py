@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sandbox.cli import main
-from sandbox.core.model_limits import LIMIT_NAMES
-from sandbox.core.models import DifferentialDriveParams, DynamicUnicycleParams, get_model
+from sandbox.cli.main import main
+from sandbox.core.robots.limits import LIMIT_NAMES
+from sandbox.core.robots.models import DifferentialDriveParams, DynamicUnicycleParams, get_model
 from sandbox.core.types import Command
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"

@@ -3,7 +3,7 @@
 :class:`World` is the immutable description; :meth:`World.view` freezes it at a
 time ``t`` for one batch of robots into a :class:`WorldView`, which is all a
 controller sees.  Obstacles reach controllers packed
-(:class:`~sandbox.core.packed.PackedObstacles`): a static world packs once, a
+(:class:`~sandbox.core.geometry.packed.PackedObstacles`): a static world packs once, a
 moving one translates the packed arrays.
 """
 
@@ -19,8 +19,8 @@ import numpy as np
 import numpy.typing as npt
 
 from sandbox.core.geometry import Distance, Shape
+from sandbox.core.geometry.packed import PackedObstacles
 from sandbox.core.motion import Kinematics, Motion, Static
-from sandbox.core.packed import PackedObstacles
 from sandbox.core.types import Array
 
 __all__ = ["KnownClearance", "Limits", "Obstacle", "Peers", "Target", "World", "WorldView"]
@@ -87,7 +87,7 @@ class WorldView:
     Attributes:
         t: time (s).
         goal, goal_velocity, goal_accel: ``(N, dim)`` each robot's target.
-        obstacles: the obstacles placed at ``t``, packed (:mod:`sandbox.core.packed`).
+        obstacles: the obstacles placed at ``t``, packed (:mod:`sandbox.core.geometry.packed`).
         obstacle_velocity, obstacle_accel: ``(M, dim)``.
         radius: robot radius ``R`` (m); clearances subtract it.
         sensor_range: ``Rs`` (m), a centre distance.

@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from sandbox.core.controllers import CONTROLLERS
-from sandbox.core.models import MODELS
+from sandbox.core.robots.models import MODELS
 from sandbox.scenario.build import build_obstacle
 from sandbox.scenario.faults import Fault, Loc
 from sandbox.scenario.formation import check_formation

@@ -1,13 +1,13 @@
 """The scenario's top-level ``formation`` block (Ch. 6, §6.4): checks and binding.
 
-The block is :class:`~sandbox.core.controllers.formation_params.FormationTeam`
+The block is :class:`~sandbox.core.controllers.formation.params.FormationTeam`
 (leader target id, slot offsets per robot in the leader's frame, the schedule of
 S(t), Kc, λ, ρs, c0).  It is a backward-compatible part of format v1: scenarios
 without it are unchanged.  :func:`check_formation` reports, each at its JSON path,
 offsets for unknown robots, agents that do not run the ``formation`` controller or
 do not track the leader, a leader that is not a target, a ``team`` written inside
 a robot's controller, and the block's own faults
-(:func:`~sandbox.core.controllers.formation_graph.schedule_faults`: unknown ids in
+(:func:`~sandbox.core.controllers.formation.graph.schedule_faults`: unknown ids in
 links, a schedule that is not sequentially complete, a Kc that is not row
 stochastic, slots closer than ρs).  :func:`bound_params` gives an agent's gains
 with the team filled in, for the engine.
@@ -19,8 +19,8 @@ from typing import TYPE_CHECKING
 
 from pydantic import BaseModel
 
-from sandbox.core.controllers import formation as formation_controller
-from sandbox.core.controllers.formation_graph import schedule_faults
+from sandbox.core.controllers.formation import controller as formation_controller
+from sandbox.core.controllers.formation.graph import schedule_faults
 from sandbox.scenario.faults import Fault
 
 if TYPE_CHECKING:

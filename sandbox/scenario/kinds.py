@@ -1,6 +1,6 @@
 """Scenario-side models of robot models and controllers, generated from the registries.
 
-The registries :data:`sandbox.core.models.MODELS` and
+The registries :data:`sandbox.core.robots.models.MODELS` and
 :data:`sandbox.core.controllers.CONTROLLERS` are the only source of kinds: for every
 spec this module derives a pydantic class that adds ``kind: Literal[spec.kind]`` to
 the spec's ``params`` (so every parameter keeps its default, bounds and
@@ -23,7 +23,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from pydantic.fields import FieldInfo
 
 from sandbox.core.controllers import CONTROLLERS, ControllerSpec
-from sandbox.core.models import MODELS, ModelSpec
+from sandbox.core.robots.models import MODELS, ModelSpec
 from sandbox.scenario.limits import MAX_COORD, Coordinate
 
 __all__ = [

@@ -25,7 +25,7 @@ from pydantic import (
 )
 from pydantic_core.core_schema import ValidationInfo
 
-from sandbox.core.controllers.formation_params import FormationTeam
+from sandbox.core.controllers.formation.params import FormationTeam
 from sandbox.scenario.checks import TOO_MANY_VERTICES, as_tuples, check_document, check_scenario
 from sandbox.scenario.faults import (
     Fault,

@@ -27,7 +27,7 @@ from pydantic import (
 )
 
 from sandbox.core.controllers import CONTROLLERS, ControllerSpec
-from sandbox.core.models import MODELS, ModelParams, ModelSpec
+from sandbox.core.robots.models import MODELS, ModelParams, ModelSpec
 from sandbox.scenario.faults import Fault, faults_from_errors, raise_faults
 from sandbox.scenario.kinds import START_CLASSES, ControllerConfig, RobotModel, StartState
 from sandbox.scenario.limits import (

@@ -15,14 +15,14 @@ Every start gets a label (:data:`LABELS`):
 - ``collided``: the engine recorded a collision;
 - ``trapped``: off the goal, within ``trap_tolerance`` of a local minimum of the
   field (which one: ``trap``), at rest or not: robots chattering around a kink
-  minimum (a sharp concave corner, see :mod:`sandbox.core.analysis.stationary`)
+  minimum (a sharp concave corner, see :mod:`sandbox.core.analysis.stationary.search`)
   never come to rest under the engine's zero-order hold;
 - ``stalled``: at rest (speed ≤ ``0.1·goal_tolerance``) off the goal and away from
   every known local minimum;
 - ``timeout``: still moving, away from the goal and the minima, when the time ran
   out.
 
-The local minima come from :func:`sandbox.core.analysis.stationary.find_stationary_points`
+The local minima come from :func:`sandbox.core.analysis.stationary.search.find_stationary_points`
 on the field the robot sees (its goal, radius and the gains ``k1, k2, D`` of
 :func:`~sandbox.core.analysis.field.field_gains`; pfm's defaults for controllers
 without them).
@@ -48,7 +48,7 @@ from typing import Any
 import numpy as np
 
 from sandbox.core.analysis.field import FIELD_DEFAULTS, PotentialField, field_gains
-from sandbox.core.analysis.stationary import find_stationary_points
+from sandbox.core.analysis.stationary.search import find_stationary_points
 from sandbox.core.constants import CLEARANCE_REACH
 from sandbox.core.controllers import get_controller
 from sandbox.core.types import Array

@@ -4,7 +4,7 @@ The distances measured at the robots' new positions serve twice: the collision
 check and running minimum clearance here, and the controller's clearances at the
 next step (:class:`~sandbox.core.world.KnownClearance`), so a step measures them
 once.  With numba the bookkeeping runs as two kernels of
-:mod:`sandbox.sim.stats_jit` with the numpy code's numbers.
+:mod:`sandbox.sim.stats_compiled` with the numpy code's numbers.
 """
 
 from __future__ import annotations
@@ -15,12 +15,12 @@ import numpy as np
 import numpy.typing as npt
 from pydantic import BaseModel
 
-from sandbox.core import packed_jit
 from sandbox.core.constants import CLEARANCE_REACH
-from sandbox.core.packed import PackedObstacles
+from sandbox.core.geometry import packed_compiled as packed_jit
+from sandbox.core.geometry.packed import PackedObstacles
 from sandbox.core.types import Array, BoolArray
 from sandbox.core.world import KnownClearance, Obstacle
-from sandbox.sim import stats_jit
+from sandbox.sim import stats_compiled as stats_jit
 from sandbox.sim.groups import Group
 from sandbox.sim.stats import RunStats
 

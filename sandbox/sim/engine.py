@@ -3,7 +3,7 @@
 Each step, for every group of robots that share a model, a controller and their
 parameters (one batch): the controller sees the world frozen at ``t``
 (:class:`~sandbox.core.world.WorldView`), computes a command, the model integrates
-it over ``dt`` under a zero-order hold (see :mod:`sandbox.core.models`), and the
+it over ``dt`` under a zero-order hold (see :mod:`sandbox.core.robots.models`), and the
 engine checks events:
 
 - **collision**: clearance ≤ 0 after the step; that robot stops where it was
@@ -18,7 +18,7 @@ engine checks events:
   collided, or at rest within tolerance of a static target).
 
 The step is lean: the world's obstacles are packed once
-(:class:`~sandbox.core.packed.PackedObstacles`) and only translated when they move,
+(:class:`~sandbox.core.geometry.packed.PackedObstacles`) and only translated when they move,
 static goals are looked up once, and the clearances computed for the collision
 check after a step are handed to the controller at the next step
 (:class:`~sandbox.core.world.KnownClearance`), so each step measures distances once.
@@ -36,12 +36,12 @@ from dataclasses import dataclass, replace
 import numpy as np
 import numpy.typing as npt
 
-from sandbox.core import packed_jit
-from sandbox.core.model_limits import StepUsage
+from sandbox.core.geometry import packed_compiled as packed_jit
+from sandbox.core.robots.limits import StepUsage
 from sandbox.core.rows import row_norm
 from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import KnownClearance, Peers, WorldView
-from sandbox.sim import stats_jit
+from sandbox.sim import stats_compiled as stats_jit
 from sandbox.sim.clearance import clearance_after, collision_cutoff, initial_clearance
 from sandbox.sim.groups import Group, RobotSetup, Setup, SimConfig, group_robots, slice_memory
 from sandbox.sim.stats import RunStats, dwell_times, with_usage

@@ -10,7 +10,7 @@ import numpy as np
 from pydantic import BaseModel
 
 from sandbox.core.controllers import ControllerSpec
-from sandbox.core.models import ModelParams, ModelSpec
+from sandbox.core.robots.models import ModelParams, ModelSpec
 from sandbox.core.types import Array, BoolArray
 from sandbox.core.world import Limits, World
 

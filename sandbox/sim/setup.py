@@ -7,7 +7,7 @@ from dataclasses import replace
 import numpy as np
 
 from sandbox.core.controllers import get_controller
-from sandbox.core.models import get_model
+from sandbox.core.robots.models import get_model
 from sandbox.scenario import Scenario, build_world
 from sandbox.scenario.formation import bound_params
 from sandbox.sim.engine import RobotSetup, Setup, SimConfig

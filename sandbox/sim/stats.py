@@ -7,11 +7,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 import numpy.typing as npt
 
-from sandbox.core import packed_jit
-from sandbox.core.model_limits import LIMIT_NAMES, StepUsage
+from sandbox.core.geometry import packed_compiled as packed_jit
+from sandbox.core.robots.limits import LIMIT_NAMES, StepUsage
 from sandbox.core.rows import row_norm
 from sandbox.core.types import Array, BoolArray, RobotState, Telemetry
-from sandbox.sim import stats_jit
+from sandbox.sim import stats_compiled as stats_jit
 
 __all__ = ["MOVING_TARGET_DWELL", "RunStats", "dwell_times", "with_usage"]
 
@@ -40,9 +40,9 @@ class RunStats:
         inside_since: start of the current stay within tolerance (NaN outside, and
             while a robot that started within tolerance has not yet left it).
         max_turn_rate, max_wheel_speed: peak ``|ω|`` and wheel speed (NaN for a model
-            without a heading or wheels; :mod:`sandbox.core.model_limits`).
+            without a heading or wheels; :mod:`sandbox.core.robots.limits`).
         limit_steps: ``(n, 4)`` steps at which each limit of
-            :data:`~sandbox.core.model_limits.LIMIT_NAMES` was active.
+            :data:`~sandbox.core.robots.limits.LIMIT_NAMES` was active.
         min_clearance: the smallest clearance seen (exact).
         path_length, max_speed, max_accel: along the path (the applied acceleration).
         trapped_events: how often the controller reported entering a trap.
@@ -170,7 +170,7 @@ class RunStats:
         used: StepUsage,
     ) -> None:
         """:meth:`after_step` and :meth:`after_usage` of one step, in one compiled pass
-        when numba is present (:mod:`sandbox.sim.stats_jit`, same bits)."""
+        when numba is present (:mod:`sandbox.sim.stats_compiled`, same bits)."""
         if not packed_jit.AVAILABLE:
             self.after_step(idx, before, after, applied, frozen, trapped)
             self.after_usage(idx, used)

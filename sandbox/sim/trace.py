@@ -24,7 +24,7 @@ from typing import IO, Any, cast
 
 import numpy as np
 
-from sandbox.core.model_limits import LIMIT_NAMES
+from sandbox.core.robots.limits import LIMIT_NAMES
 from sandbox.sim.engine import Simulation
 
 __all__ = [

@@ -1,7 +1,7 @@
 """The analysis of the current world on screen: stationary points, conditions, M, basins.
 
 What is shown is ``reactive-sandbox analyze --json`` of the *edited* setup
-(:func:`sandbox.cli_analysis.analyze_setup`, the same functions of
+(:func:`sandbox.cli.analyze.analyze_setup`, the same functions of
 :mod:`sandbox.core.analysis`), recomputed on the session's analysis thread once
 an edit has settled; nothing here re-derives the math.
 
@@ -24,13 +24,13 @@ from typing import Any
 import numpy as np
 import viser
 
+from sandbox.report.field_grid import nearest_curve
+from sandbox.report.style import BASIN_COLORS, COLORS, Scale
+from sandbox.session import commands as c
+from sandbox.session.state import SessionState
 from sandbox.sim.engine import Setup
-from sandbox.ui import commands as c
 from sandbox.ui.fieldview import LatestWorker
 from sandbox.ui.labels import LabelLayout
-from sandbox.ui.overlays import nearest_curve
-from sandbox.ui.state import SessionState
-from sandbox.ui.style import BASIN_COLORS, COLORS, Scale
 
 __all__ = ["AnalysisResult", "AnalysisView", "analysis_job", "point_names"]
 
@@ -59,7 +59,7 @@ def analysis_job(setup: Setup, index: int) -> Callable[[], AnalysisResult]:
     """The analysis of robot ``index`` of ``setup`` (runs on the analysis thread)."""
 
     def job() -> AnalysisResult:
-        from sandbox.cli_analysis import analyze_setup
+        from sandbox.cli.analyze import analyze_setup
         from sandbox.core.analysis.attraction import region_of_attraction
         from sandbox.sim.batch import field_for_robot
 

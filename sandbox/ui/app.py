@@ -1,6 +1,6 @@
 """``reactive-sandbox serve``: the viser server and its per-tab sessions.
 
-Every browser tab (viser client) gets its own :class:`~sandbox.ui.session.Session`
+Every browser tab (viser client) gets its own :class:`~sandbox.ui.tab.Session`
 (scenario, controller, simulation, camera, GUI and scene handles, loop thread),
 created in ``on_client_connect`` and stopped in ``on_client_disconnect``; nothing
 is shared between tabs.  :func:`serve` binds loopback by default, prints the real
@@ -21,6 +21,8 @@ from pathlib import Path
 import viser
 
 from sandbox.scenario.catalog import resolve_scenario
+from sandbox.session.loader import LoadError, catalog, default_path, load
+from sandbox.session.savefiles import DEFAULT_WORKDIR
 from sandbox.ui.guard import (
     OriginPolicy,
     guarded_serve,
@@ -29,10 +31,8 @@ from sandbox.ui.guard import (
     quiet_loop_errors,
     reachable_hosts,
 )
-from sandbox.ui.loader import LoadError, catalog, default_path, load
-from sandbox.ui.memtrace import malloc_trim, pin_mmap_threshold
-from sandbox.ui.savefiles import DEFAULT_WORKDIR
-from sandbox.ui.session import Session
+from sandbox.ui.malloc import malloc_trim, pin_mmap_threshold
+from sandbox.ui.tab import Session
 from sandbox.ui.wire import meter_client
 
 __all__ = ["SandboxApp", "serve"]

@@ -8,7 +8,7 @@
   *Delete*.
 - *Files*: *Save as* a name in the work folder, *Download JSON*, *Upload JSON*.
 
-Callbacks only enqueue :mod:`sandbox.ui.edits` commands.  :meth:`AuthorPanel.sync`
+Callbacks only enqueue :mod:`sandbox.session.edit_commands` commands.  :meth:`AuthorPanel.sync`
 (session thread) follows :attr:`SessionState.document`: the fields are rebuilt
 when the selection changes and otherwise only get the values in force (after a
 refusal too), and the polygon being clicked is drawn in the scene.
@@ -23,16 +23,16 @@ import numpy as np
 import viser
 
 from sandbox.core.controllers import CONTROLLERS
-from sandbox.core.models import MODELS
+from sandbox.core.robots.models import MODELS
 from sandbox.scenario import build_shape
-from sandbox.ui import authoring as a
-from sandbox.ui import commands as c
-from sandbox.ui import edits as e
-from sandbox.ui import motions as m
-from sandbox.ui.fields import DEG, Fields, motion_fields, start_fields
+from sandbox.session import authoring as a
+from sandbox.session import commands as c
+from sandbox.session import edit_commands as e
+from sandbox.session import motions as m
+from sandbox.session.state import SessionState
+from sandbox.ui.edit_fields import DEG, Fields, motion_fields, start_fields
 from sandbox.ui.meshes import circle_ring, polyline_segments, region_outline
 from sandbox.ui.shapehandles import ShapeHandles
-from sandbox.ui.state import SessionState
 from sandbox.ui.waypoints import WaypointHandles
 
 __all__ = ["AuthorPanel", "add_edit_shortcuts"]

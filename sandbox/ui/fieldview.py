@@ -25,10 +25,8 @@ import numpy as np
 import viser
 
 from sandbox.core.analysis.field import PotentialField
-from sandbox.core.channels import LevelCurve
-from sandbox.sim.batch import field_for_robot
-from sandbox.ui.meshes import region_outline
-from sandbox.ui.overlays import (
+from sandbox.core.controllers.channels import LevelCurve
+from sandbox.report.field_grid import (
     POTENTIALS,
     FieldGrid,
     Potential,
@@ -36,8 +34,10 @@ from sandbox.ui.overlays import (
     level_sets,
     nearest_curve,
 )
-from sandbox.ui.state import SessionState
-from sandbox.ui.style import COLORS, Scale, level_colors
+from sandbox.report.style import COLORS, Scale, level_colors
+from sandbox.session.state import SessionState
+from sandbox.sim.batch import field_for_robot
+from sandbox.ui.meshes import region_outline
 
 __all__ = ["FieldView", "LatestWorker"]
 
@@ -326,7 +326,7 @@ class FieldView:
         )  # fmt: skip
 
     def _draw_highlight(self, state: SessionState) -> None:
-        """The selected robot's declared :class:`~sandbox.core.channels.LevelCurve`
+        """The selected robot's declared :class:`~sandbox.core.controllers.channels.LevelCurve`
         overlays: the level its contour channel reports, the component nearest its
         anchor point (the robot itself while the anchor is absent)."""
         tel = state.telemetry_of(state.robot)

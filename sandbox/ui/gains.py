@@ -4,7 +4,7 @@ Honest by construction:
 
 - every numeric gain has an exact number box with *no* client-side bounds, so the
   browser never clamps (and never sends) a value the user did not type; the
-  server checks it against the model (:func:`sandbox.ui.inputs.gain_refusal`)
+  server checks it against the model (:func:`sandbox.session.inputs.gain_refusal`)
   and a refused value is named with its bounds and meaning, after which the box
   shows the value in force again (:meth:`GainControls.sync`);
 - beside it a slider over a practical range, logarithmic (in decades, labelled)
@@ -24,7 +24,7 @@ from typing import Any
 import viser
 from pydantic import BaseModel
 
-from sandbox.ui.inputs import bounds_text, gain_bounds, gain_label, symbol
+from sandbox.session.inputs import bounds_text, gain_bounds, gain_label, symbol
 
 __all__ = ["GainControls", "slider_spec"]
 

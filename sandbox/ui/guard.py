@@ -12,7 +12,7 @@
 - :class:`OnceLog`: an exception in one session's handler is logged once per
   session and place, as one line naming the session.
 
-GUI values are validated by :mod:`sandbox.ui.inputs`.
+GUI values are validated by :mod:`sandbox.session.inputs`.
 """
 
 from __future__ import annotations

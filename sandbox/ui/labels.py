@@ -2,7 +2,7 @@
 
 viser draws a label at a fixed screen size, so its box in world units depends on
 the zoom; we size boxes for the default framing (the bounds' largest side fills
-the view, :attr:`~sandbox.ui.style.Scale.label_em`).  Each label is tried at its
+the view, :attr:`~sandbox.report.style.Scale.label_em`).  Each label is tried at its
 four corners around its point, then at growing distances, and takes the first
 box that meets no box placed before it; the search ends at a row above every
 placed box, which is always free, so no two placed boxes overlap.

@@ -1,19 +1,19 @@
 """What the controllers' declared overlays draw, as plain data (no viser).
 
 Every robot's controller spec declares its overlays
-(:data:`sandbox.core.channels.Overlay`); :meth:`OverlaySource.items` turns each
+(:data:`sandbox.core.controllers.channels.Overlay`); :meth:`OverlaySource.items` turns each
 into :class:`Drawable` items for the current step:
 
-- :class:`~sandbox.core.channels.Marker`: a labelled dot at the point's position;
-- :class:`~sandbox.core.channels.CircleAbout`: a circle of the reported radius
+- :class:`~sandbox.core.controllers.channels.Marker`: a labelled dot at the point's position;
+- :class:`~sandbox.core.controllers.channels.CircleAbout`: a circle of the reported radius
   about a reported point;
-- :class:`~sandbox.core.channels.Links`: the reported line segments;
-- :class:`~sandbox.core.channels.ClearanceRings`: for the selected robot, rings
+- :class:`~sandbox.core.controllers.channels.Links`: the reported line segments;
+- :class:`~sandbox.core.controllers.channels.ClearanceRings`: for the selected robot, rings
   about every obstacle at the clearances the spec computes from the robot's gains
   (e.g. the switch boundary and its hysteresis band, Ch. 4 / Ch. 5), drawn in the
   obstacle's frame so that they follow a moving obstacle.
 
-:class:`~sandbox.core.channels.LevelCurve` needs the field's grid and is drawn by
+:class:`~sandbox.core.controllers.channels.LevelCurve` needs the field's grid and is drawn by
 :mod:`sandbox.ui.fieldview`.  :class:`~sandbox.ui.tracks.TrackView` renders the
 items, whatever the controller: a new controller's markers need no UI edit.
 """
@@ -25,14 +25,14 @@ from typing import Literal
 
 import numpy as np
 
-from sandbox.core.channels import CircleAbout, ClearanceRings, Links, Marker
+from sandbox.core.controllers.channels import CircleAbout, ClearanceRings, Links, Marker
 from sandbox.core.controllers.registry import ControllerSpec
 from sandbox.core.geometry import Shape
+from sandbox.core.palette import RGB
 from sandbox.core.types import Array, Telemetry
-from sandbox.palette import RGB
+from sandbox.report.style import Scale
+from sandbox.session.state import SessionState
 from sandbox.ui.meshes import circle_ring, region_outline, xyz
-from sandbox.ui.state import SessionState
-from sandbox.ui.style import Scale
 
 __all__ = ["Drawable", "OverlaySource", "dashed", "scene_label"]
 

@@ -2,7 +2,7 @@
 
 Every widget callback only enqueues a command (and ignores updates the server
 made itself, whose event has no client); values the browser sends were already
-checked by :mod:`sandbox.ui.inputs`, and the callbacks check them again (a
+checked by :mod:`sandbox.session.inputs`, and the callbacks check them again (a
 dropdown value among its options).  :meth:`Panel.sync` runs on the session loop
 thread and brings the widgets in line with the state: the scenario dropdown
 stays on the scenario shown (a file that failed to load is not left selected),
@@ -20,12 +20,12 @@ from typing import Any
 import viser
 
 from sandbox.core.controllers import CONTROLLERS
-from sandbox.ui import commands as c
+from sandbox.session import commands as c
+from sandbox.session.inputs import symbol
+from sandbox.session.state import SPEEDS, SessionState
 from sandbox.ui.gains import GainControls
-from sandbox.ui.inputs import symbol
 from sandbox.ui.plots import set_flag, set_text
 from sandbox.ui.replay_button import add_replay_button
-from sandbox.ui.state import SPEEDS, SessionState
 from sandbox.ui.teach import help_text, legend
 
 __all__ = ["Panel", "controller_options", "escape", "symbol"]

@@ -19,7 +19,7 @@ import viser.uplot as up
 
 from sandbox.core.analysis.field import controller_field
 from sandbox.core.controllers import CONTROLLERS
-from sandbox.ui.state import PLOT_COLUMNS, SessionState
+from sandbox.session.state import PLOT_COLUMNS, SessionState
 
 __all__ = ["Plots", "lyapunov_name", "set_text", "status_text", "thin"]
 

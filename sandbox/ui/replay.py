@@ -31,13 +31,13 @@ from dataclasses import dataclass, replace
 import numpy as np
 import viser
 
+from sandbox.report.framing import camera_pose, world_extent
+from sandbox.session import commands as c
+from sandbox.session.loader import Loaded
+from sandbox.session.state import SessionState
 from sandbox.sim.engine import Setup
-from sandbox.ui import commands as c
 from sandbox.ui.fieldview import FieldView
-from sandbox.ui.framing import camera_pose, world_extent
-from sandbox.ui.loader import Loaded
 from sandbox.ui.scene import SceneView
-from sandbox.ui.state import SessionState
 
 __all__ = ["MAX_PLAYBACK", "Replay", "ReplayOptions", "record_replay"]
 

@@ -22,9 +22,9 @@ from typing import Any
 
 import viser
 
-from sandbox.ui.loader import Loaded, from_setup
+from sandbox.session.loader import Loaded, from_setup
+from sandbox.session.state import SessionState
 from sandbox.ui.replay import ReplayOptions, record_replay
-from sandbox.ui.state import SessionState
 
 __all__ = ["add_replay_button", "replay_request"]
 

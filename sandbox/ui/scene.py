@@ -1,6 +1,6 @@
 """The 3-D scene of one tab: floor, obstacles, targets, robots, trails, markers.
 
-:class:`SceneView` draws a :class:`~sandbox.ui.state.SessionState` into one
+:class:`SceneView` draws a :class:`~sandbox.session.state.SessionState` into one
 client's ``client.scene``.  :meth:`SceneView.build` creates every node for a new
 scenario; :meth:`SceneView.update` moves them each frame.  Meshes are built in
 each object's local frame, so moving an object only changes a node's position.
@@ -10,7 +10,7 @@ Trails and telemetry markers are drawn by :class:`~sandbox.ui.tracks.TrackView`.
 Dragging: obstacles, robots and target markers are dragged directly (viser
 ``on_drag``; in a top-down 2-D view the drag plane is the XY plane), targets also by
 transform controls restricted to XY translation in 2-D.  The callbacks only enqueue
-drag commands (:class:`~sandbox.ui.commands.DragCommand`); the session thread hands
+drag commands (:class:`~sandbox.session.commands.DragCommand`); the session thread hands
 them to :meth:`SceneView.drag`, which keeps the grab bookkeeping and turns them into
 moves.
 """
@@ -23,7 +23,9 @@ import numpy as np
 import viser
 
 from sandbox.core.geometry import Box, Circle, Shape, Sphere
-from sandbox.ui import commands as c
+from sandbox.report.style import COLORS, ROBOT_COLORS, Scale, tint
+from sandbox.session import commands as c
+from sandbox.session.state import SessionState
 from sandbox.ui.labels import LabelLayout
 from sandbox.ui.meshes import (
     box_edges,
@@ -33,8 +35,6 @@ from sandbox.ui.meshes import (
     scale_bar,
     xyz,
 )
-from sandbox.ui.state import SessionState
-from sandbox.ui.style import COLORS, ROBOT_COLORS, Scale, tint
 from sandbox.ui.tracks import TrackView
 
 __all__ = ["SceneView", "gizmo_drag_command", "node_drag_command"]

@@ -1,11 +1,11 @@
 """Resize and rotate handles of the selected obstacle (session thread).
 
-One dot per handle of :data:`sandbox.ui.reshape.HANDLES`, a child of the
+One dot per handle of :data:`sandbox.session.reshape.HANDLES`, a child of the
 obstacle's scene node (its local frame, so the dots move with it): a circle's or
 sphere's radius on its rim, a rectangle's or box's corner (size), a rectangle's or
 polygon's rotate handle off its +y side.  A dot stays put while it is dragged (a
 ghost follows the pointer); the drag only enqueues
-:class:`~sandbox.ui.edits.Reshape`, and its end is validated by the document as
+:class:`~sandbox.session.edit_commands.Reshape`, and its end is validated by the document as
 every edit (an accepted one is one undo step; a refused one leaves the shape).
 """
 
@@ -17,12 +17,12 @@ from typing import Any
 import numpy as np
 import viser
 
+from sandbox.report.style import Scale
 from sandbox.scenario import build_shape
-from sandbox.ui import commands as c
-from sandbox.ui import edits as e
-from sandbox.ui.reshape import handle_points
-from sandbox.ui.state import SessionState
-from sandbox.ui.style import Scale
+from sandbox.session import commands as c
+from sandbox.session import edit_commands as e
+from sandbox.session.reshape import handle_points
+from sandbox.session.state import SessionState
 
 __all__ = ["ShapeHandles", "shape_drag_command"]
 

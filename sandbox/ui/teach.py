@@ -16,13 +16,13 @@ from typing import Any
 
 import viser
 
-from sandbox.core.channels import ClearanceRings, Marker
 from sandbox.core.controllers import CONTROLLERS
-from sandbox.ui import commands as c
+from sandbox.core.controllers.channels import ClearanceRings, Marker
+from sandbox.report.style import BASIN_COLORS, COLORS, ROBOT_COLORS, tint
+from sandbox.session import commands as c
 from sandbox.ui.analysisview import AnalysisView, point_names
 from sandbox.ui.overlay_source import scene_label
 from sandbox.ui.plots import lyapunov_name, set_text
-from sandbox.ui.style import BASIN_COLORS, COLORS, ROBOT_COLORS, tint
 
 __all__ = ["AnalysisPanel", "add_shortcuts", "help_text", "legend", "lyapunov_name"]
 

@@ -2,7 +2,7 @@
 
 Telemetry is drawn generically: whatever overlays a controller's spec declares
 (markers at its points, circles about them, its segments, rings about the
-obstacles: :mod:`sandbox.core.channels`) become the items of
+obstacles: :mod:`sandbox.core.controllers.channels`) become the items of
 :class:`~sandbox.ui.overlay_source.OverlaySource`, one node per item.
 Trails are drawn in chunks of 256 points, each sent once when finished; the open
 chunk is drawn as 32-point pieces, so a frame re-sends at most 32 segments.
@@ -13,11 +13,11 @@ from __future__ import annotations
 import numpy as np
 import viser
 
-from sandbox.ui.history import Trail
+from sandbox.report.style import ROBOT_COLORS, Scale, tint
+from sandbox.session.recordings import Trail
+from sandbox.session.state import SessionState
 from sandbox.ui.meshes import polyline_segments
 from sandbox.ui.overlay_source import Drawable, OverlaySource
-from sandbox.ui.state import SessionState
-from sandbox.ui.style import ROBOT_COLORS, Scale, tint
 
 __all__ = ["TrackView"]
 

@@ -5,7 +5,7 @@ an orange polyline: ``p0 → points[0] → …`` (back to ``p0`` with ``loop``) 
 ``waypoints``, the samples for ``samples``, and the trajectory over the run's
 duration for ``constant_velocity`` and ``sine`` (eq. 5.4.1).  Each waypoint or
 sample has a numbered handle (viser transform controls, XY translation in 2-D);
-a drag only enqueues :class:`~sandbox.ui.edits.MoveWaypoint`: while it lasts the
+a drag only enqueues :class:`~sandbox.session.edit_commands.MoveWaypoint`: while it lasts the
 path is drawn through the handle, and when it ends the document validates it as
 every edit (an accepted drag is one undo step; a refused one puts the handle back).
 """
@@ -18,13 +18,13 @@ from typing import Any
 import numpy as np
 import viser
 
-from sandbox.ui import authoring as a
-from sandbox.ui import commands as c
-from sandbox.ui import edits as e
-from sandbox.ui import motions as m
+from sandbox.report.style import Scale
+from sandbox.session import authoring as a
+from sandbox.session import commands as c
+from sandbox.session import edit_commands as e
+from sandbox.session import motions as m
+from sandbox.session.state import SessionState
 from sandbox.ui.meshes import polyline_segments, xyz
-from sandbox.ui.state import SessionState
-from sandbox.ui.style import Scale
 
 __all__ = ["ROOT", "WaypointHandles", "dot_drag_command", "waypoint_command"]
 

@@ -5,7 +5,7 @@ zstd, raw binary buffers) and hands it to ``ServerConnection.send``.
 :func:`meter_client` wraps that method on the client's own connection, so
 :class:`WireMeter` counts exactly the bytes that leave the server for that tab;
 the session reads it to report bytes per published frame and per field update
-(``python -m sandbox.ui.bench``).
+(``python -m benchmarks.browser``).
 """
 
 from __future__ import annotations

@@ -2,14 +2,14 @@
 
 - :mod:`~sandbox.core.analysis.field`: the composite potential one robot sees, and
   :func:`field_gains`, the one rule for which controller gains define it.
-- :mod:`~sandbox.core.analysis.stationary`: stationary points (Definition 4);
-  kink minima in :mod:`~sandbox.core.analysis.stationary_kinks`, seeds in
-  :mod:`~sandbox.core.analysis.stationary_seeds`.
+- :mod:`~sandbox.core.analysis.stationary.search`: stationary points (Definition 4);
+  kink minima in :mod:`~sandbox.core.analysis.stationary.kinks`, seeds in
+  :mod:`~sandbox.core.analysis.stationary.seeds`.
 - :mod:`~sandbox.core.analysis.curvature`: Theorem 2.2.1's curvature test.
 - :mod:`~sandbox.core.analysis.attraction`: Pc and the region M of Lemma 2.3.3.
-- :mod:`~sandbox.core.analysis.conditions`: the theorem-condition registry; the
-  conditions in :mod:`~sandbox.core.analysis.conditions_ch2` and
-  :mod:`~sandbox.core.analysis.conditions_ch3_6`.
+- :mod:`~sandbox.core.analysis.conditions.base`: the theorem-condition registry; the
+  conditions in :mod:`~sandbox.core.analysis.conditions.ch2` and
+  :mod:`~sandbox.core.analysis.conditions.ch3_6`.
 - :mod:`~sandbox.core.analysis.lyapunov`: monitors of V along a trace.
 
 Basin maps (simulation) live in :mod:`sandbox.sim.batch`.
@@ -21,7 +21,7 @@ from sandbox.core.analysis.attraction import (
     centripetal_threshold,
     region_of_attraction,
 )
-from sandbox.core.analysis.conditions import (
+from sandbox.core.analysis.conditions.base import (
     CONDITIONS,
     Condition,
     ConditionInputs,
@@ -32,7 +32,7 @@ from sandbox.core.analysis.conditions import (
 from sandbox.core.analysis.curvature import CurvatureTest, curvature_test
 from sandbox.core.analysis.field import PotentialField, field_gains
 from sandbox.core.analysis.lyapunov import Increase, find_increases, monitor_history
-from sandbox.core.analysis.stationary import (
+from sandbox.core.analysis.stationary.search import (
     StationaryPoint,
     StationarySearch,
     find_stationary_points,

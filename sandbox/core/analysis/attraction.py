@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sandbox.core.analysis.field import PotentialField
-from sandbox.core.analysis.stationary import StationaryPoint
+from sandbox.core.analysis.stationary.search import StationaryPoint
 from sandbox.core.types import Array, BoolArray
 
 __all__ = [

@@ -36,7 +36,7 @@ from typing import Literal
 
 import numpy as np
 
-from sandbox.core.analysis.stationary import StationaryPoint
+from sandbox.core.analysis.stationary.search import StationaryPoint
 from sandbox.core.types import Array
 
 __all__ = ["CurvatureTest", "curvature_test", "tangent_basis"]

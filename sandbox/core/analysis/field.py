@@ -3,7 +3,7 @@
 ``P(q) = Pa(q) + Σ_i Pri(q)`` with ``Pa = k1‖q − qg‖²`` (2.1.3) and the log barrier
 ``Pri`` (2.1.5) of gain ``k2`` and range ``D`` on the robot's clearance
 ``d_i = dist(q, Ω_oi) − R``.  Everything is vectorised over ``(N, dim)`` points and
-comes from :mod:`sandbox.core.potentials` and :mod:`sandbox.core.geometry`, so the
+comes from :mod:`sandbox.core.fields.potentials` and :mod:`sandbox.core.geometry`, so the
 analyses see exactly the field the controllers use.
 
 :func:`controller_field` asks the controller's spec which field it descends
@@ -22,15 +22,15 @@ import numpy as np
 import numpy.typing as npt
 from pydantic import ValidationError
 
-from sandbox.core import packed_jit
-from sandbox.core.analysis import field_jit
-from sandbox.core.barrier_jit import field_values
+from sandbox.core.analysis import field_compiled as field_jit
 from sandbox.core.controllers import CONTROLLERS, ControllerSpec
 from sandbox.core.controllers.common import FieldGains
 from sandbox.core.controllers.registry import FieldSpec
+from sandbox.core.fields.barrier_compiled import field_values
+from sandbox.core.fields.potentials import Field, attractive, composite, repulsive
 from sandbox.core.geometry import Distance, Shape
-from sandbox.core.packed import PackedObstacles
-from sandbox.core.potentials import Field, attractive, composite, repulsive
+from sandbox.core.geometry import packed_compiled as packed_jit
+from sandbox.core.geometry.packed import PackedObstacles
 from sandbox.core.types import Array, BoolArray
 from sandbox.core.world import World
 

@@ -4,8 +4,13 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from sandbox.core.controllers import formation, pfm, polar, switching, time_varying, tracking
+from sandbox.core.controllers.formation import controller as formation
+from sandbox.core.controllers.pfm import controller as pfm
+from sandbox.core.controllers.polar import controller as polar
 from sandbox.core.controllers.registry import ControllerSpec
+from sandbox.core.controllers.switching import controller as switching
+from sandbox.core.controllers.time_varying import controller as time_varying
+from sandbox.core.controllers.tracking import controller as tracking
 
 __all__ = ["CONTROLLERS", "ControllerSpec", "get_controller"]
 

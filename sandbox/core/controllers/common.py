@@ -5,9 +5,9 @@ from __future__ import annotations
 from pydantic import BaseModel, ConfigDict
 from pydantic import Field as Gain
 
-from sandbox.core.channels import Channel, scalar
+from sandbox.core.controllers.channels import Channel, scalar
 from sandbox.core.controllers.registry import FieldSpec
-from sandbox.core.potentials import Field, attractive, composite, repulsive
+from sandbox.core.fields.potentials import Field, attractive, composite, repulsive
 from sandbox.core.rows import clip_norm, row_dot
 from sandbox.core.types import Array, RobotState
 from sandbox.core.world import WorldView

@@ -18,7 +18,7 @@ from typing import Any
 
 from pydantic import BaseModel
 
-from sandbox.core.channels import (
+from sandbox.core.controllers.channels import (
     Channel,
     ChannelKind,
     CircleAbout,
@@ -151,7 +151,7 @@ class ControllerSpec:
         monitors: what must not rise along a run (:class:`MonitorRule`).
         conditions: ids of the thesis's sufficient conditions that are hypotheses of
             its theorems (``"lemma-2.3.1-2"`` …), evaluated by
-            :mod:`sandbox.core.analysis.conditions`; the analysis, the browser and
+            :mod:`sandbox.core.analysis.conditions.base`; the analysis, the browser and
             ``analyze`` list exactly these (plus the robot model's own conditions).
         theorem_gains: the thesis's gain design for it, if it gives one; the browser
             offers it as a button.
@@ -162,9 +162,9 @@ class ControllerSpec:
             to the target ``tracking_error``, ``rho_rg``; Ch. 6's ``formation_error``),
             or ``None`` for a law that does not track (no such plot).
         channels: every key of its telemetry, with a label, colour and unit
-            (:class:`~sandbox.core.channels.Channel`).
+            (:class:`~sandbox.core.controllers.channels.Channel`).
         overlays: what the browser may draw from those channels or the gains
-            (:data:`~sandbox.core.channels.Overlay`); the UI renders each kind
+            (:data:`~sandbox.core.controllers.channels.Overlay`); the UI renders each kind
             generically.  Checked against ``channels`` when the spec is made.
     """
 

@@ -1,0 +1,1 @@
+"""The ``reactive-sandbox`` command line (:func:`sandbox.cli.main.main`)."""

@@ -1,0 +1,1 @@
+"""Robot models (double integrator, unicycle, differential drive) and their limits."""
