@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from sandbox.cli.io import strict_dumps
+from sandbox.report.io import strict_dumps
 from sandbox.scenario import load_scenario
 from sandbox.sim.engine import Simulation
 from sandbox.sim.setup import setup_from_scenario

@@ -66,7 +66,7 @@ SCRIPT = textwrap.dedent(
     )
     controllers.CONTROLLERS[SPEC.kind] = SPEC  # the one registry line
 
-    from sandbox.cli.analyze import analyze_setup
+    from sandbox.report.analysis import analyze_setup
     from sandbox.scenario.load import load_scenario, parse_scenario, scenario_schema
     from sandbox.sim.setup import setup_from_scenario
     from sandbox.ui.panel import controller_options

@@ -223,7 +223,7 @@ def test_png_without_pillow_is_valid(tmp_path):
 
     import numpy as np
 
-    from sandbox.cli.analyze import _png_bytes
+    from sandbox.cli.basin import _png_bytes
 
     rgb = np.arange(2 * 3 * 3, dtype=np.uint8).reshape(2, 3, 3)
     data = _png_bytes(rgb)
@@ -285,9 +285,9 @@ def test_field_gains_default_to_pfm_for_controllers_without_them():
 
     from pydantic import BaseModel
 
-    from sandbox.cli.analyze import analyze_setup
     from sandbox.core.controllers import get_controller
     from sandbox.core.geometry import Circle
+    from sandbox.report.analysis import analyze_setup
     from tests.engine_util import point_mass_setup
 
     class NoGains(BaseModel):

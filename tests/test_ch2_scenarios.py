@@ -12,11 +12,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sandbox.cli.analyze import condition_inputs
 from sandbox.core.analysis.conditions.base import check_conditions
 from sandbox.core.controllers.switching.controller import SwitchingParams, delta_bound
 from sandbox.core.fields.potentials import repulsive
 from sandbox.core.geometry import stack_distances
+from sandbox.report.analysis import condition_inputs
 from sandbox.scenario import load_scenario
 from sandbox.sim.engine import Simulation
 from sandbox.sim.setup import setup_from_scenario, with_controller

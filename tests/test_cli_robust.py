@@ -22,8 +22,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from sandbox.cli.io import Progress, strict_dumps
 from sandbox.cli.main import main
+from sandbox.report.io import Progress, strict_dumps
 
 ROOT = Path(__file__).resolve().parents[1]
 ROUND_PATH = ROOT / "scenarios" / "round_obstacle.json"
@@ -221,7 +221,7 @@ def test_when_only_conditions_fail_the_points_are_still_reported(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """A condition that raises leaves the stationary points reported, with a warning."""
-    import sandbox.cli.analyze as cli_analysis
+    import sandbox.report.analysis as cli_analysis
 
     def broken(inputs: object) -> list[object]:
         raise ZeroDivisionError("float division by zero")
@@ -247,7 +247,7 @@ def test_when_only_conditions_fail_the_points_are_still_reported(
 def test_a_failing_stationary_search_exits_2_naming_the_gains(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    import sandbox.cli.analyze as analysis
+    import sandbox.report.analysis as analysis
 
     def broken(field: object, **_: object) -> None:
         raise ZeroDivisionError("float division by zero")
@@ -263,7 +263,7 @@ def test_a_failing_stationary_search_exits_2_naming_the_gains(
 
 
 def test_an_analysis_out_of_memory_exits_2(monkeypatch: pytest.MonkeyPatch) -> None:
-    import sandbox.cli.analyze as analysis
+    import sandbox.report.analysis as analysis
 
     def hungry(field: object, **_: object) -> None:
         raise MemoryError("Unable to allocate 298. GiB")

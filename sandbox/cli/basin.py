@@ -23,12 +23,13 @@ from typing import Any
 
 import numpy as np
 
-from sandbox.cli.analyze import check_field_numbers, gain_paths, guarded
-from sandbox.cli.io import Progress, check_out, describe, memory_ceiling, strict_dumps
-from sandbox.cli.io import UsageError as _Usage
+from sandbox.cli.io import check_out
 from sandbox.core.analysis.stationary.search import find_stationary_points
 from sandbox.core.palette import BASIN_COLORS
 from sandbox.core.types import Array
+from sandbox.report.analysis import check_field_numbers, gain_paths, guarded
+from sandbox.report.io import Progress, describe, memory_ceiling, strict_dumps
+from sandbox.report.io import UsageError as _Usage
 from sandbox.sim.trace import atomic_output
 
 __all__ = ["COLOURS", "MAX_GRID", "basin", "write_basin_png"]

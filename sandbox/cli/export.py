@@ -19,7 +19,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from sandbox.cli.io import Progress, UsageError, check_out
+from sandbox.cli.io import check_out
+from sandbox.report.io import Progress, UsageError
 
 __all__ = ["add_export_parser", "add_gallery_parser", "cmd_export", "cmd_gallery", "write_atomic"]
 

@@ -14,7 +14,8 @@ import json
 import sys
 from pathlib import Path
 
-from sandbox.cli.io import UsageError, check_out
+from sandbox.cli.io import check_out
+from sandbox.report.io import UsageError
 
 __all__ = ["export_irsim", "import_irsim"]
 

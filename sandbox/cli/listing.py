@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from sandbox.cli.io import strict_dumps
+from sandbox.report.io import strict_dumps
 
 __all__ = ["list_command"]
 

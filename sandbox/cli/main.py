@@ -27,7 +27,8 @@ from pathlib import Path
 from typing import Any
 
 from sandbox.cli.export import add_export_parser, add_gallery_parser
-from sandbox.cli.io import Progress, UsageError, check_out, describe, silence_stdout, strict_dumps
+from sandbox.cli.io import check_out, silence_stdout
+from sandbox.report.io import Progress, UsageError, describe, strict_dumps
 
 __all__ = ["UsageError", "main"]
 
@@ -250,7 +251,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
 
 
 def cmd_basin(args: argparse.Namespace) -> int:
-    from sandbox.cli.analyze import basin
+    from sandbox.cli.basin import basin
 
     return basin(args)
 

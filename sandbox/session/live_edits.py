@@ -167,8 +167,8 @@ def theorem_gains(setup: Setup, index: int) -> tuple[Setup, str]:
     the model gives it nothing to design from, or the designed gains leave
     their bounds.
     """
-    from sandbox.cli.analyze import condition_inputs
     from sandbox.core.analysis.conditions.base import check_conditions
+    from sandbox.report.analysis import condition_inputs
 
     robot = setup.robots[index]
     design = robot.controller.theorem_gains

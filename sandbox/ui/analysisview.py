@@ -1,7 +1,7 @@
 """The analysis of the current world on screen: stationary points, conditions, M, basins.
 
 What is shown is ``reactive-sandbox analyze --json`` of the *edited* setup
-(:func:`sandbox.cli.analyze.analyze_setup`, the same functions of
+(:func:`sandbox.report.analysis.analyze_setup`, the same functions of
 :mod:`sandbox.core.analysis`), recomputed on the session's analysis thread once
 an edit has settled; nothing here re-derives the math.
 
@@ -59,8 +59,8 @@ def analysis_job(setup: Setup, index: int) -> Callable[[], AnalysisResult]:
     """The analysis of robot ``index`` of ``setup`` (runs on the analysis thread)."""
 
     def job() -> AnalysisResult:
-        from sandbox.cli.analyze import analyze_setup
         from sandbox.core.analysis.attraction import region_of_attraction
+        from sandbox.report.analysis import analyze_setup
         from sandbox.sim.batch import field_for_robot
 
         start = time.perf_counter()
