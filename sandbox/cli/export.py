@@ -15,14 +15,14 @@ import argparse
 import math
 import os
 import sys
-import tempfile
 from pathlib import Path
 from typing import Any
 
 from sandbox.cli.io import check_out
 from sandbox.report.io import Progress, UsageError
+from sandbox.sim.trace import write_atomic
 
-__all__ = ["add_export_parser", "add_gallery_parser", "cmd_export", "cmd_gallery", "write_atomic"]
+__all__ = ["add_export_parser", "add_gallery_parser", "cmd_export", "cmd_gallery"]
 
 
 def _positive(flag: str) -> Any:
@@ -40,7 +40,7 @@ def _positive(flag: str) -> Any:
 
 def add_export_parser(sub: Any) -> argparse.ArgumentParser:
     """The ``export`` subcommand (``sub`` is the parser's subparsers action)."""
-    from sandbox.cli.main import scenario_arg
+    from sandbox.cli.run import scenario_arg
 
     e = sub.add_parser(
         "export", help="export a run as an offline HTML replay, or the scene as IR-SIM YAML"
@@ -85,25 +85,9 @@ def add_gallery_parser(sub: Any) -> argparse.ArgumentParser:
     return g
 
 
-def write_atomic(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file in its folder and a rename."""
-    folder = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # as open() would make it, not mkstemp's 0600
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def _loaded(args: argparse.Namespace) -> Any:
     """The scenario of ``args`` as the UI loads it, with ``--duration``/``--controller``."""
-    from sandbox.cli.main import load_run
+    from sandbox.cli.run import load_run
     from sandbox.session.loader import Loaded
 
     scenario, setup = load_run(args)

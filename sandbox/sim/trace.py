@@ -33,6 +33,7 @@ __all__ = [
     "strict_json",
     "summary",
     "trace_arrays",
+    "write_atomic",
     "write_trace",
 ]
 
@@ -138,6 +139,12 @@ def atomic_output(path: Path) -> Iterator[IO[bytes]]:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
+
+
+def write_atomic(path: Path, data: bytes) -> None:
+    """``data`` written to ``path`` through :func:`atomic_output`."""
+    with atomic_output(path) as fh:
+        fh.write(data)
 
 
 def strict_json(doc: object, **kwargs: Any) -> str:

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
-from sandbox.cli.export import write_atomic
+from sandbox.sim.trace import write_atomic
 
 __all__ = ["GalleryEntry", "build_gallery", "figure_of", "look_for", "markdown_inline"]
 
