@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 import shapely
 
-from benchmarks.browser import random_polygons
 from sandbox.core.analysis.field import PotentialField
 from sandbox.core.geometry import Sphere
+from sandbox.report.field_bench import random_polygons
 from sandbox.report.field_grid import (
     DRAWN_STEEP,
     POTENTIALS,

@@ -7,11 +7,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from benchmarks.browser import bench_field
 from sandbox.core.analysis.field import PotentialField
 from sandbox.core.controllers import get_controller
 from sandbox.core.fields.potentials import attractive, repulsive
 from sandbox.core.geometry import Circle, Polygon, Rectangle, Sphere, stack_distances
+from sandbox.report.field_bench import bench_field
 from sandbox.report.field_grid import STEEP, choose_levels, compute_field, level_curves
 from sandbox.sim.batch import field_for_robot
 from sandbox.ui.meshes import extrude, obstacle_mesh, region_outline

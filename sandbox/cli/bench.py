@@ -206,7 +206,7 @@ def _basin_section(setup: Setup, grid: int, steps: int) -> dict[str, Any]:
 
 
 def _field_section(repeats: int) -> dict[str, Any]:
-    from benchmarks.browser import bench_field
+    from sandbox.report.field_bench import bench_field
 
     out = bench_field(repeats=repeats)
     return {k: round(v, 1) for k, v in out.items()}
