@@ -15,12 +15,15 @@ from sandbox.core.analysis.conditions.base import (
     Outcome,
     applicable_conditions,
     check_conditions,
+    check_registry,
     close_pairs,
     register,
     safety_degree,
     shape_gap,
 )
+from sandbox.core.analysis.conditions.declared import params_gains
 from sandbox.core.controllers import CONTROLLERS as CONTROLLERS_BY_KIND
+from sandbox.core.controllers.formation.params import FormationParams
 from sandbox.core.geometry import Box, Circle, Rectangle, Sphere
 
 SWITCHING = {
@@ -372,7 +375,7 @@ def test_registry_selects_by_controller_model_and_gains(monkeypatch):
     assert ids_pfm == {"lemma-2.3.1-2", "remark-2.3.2-3", "remark-2.2.1", "sensor-range"}
     assert "sensor-range" in ids_switch
 
-    @register("test-only", "x > 1", "tests", needs=("x",))
+    @register("test-only", "x > 1", "tests", reads=("x",))
     def _x(inputs):
         return Outcome(inputs.gain("x") > 1, "x")
 
@@ -415,3 +418,142 @@ def test_conditions_are_declared_by_the_controllers_specs():
     orphans = {c.id for c in CONDITIONS.values() if not c.any_controller} - declared
     assert orphans == set()
     assert {c.id for c in CONDITIONS.values() if c.any_controller} == {"eq-5.3.25-1", "eq-5.3.25-2"}
+
+
+# ------------------------------------------------ declared reads (no condition vanishes)
+
+
+def _never(inputs):
+    return Outcome(False, "test")
+
+
+def _listing(monkeypatch, kind, cid):
+    """Controller ``kind``'s spec, in the registry, also listing condition ``cid``."""
+    spec = CONTROLLERS_BY_KIND[kind]
+    monkeypatch.setitem(
+        CONTROLLERS_BY_KIND, kind, replace(spec, conditions=(*spec.conditions, cid))
+    )
+
+
+def test_a_gain_missing_from_a_listing_controller_fails_registration(monkeypatch):
+    _listing(monkeypatch, "tracking", "test-renamed")
+    with pytest.raises(ValueError) as info:
+        register("test-renamed", "zeta < 1", "tests", reads=("ka", "zeta"))(_never)
+    message = str(info.value)
+    assert "'test-renamed'" in message and "controller 'tracking'" in message
+    assert "no gain 'zeta';" in message  # ka is a tracking gain: only ζ is missing
+    assert "test-renamed" not in CONDITIONS
+
+
+def test_a_condition_need_not_apply_to_every_controller():
+    # Nobody lists it: no controller's params are asked for its gains.
+    register("test-unlisted", "zz > 0", "tests", reads=("zz",))(_never)
+    try:
+        assert "test-unlisted" in CONDITIONS
+        assert "test-unlisted" not in {c.id for c in applicable_conditions(make())}
+    finally:
+        del CONDITIONS["test-unlisted"]
+    # eq-2.3.4 reads δ, which the switching law has and pfm has not: pfm does not list it.
+    assert "delta" not in params_gains(CONTROLLERS_BY_KIND["pfm"].params)
+    assert "eq-2.3.4" in CONTROLLERS_BY_KIND["switching"].conditions
+    assert "eq-2.3.4" not in CONTROLLERS_BY_KIND["pfm"].conditions
+
+
+def test_a_model_condition_is_checked_against_every_controller(monkeypatch):
+    with pytest.raises(ValueError, match=r"controller 'pfm' .* no gain 'wheel_gain'"):
+        register("test-any", "x", "tests", reads=("wheel_gain",), any_controller=True)(_never)
+    with pytest.raises(ValueError, match=r"unknown robot model kinds \['hovercraft'\]"):
+        register("test-any", "x", "tests", models=("hovercraft",), any_controller=True)(_never)
+    assert "test-any" not in CONDITIONS
+
+
+def test_reading_the_field_of_a_controller_without_one_fails_registration(monkeypatch):
+    _listing(monkeypatch, "polar", "test-field")  # polar's field is indicative only
+    with pytest.raises(ValueError, match=r"field of controller 'polar'.*orientation only"):
+        register("test-field", "D ≤ 0.5τ", "tests", uses_field=True)(_never)
+    pfm = CONTROLLERS_BY_KIND["pfm"]
+    monkeypatch.setitem(CONTROLLERS_BY_KIND, "pfm", replace(pfm, field=lambda p: None))
+    _listing(monkeypatch, "pfm", "test-field")
+    with pytest.raises(ValueError, match=r"field of controller 'pfm'.*declares no field"):
+        register("test-field", "D ≤ 0.5τ", "tests", uses_field=True)(_never)
+
+
+def test_a_listed_condition_nobody_registered_fails_the_registry_check(monkeypatch):
+    check_registry()
+    _listing(monkeypatch, "time_varying", "lemma-3.9.9")
+    with pytest.raises(ValueError, match=r"'time_varying' declares conditions \['lemma-3\.9\.9'\]"):
+        check_registry()
+
+
+def test_a_derived_gain_is_read_from_the_parameter_object():
+    """The formation law's ξ = 2ζ√ka is a property, not a field (Lemma 3 of Ch. 6)."""
+    params = FormationParams(ka=4.0, zeta=1.0)
+    assert {"xi", "ka", "zeta"} <= params_gains(FormationParams)
+    assert not {"model_extra", "model_fields_set"} & params_gains(FormationParams)
+    inputs = make(controller="formation", gains={"ka": 4.0}, params=params)
+    assert inputs.has_gain("xi") and inputs.gain("xi") == pytest.approx(4.0)
+    assert holds("lemma-6.3", inputs)
+    assert not make(controller="formation", gains={"ka": 4.0}).has_gain("xi")
+
+
+class _Recording(dict):
+    """Gains that remember which ones a condition asked for."""
+
+    def __init__(self, *args):
+        super().__init__(*args)
+        self.asked = set()
+
+    def get(self, key, default=None):
+        self.asked.add(key)
+        return super().get(key, default)
+
+    def __contains__(self, key):
+        self.asked.add(key)
+        return super().__contains__(key)
+
+
+_MODEL = {
+    "radius": 0.3,
+    "sensor_range": 3.0,
+    "max_speed": 2.0,
+    "max_accel": 10.0,
+    "max_turn_rate": 6.0,
+    "wheel_radius": 0.6,
+    "axle_length": 1.821,
+    "max_wheel_speed": 50 / 3,
+}
+
+
+def _declared_pairs():
+    anyone = [c.id for c in CONDITIONS.values() if c.any_controller]
+    return [
+        (kind, cid)
+        for kind, spec in sorted(CONTROLLERS_BY_KIND.items())
+        for cid in (*spec.conditions, *anyone)
+    ]
+
+
+@pytest.mark.parametrize(("kind", "cid"), _declared_pairs())
+def test_a_condition_reads_only_what_it_declares(kind, cid):
+    """Each condition, on a controller that lists it, asks for no gain outside ``reads``
+    and touches ``inputs.field`` only when it says ``uses_field``."""
+    condition = CONDITIONS[cid]
+    params = CONTROLLERS_BY_KIND[kind].params()
+    gains = _Recording({k: v for k, v in params.model_dump().items() if isinstance(v, int | float)})
+    inputs = make(
+        controller=kind,
+        gains=None,
+        model=_MODEL,
+        model_kind="differential_drive" if condition.models else "double_integrator",
+        shapes=(Circle((3.0, 3.0), 1.0), Circle((7.0, 6.0), 1.5)),
+        bounds=((0.0, 0.0), (10.0, 10.0)),
+        goal=(9.0, 9.0),
+        start=(1.0, 1.0),
+    )
+    inputs = replace(inputs, gains=gains, params=params)  # derived gains: properties
+    assert condition.applies(inputs)
+    gains.asked.clear()
+    (result,) = check_conditions(inputs, [cid])
+    assert result.detail
+    assert gains.asked <= set(condition.reads), gains.asked - set(condition.reads)
+    assert ("field" in vars(inputs)) <= condition.uses_field

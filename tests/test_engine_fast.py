@@ -13,20 +13,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sandbox.core.geometry import packed_compiled as packed_jit
+from sandbox.core.compiled import AVAILABLE, forced
 from sandbox.core.robots.limits import StepUsage
 from sandbox.core.types import RobotState
 from sandbox.scenario import load_scenario
-from sandbox.sim import stats_compiled as stats_jit
+from sandbox.sim import stats_compiled
 from sandbox.sim.engine import Simulation
 from sandbox.sim.setup import setup_from_scenario
 from sandbox.sim.stats import RunStats
 from sandbox.sim.stats_compiled import account
-from tests.test_geometry import _compiled
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
-pytestmark = pytest.mark.skipif(not packed_jit.AVAILABLE, reason="numba is not installed")
+pytestmark = pytest.mark.skipif(not AVAILABLE, reason="numba is not installed")
 
 _STATS = (
     "collided", "collision_time", "time_to_goal", "min_clearance", "path_length",
@@ -37,7 +36,7 @@ _STATS = (
 
 def _run(name: str, steps: int, on: bool) -> Simulation:
     setup = setup_from_scenario(load_scenario(SCENARIOS / name))
-    with _compiled(on):
+    with forced(on):
         sim = Simulation(setup, record=False)
         for _ in range(steps):
             sim.step()
@@ -128,7 +127,7 @@ def test_arrive_matches_reach_through_stays_and_departures() -> None:
         entered += int(near.sum())
         ref.reach(near, t)
         want = near & (np.sqrt(np.add.reduce(vel * vel, axis=1)) <= tol) & static
-        resting = stats_jit.arrive(
+        resting = stats_compiled.arrive(
             pos, vel, goal, tol, static, fast.collided, fast.dwell, fast.time_to_goal,
             fast.inside_since, fast.armed, t,
         )  # fmt: skip
@@ -166,7 +165,7 @@ def test_compiled_pfm_step_is_the_numpy_step(dim: int) -> None:
     memory = type(spec.init(RobotState(q, v), view, params))(rng.uniform(size=n) < 0.5)
     out = {}
     for on in (True, False):
-        with _compiled(on):
+        with forced(on):
             cmd, mem, tel = spec.step(RobotState(q, v), view, 0.0, params, memory)
         out[on] = [cmd.value, mem.trapped, tel.lyapunov, *tel.scalars.values()]
         out[on] += [*tel.events.values(), tel.stage]
@@ -185,7 +184,7 @@ def test_clearance_kernels_match_numpy_on_edge_values() -> None:
     radius = 0.4
     nearest = np.empty(6)
     ref = value - radius
-    stats_jit.clearances(value, radius, nearest)
+    stats_compiled.clearances(value, radius, nearest)
     np.testing.assert_array_equal(value, ref)
     np.testing.assert_array_equal(nearest, np.minimum.reduce(ref, axis=1))
     idx = np.array([5, 0, 3, 1, 7, 2])
@@ -195,7 +194,7 @@ def test_clearance_kernels_match_numpy_on_edge_values() -> None:
     expect = low.copy()
     expect[idx] = np.minimum(low[idx], nearest)
     hit = np.empty(6, dtype=bool)
-    touched = stats_jit.record_clearance(nearest, idx, frozen, low, hit)
+    touched = stats_compiled.record_clearance(nearest, idx, frozen, low, hit)
     np.testing.assert_array_equal(low, expect)
     np.testing.assert_array_equal(hit, (nearest <= 0.0) & ~frozen)
     assert touched == bool(hit.any()) and 0 < hit.sum() < 6

@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import contextlib
 import math
-from collections.abc import Iterator
 
 import numpy as np
 import pytest
@@ -12,6 +10,7 @@ import shapely
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
+from sandbox.core.compiled import forced
 from sandbox.core.geometry import (
     Box,
     Circle,
@@ -349,7 +348,7 @@ def test_stack_distances_matches_each_shape(shapes: list[Shape], seed: int) -> N
     """
     q = np.random.default_rng(seed).uniform(-8, 8, (150, 2))
     for compiled in (True, False):
-        with _compiled(compiled):
+        with forced(compiled):
             for cutoff in (None, 1.0):
                 s = stack_distances(shapes, q, hessian=True, cutoff=cutoff)
                 m = len(shapes)
@@ -369,19 +368,6 @@ def test_stack_distances_matches_each_shape(shapes: list[Shape], seed: int) -> N
                     np.testing.assert_array_equal(s.nearest[rows, j], d.nearest[rows])
                     np.testing.assert_array_equal(s.hessian[rows, j], d.hessian[rows])
             assert stack_distances(shapes, q).hessian is None
-
-
-@contextlib.contextmanager
-def _compiled(on: bool) -> Iterator[None]:
-    """Run the packed kernels compiled (numba) or as numpy (the reference)."""
-    from sandbox.core.geometry import packed_compiled as packed_jit
-
-    saved = packed_jit.AVAILABLE
-    packed_jit.AVAILABLE = on and saved
-    try:
-        yield
-    finally:
-        packed_jit.AVAILABLE = saved
 
 
 def test_stack_distances_edge_cases() -> None:

@@ -5,7 +5,7 @@
 - the compiled kink-descent steps (:mod:`sandbox.core.analysis.stationary.kinks_compiled`) descend to
   the same points as the numpy steps, to the last bit (2-D and 3-D);
 - :meth:`PotentialField.values` is :meth:`PotentialField.sample` to the last bit;
-- the compiled bounding-box cull (``packed_jit.box_fill``) writes what the numpy
+- the compiled bounding-box cull (``packed_compiled.box_fill``) writes what the numpy
   one writes.
 """
 
@@ -25,12 +25,11 @@ from sandbox.core.analysis.stationary.kinks import (
     search_length,
 )
 from sandbox.core.analysis.stationary.search import find_stationary_points
+from sandbox.core.compiled import AVAILABLE, forced
 from sandbox.core.geometry import Box, Circle, Polygon, Rectangle, Sphere
-from sandbox.core.geometry import packed_compiled as packed_jit
 from sandbox.core.geometry.packed import PackedObstacles, _empty
-from tests.test_geometry import _compiled
 
-needs_numba = pytest.mark.skipif(not packed_jit.AVAILABLE, reason="numba is not installed")
+needs_numba = pytest.mark.skipif(not AVAILABLE, reason="numba is not installed")
 
 L_SHAPE = Polygon(
     ((35.0, 30.0), (42.0, 30.0), (42.0, 32.0), (37.0, 32.0), (37.0, 40.0), (35.0, 40.0))
@@ -79,7 +78,7 @@ def test_first_rows_is_uniques_index_set() -> None:
 
 @needs_numba
 def test_compiled_cell_merge_is_first_rows() -> None:
-    from sandbox.core.analysis.stationary import kinks_compiled as kink_jit
+    from sandbox.core.analysis.stationary import kinks_compiled
 
     rng = np.random.default_rng(4)
     for dim in (2, 3):
@@ -87,12 +86,12 @@ def test_compiled_cell_merge_is_first_rows() -> None:
             q = rng.integers(-3, 4, (n, dim)) * 0.25 + rng.normal(0.0, 1e-3, (n, dim))
             want = first_rows(np.round(q / 0.25).astype(np.int64))
             assert n < 700 or want.size < n  # the large case merges
-            np.testing.assert_array_equal(kink_jit.first_cells(q, 0.25), want)
+            np.testing.assert_array_equal(kinks_compiled.first_cells(q, 0.25), want)
             active = rng.random(n) < 0.7
             ref_active, fast_active = active.copy(), active.copy()
             ref = active_firsts(q, 0.25, ref_active)
             idx = np.empty(n, dtype=np.intp)
-            m = kink_jit._firsts(q, 0.25, fast_active, idx)
+            m = kinks_compiled._firsts(q, 0.25, fast_active, idx)
             np.testing.assert_array_equal(idx[:m], ref)
             np.testing.assert_array_equal(fast_active, ref_active)
 
@@ -112,7 +111,7 @@ def test_compiled_kink_descent_matches_numpy_bit_for_bit(make: object) -> None:
     q0 = _seeds(field)
     scale = 1.0 + 2.0 * field.k1 * float(np.linalg.norm(field.bounds[1] - field.bounds[0]))
     known = np.zeros((0, field.dim))
-    with _compiled(False):
+    with forced(False):
         ref_q, ref_kink = descend(field, q0, scale, known, compiled=False)
         ref = kink_minima(field, q0, scale, known, compiled=False)
     fast_q, fast_kink = descend(field, q0, scale, known, compiled=True)
@@ -130,7 +129,7 @@ def test_compiled_kink_descent_matches_numpy_bit_for_bit(make: object) -> None:
 def test_search_is_the_same_with_and_without_the_compiled_kernels() -> None:
     field = _l_field()
     fast = find_stationary_points(field)
-    with _compiled(False):
+    with forced(False):
         ref = find_stationary_points(PotentialField.of(
             field.shapes, field.goal, k1=1, k2=100, D=1.5, radius=0.5, bounds=field.bounds
         ))  # fmt: skip
@@ -149,11 +148,11 @@ def test_values_are_sample_bit_for_bit(make: object) -> None:
     lo, hi = field.bounds
     q = rng.uniform(lo, hi, (4000, field.dim))  # some inside obstacles (P = +inf)
     # 4000 points: the bounding-box cull; 40 and 1: every pair exact, one kernel
-    # for every obstacle kind (analysis.field_jit).
+    # for every obstacle kind (analysis.field_compiled).
     assert not field.packed.exact_for(4000) and field.packed.exact_for(40)
     for rows in (slice(None), slice(0, 40), slice(7, 8)):
         for on in (True, False):
-            with _compiled(on):
+            with forced(on):
                 s = field.sample(q[rows])
                 p, g, c = field.values(q[rows])
             np.testing.assert_array_equal(p, s.total.value)
@@ -175,7 +174,7 @@ def test_compiled_box_cull_matches_numpy(dim: int) -> None:
     q = np.random.default_rng(3).uniform(-8, 45, (3000, dim))
     answers = []
     for on in (True, False):
-        with _compiled(on):
+        with forced(on):
             out = _empty(q.shape[0], packed.m, dim, False)
             for arr in (out.value, out.normal, out.nearest):
                 arr.fill(7.0)  # untouched columns (balls) must stay so on both paths

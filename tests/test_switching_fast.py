@@ -14,20 +14,19 @@ from typing import Any
 import numpy as np
 import pytest
 
+from sandbox.core.compiled import AVAILABLE, forced
 from sandbox.core.controllers.switching import controller as switching
 from sandbox.core.fields.barrier_compiled import log_barrier_sum
 from sandbox.core.fields.potentials import repulsive
 from sandbox.core.geometry import Distance
-from sandbox.core.geometry import packed_compiled as packed_jit
 from sandbox.core.types import Telemetry
 from sandbox.scenario import load_scenario
 from sandbox.sim.engine import Simulation
 from sandbox.sim.setup import setup_from_scenario
-from tests.test_geometry import _compiled
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
-pytestmark = pytest.mark.skipif(not packed_jit.AVAILABLE, reason="numba is not installed")
+pytestmark = pytest.mark.skipif(not AVAILABLE, reason="numba is not installed")
 
 
 def test_barrier_kernel_matches_repulsive_bit_for_bit() -> None:
@@ -37,7 +36,7 @@ def test_barrier_kernel_matches_repulsive_bit_for_bit() -> None:
             value = rng.uniform(-0.3, 2.0, (4, m)) * 10.0 ** rng.uniform(-3, 0.3, (4, m))
             normal = rng.normal(size=(4, m, dim))
             dist = Distance(value, normal, np.zeros_like(normal))
-            with _compiled(False):
+            with forced(False):
                 ref = repulsive(dist, 1.5, 100.0)
             total, grad = log_barrier_sum(value, normal, 0.0, 1.5, 100.0)
             assert np.array_equal(total, ref.value)
@@ -77,7 +76,7 @@ def test_compiled_step_is_the_reference_step(
         out = switching.step(state, world, t, params, memory)
         if not any(a <= t <= b for a, b in windows):
             return out
-        with _compiled(False):
+        with forced(False):
             ref = switching.step(state, world, t, params, memory)
         for x, y in zip(_flat(*out), _flat(*ref), strict=True):
             assert np.array_equal(x, y, equal_nan=True), f"t = {t}"

@@ -200,7 +200,7 @@ def test_v1_never_increases(name: str) -> None:
 def test_virtual_goal_stays_out_of_the_grown_obstacles(name: str) -> None:
     tr = trace(name)
     d = distance_to(rounded_geometry(tr), tr.qd) - tr.params.Ds  # clearance to Ω′′o
-    assert d.min() > 0.5 * tr.params.Di
+    assert d.min() > 0.5 * tr.params.D
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -315,7 +315,7 @@ def test_virtual_circle_barrier_has_no_kink_at_qd() -> None:
 
 def test_parameters_are_the_thesis_values_and_nest() -> None:
     p = TimeVaryingParams()
-    assert (p.ka, p.kr, p.k, p.Ds, p.Di, p.rf, p.t_delta) == (2.0, 1.0, 3.16, 1.0, 1.0, 2.5, 0.1)
+    assert (p.ka, p.kr, p.k, p.Ds, p.D, p.rf, p.t_delta) == (2.0, 1.0, 3.16, 1.0, 1.0, 2.5, 0.1)
     assert p.lambda1 == pytest.approx(4 / 3) and p.lambda2 == pytest.approx(5 / 6)
     assert (p.f1_k1, p.f1_k2, p.epsilon) == (1e-14, 1e14, 1e-10)
     with pytest.raises(ValidationError, match="Definition 16"):

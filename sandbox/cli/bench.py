@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from sandbox.core.geometry import packed_compiled as packed_jit
+from sandbox.core.compiled import numba_enabled
 from sandbox.scenario import load_scenario
 from sandbox.scenario.catalog import builtin_dir, default_scenario_path
 from sandbox.sim.engine import Setup, Simulation
@@ -216,7 +216,7 @@ def bench(args: argparse.Namespace) -> int:
     """Run every section and print the figures (``--json``: one object)."""
     quick = bool(getattr(args, "quick", False))
     steps, repeats = (400, 2) if quick else (2000, 3)
-    results: dict[str, Any] = {"compiled_kernels": packed_jit.AVAILABLE}
+    results: dict[str, Any] = {"compiled_kernels": numba_enabled()}
     for shape in ("circle", "polygon"):
         for count in (1, 10, 50):
             scene = bench_scene(count, shape)

@@ -2,12 +2,13 @@
 
 Shapes map one to one onto :mod:`sandbox.core.geometry` (a polygon keeps its
 ``rf``), motions onto :mod:`sandbox.core.motion`.  A motion moves the shape's
-reference point: the centre, or a polygon's area centroid.
+reference point: the centre, or a polygon's area centroid.  The builders read a
+scenario through :class:`~sandbox.scenario.view.ScenarioView` (they are called by
+the checks that :class:`~sandbox.scenario.models.Scenario` runs, so they cannot
+import it).
 """
 
 from __future__ import annotations
-
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -20,18 +21,18 @@ from sandbox.scenario.parts import (
     BoxObstacle,
     CircleObstacle,
     ConstantVelocityMotion,
+    Motion,
+    Obstacle,
     PolygonObstacle,
     RectangleObstacle,
     SamplesMotion,
     SineMotion,
     SphereObstacle,
     StaticMotion,
+    Target,
     WaypointsMotion,
 )
-
-if TYPE_CHECKING:
-    from sandbox.scenario.models import Scenario
-    from sandbox.scenario.parts import Motion, Obstacle, Target
+from sandbox.scenario.view import ScenarioView
 
 __all__ = ["build_motion", "build_obstacle", "build_shape", "build_target", "build_world"]
 
@@ -87,7 +88,7 @@ def build_target(target: Target) -> WorldTarget:
     return WorldTarget(target.id, position, build_motion(target.motion))
 
 
-def build_world(scenario: Scenario) -> World:
+def build_world(scenario: ScenarioView) -> World:
     """The :class:`World` of a validated scenario: obstacles, targets and bounds."""
     bounds = (
         np.asarray(scenario.bounds.min, dtype=float),

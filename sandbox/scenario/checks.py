@@ -12,6 +12,10 @@ Two passes, both run by :class:`~sandbox.scenario.models.Scenario`'s validator:
 
 Ids live in three namespaces: obstacle, target and robot ids must each be unique
 among their kind (an obstacle and a robot may both be ``r1``).
+
+:class:`~sandbox.scenario.models.Scenario` runs these checks, so this module does not
+import it: :func:`check_scenario` reads the scenario through
+:class:`~sandbox.scenario.view.ScenarioView` (see that module for the layering).
 """
 
 from __future__ import annotations
@@ -19,7 +23,7 @@ from __future__ import annotations
 import math
 from collections import Counter
 from collections.abc import Mapping, Sequence
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
@@ -30,9 +34,7 @@ from sandbox.scenario.faults import Fault, Loc
 from sandbox.scenario.formation import check_formation
 from sandbox.scenario.limits import MAX_TOTAL_VERTICES
 from sandbox.scenario.parts import SHAPE_DIMS
-
-if TYPE_CHECKING:
-    from sandbox.scenario.models import Scenario
+from sandbox.scenario.view import ScenarioView
 
 __all__ = ["TOO_MANY_VERTICES", "JsonObject", "as_tuples", "check_document", "check_scenario"]
 
@@ -289,7 +291,7 @@ def _clearances(shape: Any, points: np.ndarray, reach: np.ndarray) -> np.ndarray
     return out
 
 
-def check_scenario(scenario: Scenario) -> list[Fault]:
+def check_scenario(scenario: ScenarioView) -> list[Fault]:
     """Faults of a structurally valid scenario: degenerate shapes, robots in obstacles.
 
     One distance evaluation per obstacle, over all targets and robots at once.

@@ -11,28 +11,28 @@ a robot's controller, and the block's own faults
 links, a schedule that is not sequentially complete, a Kc that is not row
 stochastic, slots closer than ρs).  :func:`bound_params` gives an agent's gains
 with the team filled in, for the engine.
+
+Both read the scenario through :class:`~sandbox.scenario.view.ScenarioView`:
+:mod:`sandbox.scenario.checks` calls :func:`check_formation` from the validation of
+:class:`~sandbox.scenario.models.Scenario`, which this module therefore does not import.
 """
 
 from __future__ import annotations
-
-from typing import TYPE_CHECKING
 
 from pydantic import BaseModel
 
 from sandbox.core.controllers.formation import controller as formation_controller
 from sandbox.core.controllers.formation.graph import schedule_faults
 from sandbox.scenario.faults import Fault
-
-if TYPE_CHECKING:
-    from sandbox.scenario.models import Scenario
-    from sandbox.scenario.parts import Robot
+from sandbox.scenario.parts import Robot
+from sandbox.scenario.view import ScenarioView
 
 __all__ = ["bound_params", "check_formation"]
 
 KIND = formation_controller.SPEC.kind
 
 
-def check_formation(scenario: Scenario) -> list[Fault]:
+def check_formation(scenario: ScenarioView) -> list[Fault]:
     """Faults of the ``formation`` block and of the robots it names (see the module doc)."""
     faults: list[Fault] = []
     for i, robot in enumerate(scenario.robots):
@@ -80,7 +80,7 @@ def check_formation(scenario: Scenario) -> list[Fault]:
     return faults
 
 
-def bound_params(scenario: Scenario, robot: Robot, params: BaseModel) -> BaseModel:
+def bound_params(scenario: ScenarioView, robot: Robot, params: BaseModel) -> BaseModel:
     """``params`` of ``robot`` with the scenario's team filled in when it is an agent."""
     team = scenario.formation
     if team is None or robot.id not in team.offsets or robot.controller.kind != KIND:

@@ -4,7 +4,9 @@
 or :func:`sandbox.scenario.parse_scenario`) reports *every* fault at once, each at
 its JSON path: structural faults from pydantic, document-wide faults from
 :func:`~sandbox.scenario.checks.check_document` and, once the structure is sound,
-geometric faults from :func:`~sandbox.scenario.checks.check_scenario`.
+geometric faults from :func:`~sandbox.scenario.checks.check_scenario`.  The checks
+read the scenario through :class:`~sandbox.scenario.view.ScenarioView` and never
+import this module (the layering is in :mod:`sandbox.scenario.view`).
 
 Robot model and controller kinds come from the registries
 (:mod:`sandbox.scenario.kinds`).  The parts are defined in
@@ -13,7 +15,8 @@ Robot model and controller kinds come from the registries
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from collections.abc import Callable
+from typing import Any, Literal, TypeVar
 
 from pydantic import (
     BaseModel,
@@ -98,10 +101,17 @@ FORMAT_VERSION = 1
 FAULTS = "faults"
 
 
-def _guarded(check: Any, arg: Any) -> list[Fault]:
-    """Run a check; an unexpected exception becomes a fault instead of escaping."""
+_T = TypeVar("_T")
+
+
+def _guarded(check: Callable[[_T], list[Fault]], arg: _T) -> list[Fault]:
+    """Run a check; an unexpected exception becomes a fault instead of escaping.
+
+    Typed, so mypy checks that a :class:`Scenario` is the
+    :class:`~sandbox.scenario.view.ScenarioView` that :func:`check_scenario` reads.
+    """
     try:
-        faults: list[Fault] = check(arg)
+        faults = check(arg)
     except Exception as exc:
         return [Fault((), f"internal error while validating: {type(exc).__name__}: {exc}")]
     return faults

@@ -15,12 +15,12 @@ import numpy as np
 import numpy.typing as npt
 from pydantic import BaseModel
 
+from sandbox.core.compiled import numba_enabled
 from sandbox.core.constants import CLEARANCE_REACH
-from sandbox.core.geometry import packed_compiled as packed_jit
 from sandbox.core.geometry.packed import PackedObstacles
 from sandbox.core.types import Array, BoolArray
 from sandbox.core.world import KnownClearance, Obstacle
-from sandbox.sim import stats_compiled as stats_jit
+from sandbox.sim import stats_compiled
 from sandbox.sim.groups import Group
 from sandbox.sim.stats import RunStats
 
@@ -67,10 +67,10 @@ def clearance_after(
     dist = packed.distance(q, cutoff=reach + radius)
     exact = packed.exact_for(q.shape[0])
     value = dist.value
-    compiled = packed_jit.AVAILABLE
+    compiled = numba_enabled()
     if compiled:
         nearest = np.empty(q.shape[0])
-        stats_jit.clearances(value, radius, nearest)
+        stats_compiled.clearances(value, radius, nearest)
     else:
         value -= radius  # this call owns the answer: clearances in place
         nearest = np.minimum.reduce(value, axis=1)
@@ -82,7 +82,7 @@ def clearance_after(
             nearest[rough] = packed.distance(q[rough]).value.min(axis=1) - radius
     if compiled:
         hit = np.empty(q.shape[0], dtype=bool)
-        touched = stats_jit.record_clearance(nearest, idx, frozen, stats.min_clearance, hit)
+        touched = stats_compiled.record_clearance(nearest, idx, frozen, stats.min_clearance, hit)
     else:
         stats.min_clearance[idx] = np.minimum(stats.min_clearance[idx], nearest)
         hit = (nearest <= 0.0) & ~frozen

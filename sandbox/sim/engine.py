@@ -36,12 +36,12 @@ from dataclasses import dataclass, replace
 import numpy as np
 import numpy.typing as npt
 
-from sandbox.core.geometry import packed_compiled as packed_jit
+from sandbox.core.compiled import numba_enabled
 from sandbox.core.robots.limits import StepUsage
 from sandbox.core.rows import row_norm
 from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import KnownClearance, Peers, WorldView
-from sandbox.sim import stats_compiled as stats_jit
+from sandbox.sim import stats_compiled
 from sandbox.sim.clearance import clearance_after, collision_cutoff, initial_clearance
 from sandbox.sim.groups import Group, RobotSetup, Setup, SimConfig, group_robots, slice_memory
 from sandbox.sim.stats import RunStats, dwell_times, with_usage
@@ -355,8 +355,8 @@ class Simulation:
         if not self._targets_static:
             self._goal = self.setup.world.targets_at(self.t, self._target_ids)[0]
         s = self.stats
-        if packed_jit.AVAILABLE:
-            self._resting = stats_jit.arrive(
+        if numba_enabled():
+            self._resting = stats_compiled.arrive(
                 self._pos, self._vel, self._goal, self._tol, self._static_target,
                 s.collided, s.dwell, s.time_to_goal, s.inside_since, s.armed, self.t,
             )  # fmt: skip

@@ -7,11 +7,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 import numpy.typing as npt
 
-from sandbox.core.geometry import packed_compiled as packed_jit
+from sandbox.core.compiled import numba_enabled
 from sandbox.core.robots.limits import LIMIT_NAMES, StepUsage
 from sandbox.core.rows import row_norm
 from sandbox.core.types import Array, BoolArray, RobotState, Telemetry
-from sandbox.sim import stats_compiled as stats_jit
+from sandbox.sim import stats_compiled
 
 __all__ = ["MOVING_TARGET_DWELL", "RunStats", "dwell_times", "with_usage"]
 
@@ -170,12 +170,12 @@ class RunStats:
         used: StepUsage,
     ) -> None:
         """:meth:`after_step` and :meth:`after_usage` of one step, in one compiled pass
-        when numba is present (:mod:`sandbox.sim.stats_compiled`, same bits)."""
-        if not packed_jit.AVAILABLE:
+        when numba is enabled (:mod:`sandbox.sim.stats_compiled`, same bits)."""
+        if not numba_enabled():
             self.after_step(idx, before, after, applied, frozen, trapped)
             self.after_usage(idx, used)
             return
-        stats_jit.account(
+        stats_compiled.account(
             idx, before.position, after.position, after.velocity, applied, frozen,
             _NO_TRAPS if trapped is None else trapped, used.turn_rate, used.wheel_speed,
             used.active, self.path_length, self.max_speed, self.max_accel,

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from sandbox.core.geometry.packed_compiled import kernel
+from sandbox.core.compiled import kernel
 
 __all__ = ["account", "arrive", "clearances", "record_clearance"]
 

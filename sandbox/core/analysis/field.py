@@ -22,14 +22,14 @@ import numpy as np
 import numpy.typing as npt
 from pydantic import ValidationError
 
-from sandbox.core.analysis import field_compiled as field_jit
+from sandbox.core.analysis import field_compiled
+from sandbox.core.compiled import numba_enabled
 from sandbox.core.controllers import CONTROLLERS, ControllerSpec
 from sandbox.core.controllers.common import FieldGains
 from sandbox.core.controllers.registry import FieldSpec
 from sandbox.core.fields.barrier_compiled import field_values
 from sandbox.core.fields.potentials import Field, attractive, composite, repulsive
 from sandbox.core.geometry import Distance, Shape
-from sandbox.core.geometry import packed_compiled as packed_jit
 from sandbox.core.geometry.packed import PackedObstacles
 from sandbox.core.types import Array, BoolArray
 from sandbox.core.world import World
@@ -302,7 +302,7 @@ class PotentialField:
         return value, grad, clear
 
     def _values(self, q: Array) -> tuple[Array, Array, Array]:
-        if not packed_jit.AVAILABLE:
+        if not numba_enabled():
             s = self.sample(q)
             return s.total.value, s.total.gradient, s.min_clearance
         goal = np.asarray(self.goal, dtype=float)
@@ -310,8 +310,8 @@ class PotentialField:
         if packed.m and packed.exact_for(q.shape[0]):  # one kernel for every kind
             args = self.__dict__.get("_kernel_args")
             if args is None:
-                args = self.__dict__.setdefault("_kernel_args", field_jit.kernel_args(packed))
-            value, normal, ratio = field_jit.clearances(q, args, packed.m, self.radius, self.D)
+                args = self.__dict__.setdefault("_kernel_args", field_compiled.kernel_args(packed))
+            value, normal, ratio = field_compiled.clearances(q, args, packed.m, self.radius, self.D)
             return field_values(q, goal, self.k1, value, normal, self.D, self.k2, ratio)
         dist = self.distances(q)
         return field_values(q, goal, self.k1, dist.value, dist.normal, self.D, self.k2)

@@ -13,7 +13,7 @@ says are answered exactly: the same numbers as ``distance`` then, pair by pair.
 
 numba's disk cache does not see changes to kernels in other files, so the kernel
 is built as a closure over a hash of :mod:`sandbox.core.geometry.packed_compiled`'s source: the
-hash is part of numba's cache key, and an edited ``packed_jit`` recompiles it.
+hash is part of numba's cache key, and an edited ``packed_compiled`` recompiles it.
 """
 
 from __future__ import annotations
@@ -24,10 +24,10 @@ from typing import Any
 
 import numpy as np
 
+from sandbox.core.compiled import kernel
 from sandbox.core.constants import BARRIER_FLOOR
-from sandbox.core.geometry import packed_compiled as packed_jit
+from sandbox.core.geometry import packed_compiled
 from sandbox.core.geometry.packed import PackedObstacles
-from sandbox.core.geometry.packed_compiled import kernel
 from sandbox.core.types import Array
 
 __all__ = ["clearances", "kernel_args"]
@@ -36,9 +36,9 @@ _FLOOR = BARRIER_FLOOR
 
 
 def _source_stamp() -> int:
-    """60 bits of the SHA-256 of ``packed_jit.py`` (0 if it cannot be read)."""
+    """60 bits of the SHA-256 of ``packed_compiled.py`` (0 if it cannot be read)."""
     try:
-        source = Path(packed_jit.__file__).read_bytes()
+        source = Path(packed_compiled.__file__).read_bytes()
     except OSError:  # pragma: no cover - e.g. a zipped install
         return 0
     return int(hashlib.sha256(source).hexdigest()[:15], 16)
@@ -48,17 +48,17 @@ def _build() -> Any:
     stamp = _source_stamp()
 
     def fill(q, bc, br, bi, rings, xc, xh, xi, radius, D, value, normal, nearest, ratio):  # type: ignore[no-untyped-def]
-        if stamp < 0:  # never; ties numba's cache key to packed_jit's source
+        if stamp < 0:  # never; ties numba's cache key to packed_compiled's source
             return
         hess = np.zeros((1, 1, 1, 1))
         close = np.zeros((1, 1), dtype=np.bool_)
-        packed_jit.balls(q, bc, br, bi, value, normal, nearest, hess, False)
+        packed_compiled.balls(q, bc, br, bi, value, normal, nearest, hess, False)
         for k in range(len(rings)):
             seg, valid, index = rings[k]
-            packed_jit.rings(
+            packed_compiled.rings(
                 q, seg, valid, index, close, False, value, normal, nearest, hess, False
             )  # fmt: skip
-        packed_jit.boxes(q, xc, xh, xi, close, False, value, normal, nearest, hess, False)
+        packed_compiled.boxes(q, xc, xh, xi, close, False, value, normal, nearest, hess, False)
         floor = _FLOOR * D
         n, m = value.shape
         for i in range(n):

@@ -1,8 +1,8 @@
 """Compiled kernels of the log barrier (2.1.5) and its level-set projection.
 
-Optional like :mod:`sandbox.core.geometry.packed_compiled` (numba, the ``fast`` extra): callers
-use them only when :data:`~sandbox.core.geometry.packed_compiled.AVAILABLE`, and the numpy code
-they replace stays the reference in the tests.
+Optional (numba, the ``fast`` extra): callers use them only when
+:func:`sandbox.core.compiled.numba_enabled`, and the numpy code they replace stays the
+reference in the tests.
 
 - :func:`log_barrier_sum`: ``Pr = Σi Pri`` and ``∇Pr = Σi Pri'(di)∇di`` from the
   clearances ``(N, M)`` and their normals, as :func:`sandbox.core.fields.potentials.repulsive`
@@ -14,7 +14,7 @@ they replace stays the reference in the tests.
   and :func:`~sandbox.core.fields.potentials.composite` (the many small batches of the
   kink-minimum descent pay for every numpy call).
 - :func:`barrier_derivatives`: ``Pri'(di)`` and ``Pri''(di)`` of every pair, as
-  :func:`~sandbox.core.fields.potentials.log_barrier_profile` computes them (the Hessians of
+  :func:`~sandbox.core.fields.profiles.log_barrier_profile` computes them (the Hessians of
   the stationary-point search need no logarithm).
 - :func:`newton_rows`: one Newton step of
   :func:`sandbox.core.controllers.switching.plan.project_to_level` for the rows
@@ -27,9 +27,9 @@ import math
 
 import numpy as np
 
+from sandbox.core.compiled import kernel, numba_enabled
 from sandbox.core.constants import BARRIER_FLOOR, TINY
-from sandbox.core.geometry import packed_compiled as packed_jit
-from sandbox.core.geometry.packed_compiled import kernel
+from sandbox.core.fields.profiles import log_barrier_profile
 from sandbox.core.types import Array
 
 __all__ = ["barrier_derivatives", "field_values", "log_barrier_sum", "newton_rows"]
@@ -157,12 +157,10 @@ def barrier_derivatives(value: Array, D: float, kr: float) -> tuple[Array, Array
     """``(dPr/dd, d²Pr/dd²)`` ``(N, M)`` of (2.1.5) at the clearances ``value``.
 
     ``kr(1/D − 1/d)`` and ``kr/d²`` below ``D`` (``d`` floored at ``1e-9·D``), 0 beyond:
-    :func:`~sandbox.core.fields.potentials.log_barrier_profile`'s operations, one element at
+    :func:`~sandbox.core.fields.profiles.log_barrier_profile`'s operations, one element at
     a time, so the same bits; that function itself without numba.
     """
-    if not packed_jit.AVAILABLE:
-        from sandbox.core.fields.potentials import log_barrier_profile
-
+    if not numba_enabled():
         _, d1, d2 = log_barrier_profile(value, D, kr)
         assert d2 is not None
         return d1, d2

@@ -7,8 +7,9 @@
 - Khatib's repulsion (Ch. 1): ``Ur = ½η(1/ρ − 1/ρ0)²`` for ``ρ ≤ ρ0``, else 0.
 - The smooth sensor saturation of (3.2.1)–(3.2.3).
 
-The radial profiles return the value and the first two derivatives with respect to
-the clearance; :func:`repulsive` lifts them to space with the chain rule
+The radial profiles (:mod:`sandbox.core.fields.profiles`, re-exported here) return the
+value and the first two derivatives with respect to the clearance; :func:`repulsive`
+lifts them to space with the chain rule
 ``∇Pr = Pr'(d)∇d`` and ``∇²Pr = Pr''(d)∇d∇dᵀ + Pr'(d)∇²d``.
 """
 
@@ -20,10 +21,10 @@ from typing import Literal
 
 import numpy as np
 
-from sandbox.core.constants import BARRIER_FLOOR
+from sandbox.core.compiled import numba_enabled
 from sandbox.core.fields.barrier_compiled import log_barrier_sum
+from sandbox.core.fields.profiles import khatib_profile, log_barrier_profile
 from sandbox.core.geometry import Distance
-from sandbox.core.geometry import packed_compiled as packed_jit
 from sandbox.core.types import Array
 
 __all__ = [
@@ -40,8 +41,6 @@ __all__ = [
 ]
 
 Barrier = Literal["log", "khatib"]
-
-_FLOOR = BARRIER_FLOOR
 
 
 @dataclass(frozen=True)
@@ -65,38 +64,6 @@ def attractive(q: Array, goal: Array, k: float, *, hessian: bool = False) -> Fie
     return Field(value, grad, hess)
 
 
-def log_barrier_profile(
-    d: Array, D: float, kr: float, *, second: bool = True
-) -> tuple[Array, Array, Array | None]:
-    """(2.1.5): ``Pr(d)``, ``dPr/dd = kr(1/D − 1/d)`` and ``d²Pr/dd² = kr/d²``.
-
-    Zero for ``d ≥ D``; value ``+∞`` for ``d ≤ 0`` where the derivatives use the
-    floor ``d = 1e-9·D`` so they stay finite.  ``second=False`` skips ``d²Pr/dd²``
-    (returned as ``None``).
-    """
-    d = np.asarray(d, dtype=float)
-    active = d < D
-    dd = np.maximum(d, _FLOOR * D)  # > 0: log and 1/dd stay finite
-    value = np.where(active, kr * (np.log(D / dd) - (D - dd) / D), 0.0)
-    value[d <= 0.0] = np.inf
-    d1 = np.where(active, kr * (1.0 / D - 1.0 / dd), 0.0)
-    d2 = np.where(active, kr / (dd * dd), 0.0) if second else None
-    return value, d1, d2
-
-
-def khatib_profile(d: Array, rho0: float, eta: float) -> tuple[Array, Array, Array]:
-    """Khatib's ``Ur = ½η(1/ρ − 1/ρ0)²`` for ``ρ ≤ ρ0`` with derivatives in ``ρ``."""
-    d = np.asarray(d, dtype=float)
-    active = d < rho0
-    dd = np.maximum(d, _FLOOR * rho0)
-    w = 1.0 / dd - 1.0 / rho0
-    value = np.where(active, 0.5 * eta * w * w, 0.0)
-    value = np.where(d <= 0.0, np.inf, value)
-    d1 = np.where(active, -eta * w / (dd * dd), 0.0)
-    d2 = np.where(active, eta * (1.0 / dd**4 + 2.0 * w / dd**3), 0.0)
-    return value, d1, d2
-
-
 def repulsive(
     dist: Distance,
     D: float,
@@ -110,7 +77,7 @@ def repulsive(
     ``dist.value`` must already be the robot's clearance (obstacle distance minus
     the robot radius).  ``dist.normal`` is ``∇d`` ``(N, M, dim)``.
     """
-    if barrier == "log" and not hessian and packed_jit.AVAILABLE:
+    if barrier == "log" and not hessian and numba_enabled():
         total, grad = log_barrier_sum(dist.value, dist.normal, 0.0, D, kr)
         return Field(total, grad, None)
     if barrier == "log":

@@ -1,7 +1,9 @@
-"""Shared pieces of the obstacle shapes: the :class:`Distance` record, argument
-checks and :class:`BaseShape` (whose ``distance`` is the packed kernels').
+"""Shared pieces of the obstacle shapes: the :class:`Distance` record and argument checks.
 
-Used by :mod:`sandbox.core.geometry.shapes2d` and :mod:`sandbox.core.geometry.shapes3d` (which
+The bottom of the geometry package: it imports nothing of it.  Used by the packed
+kernels (:mod:`sandbox.core.geometry.packed`), the shapes' base class
+(:mod:`sandbox.core.geometry.base`) and the shapes of
+:mod:`sandbox.core.geometry.shapes2d` and :mod:`sandbox.core.geometry.shapes3d` (which
 re-export what they use); import shapes through :mod:`sandbox.core.geometry`.
 Conventions (sign, normal, Hessian) are described in :mod:`sandbox.core.geometry.shapes2d`.
 """
@@ -10,7 +12,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar
 
 import numpy as np
 
@@ -18,7 +19,6 @@ from sandbox.core.constants import TINY
 from sandbox.core.types import Array
 
 __all__ = [
-    "BaseShape",
     "Distance",
     "as_points",
     "check_cutoff",
@@ -94,44 +94,3 @@ def check_cutoff(cutoff: float) -> float:
     if not c >= 0.0:
         raise ValueError(f"cutoff must be >= 0, got {cutoff!r}")
     return c
-
-
-class BaseShape:
-    """Shared behaviour; subclasses set ``_DIM``, ``_lo`` and ``_hi``.
-
-    :meth:`distance` packs the shape on first use and asks the kernels of
-    :mod:`sandbox.core.geometry.packed`, which every caller of many shapes uses too: one
-    implementation of each distance.
-    """
-
-    _DIM: ClassVar[int] = 2
-    _lo: Array
-    _hi: Array
-
-    @property
-    def dim(self) -> int:
-        return self._DIM
-
-    def bounds(self) -> tuple[Array, Array]:
-        """Axis-aligned bounding box ``(min, max)`` of the shape."""
-        return self._lo.copy(), self._hi.copy()
-
-    def distance(
-        self, points: Array, *, hessian: bool = False, cutoff: float | None = None
-    ) -> Distance:
-        """Signed distance of ``(N, dim)`` points.
-
-        ``cutoff``: points farther than it from the shape's bounding box may be
-        answered with the box distance (a lower bound), its normal and nearest
-        point and a zero Hessian.
-        """
-        from sandbox.core.geometry.packed import PackedObstacles
-
-        q = as_points(points, self._DIM)
-        packed = self.__dict__.get("_packed")
-        if packed is None:
-            packed = PackedObstacles.from_shapes([self], self._DIM)
-            object.__setattr__(self, "_packed", packed)
-        d = packed.distance(q, hessian=hessian, cutoff=cutoff)
-        hess = None if d.hessian is None else d.hessian[:, 0]
-        return Distance(d.value[:, 0], d.normal[:, 0], d.nearest[:, 0], hess)

@@ -34,7 +34,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from sandbox.core.geometry import packed_compiled as packed_jit
+from sandbox.core.compiled import numba_enabled
+from sandbox.core.geometry import packed_compiled
 from sandbox.core.geometry.kernels import _TINY, Distance, check_cutoff
 from sandbox.core.types import Array, BoolArray
 
@@ -124,24 +125,20 @@ class PackedObstacles:
 
     @classmethod
     def from_shapes(cls, shapes: Sequence[object], dim: int) -> PackedObstacles:
-        """Pack circles, spheres, rectangles, polygons and boxes (any order)."""
-        from sandbox.core.geometry.shapes2d import Circle, Polygon, Rectangle
-        from sandbox.core.geometry.shapes3d import Box, Sphere
+        """Pack circles, spheres, rectangles, polygons and boxes (any order).
 
-        ball_i: list[int] = []
-        ring_i: list[int] = []
-        box_i: list[int] = []
+        Each shape says how it is packed by its ``PACK`` kind (``"ball"``, ``"ring"``
+        or ``"box"``, see :class:`~sandbox.core.geometry.base.BaseShape`).
+        """
+        kinds: dict[str, list[int]] = {"ball": [], "ring": [], "box": []}
         for j, s in enumerate(shapes):
             if getattr(s, "dim", dim) != dim:
                 raise ValueError(f"shape {s!r} has dim {getattr(s, 'dim', '?')}, points have {dim}")
-            if isinstance(s, Circle | Sphere):
-                ball_i.append(j)
-            elif isinstance(s, Rectangle | Polygon):
-                ring_i.append(j)
-            elif isinstance(s, Box):
-                box_i.append(j)
-            else:
+            kind = kinds.get(getattr(s, "PACK", ""))
+            if kind is None:
                 raise TypeError(f"cannot pack shape {s!r}")
+            kind.append(j)
+        ball_i, ring_i, box_i = kinds["ball"], kinds["ring"], kinds["box"]
         m = len(shapes)
         boxes_lohi = [s.bounds() for s in shapes]  # type: ignore[attr-defined]
         lo = np.array([b[0] for b in boxes_lohi], dtype=np.float64).reshape(m, dim)
@@ -219,7 +216,7 @@ class PackedObstacles:
             cutoff = check_cutoff(cutoff)
             if not self.exact_for(n):
                 close = self._box_fill(q, cutoff, hessian, out)
-        if packed_jit.AVAILABLE:
+        if numba_enabled():
             self._compiled(q, hessian, out, close)
             return out
         if self.balls is not None:
@@ -237,19 +234,19 @@ class PackedObstacles:
         use = close is not None
         b = self.balls
         if b is not None:
-            packed_jit.balls(
+            packed_compiled.balls(
                 q, b.center, b.radius, b.index, out.value, out.normal, out.nearest, hess, hessian
             )
         for r in self.rings:
             sub = close[:, r.index] if close is not None else _NO_CLOSE
-            packed_jit.rings(
+            packed_compiled.rings(
                 q, r.seg, r.valid, r.index, sub, use,
                 out.value, out.normal, out.nearest, hess, hessian,
             )  # fmt: skip
         x = self.boxes
         if x is not None:
             sub = close[:, x.index] if close is not None else _NO_CLOSE
-            packed_jit.boxes(
+            packed_compiled.boxes(
                 q, x.center, x.half, x.index, sub, use,
                 out.value, out.normal, out.nearest, hess, hessian,
             )  # fmt: skip
@@ -268,9 +265,9 @@ class PackedObstacles:
 
     def _box_fill(self, q: Array, cutoff: float, hessian: bool, out: Distance) -> BoolArray:
         """Box distances into ``out`` for non-ball columns; ``(N, M)`` pairs within cutoff."""
-        if packed_jit.AVAILABLE:
+        if numba_enabled():
             close = np.empty((q.shape[0], self.m), dtype=bool)
-            packed_jit.box_fill(
+            packed_compiled.box_fill(
                 q, self.lo, self.hi, self._fill_columns(), cutoff,
                 out.value, out.normal, out.nearest, close,
             )  # fmt: skip

@@ -1,48 +1,28 @@
 """The compiled path of :mod:`sandbox.core.geometry.packed`: the same kernels as loops, by numba.
 
-Optional (``pip install "reactive-sandbox[fast]"``).  Every loop below performs the
-floating-point operations of the numpy kernels in the same order, so both paths
-give the same numbers to the last bit; the numpy path stays the reference in the
-tests and the fallback when numba is missing or ``REACTIVE_SANDBOX_NUMBA=0``.
-Functions compile on first use and are cached on disk.
+Optional (``pip install "reactive-sandbox[fast]"``); whether these or the numpy
+kernels run is decided by :func:`sandbox.core.compiled.numba_enabled` alone.  Every
+loop below performs the floating-point operations of the numpy kernels in the same
+order, so both paths give the same numbers to the last bit; the numpy path stays
+the reference in the tests and the fallback when numba is missing or
+``REACTIVE_SANDBOX_NUMBA=0``.  Functions compile on first use and are cached on disk.
 """
 
 from __future__ import annotations
 
 import math
-import os
-from typing import Any
 
 import numpy as np
 
+from sandbox.core.compiled import kernel
 from sandbox.core.constants import TINY
 
-__all__ = ["AVAILABLE", "balls", "box_fill", "boxes", "kernel", "rings"]
+__all__ = ["balls", "box_fill", "boxes", "rings"]
 
 _TINY = TINY  # a global: numba freezes it into the compiled code
 
-try:
-    if os.environ.get("REACTIVE_SANDBOX_NUMBA", "1") == "0":
-        raise ImportError("disabled by REACTIVE_SANDBOX_NUMBA=0")
-    import numba
 
-    AVAILABLE = True
-except ImportError:  # pragma: no cover - exercised when numba is absent
-    numba = None  # type: ignore[assignment]
-    AVAILABLE = False
-
-
-def kernel(fn: Any) -> Any:
-    """``fn`` compiled by numba (cached on disk), or ``fn`` itself without numba."""
-    if numba is None:
-        return fn
-    return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
-
-
-_jit = kernel
-
-
-@_jit
+@kernel
 def balls(q, center, radius, index, value, normal, nearest, hess, want_hess):  # type: ignore[no-untyped-def]
     """Circles/spheres: ``value[i, index[b]]`` etc. for every point ``i`` and ball ``b``."""
     n, dim = q.shape
@@ -67,7 +47,7 @@ def balls(q, center, radius, index, value, normal, nearest, hess, want_hess):  #
                         hess[i, col, a, c] = (eye - normal[i, col, a] * normal[i, col, c]) * inv
 
 
-@_jit
+@kernel
 def rings(q, seg, valid, index, close, use_close, value, normal, nearest, hess, want_hess):  # type: ignore[no-untyped-def]
     """Polygons/rectangles (``seg (9, P, W)``), as ``packed._ring_pairs``; ``close`` culls."""
     n = q.shape[0]
@@ -114,7 +94,7 @@ def rings(q, seg, valid, index, close, use_close, value, normal, nearest, hess, 
                 hess[i, col, 1, 1] = (1.0 - ny * ny) * inv
 
 
-@_jit
+@kernel
 def boxes(q, center, half, index, close, use_close, value, normal, nearest, hess, want_hess):  # type: ignore[no-untyped-def]
     """Axis-aligned 3-D boxes, as ``packed._box_pairs``."""
     n = q.shape[0]
@@ -155,7 +135,7 @@ def boxes(q, center, half, index, close, use_close, value, normal, nearest, hess
                         hess[i, col, r, c] = (m - normal[i, col, r] * normal[i, col, c]) * inv
 
 
-@_jit
+@kernel
 def box_fill(q, lo, hi, fill, cutoff, value, normal, nearest, close):  # type: ignore[no-untyped-def]
     """``PackedObstacles._box_fill``: bounding-box distances of every pair.
 

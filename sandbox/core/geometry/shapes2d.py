@@ -2,9 +2,10 @@
 
 Import these through :mod:`sandbox.core.geometry`; this module exists only to keep
 files small (the :class:`Distance` record and the checks shared with 3-D live in
-:mod:`sandbox.core.geometry.kernels`, re-exported here).  Every ``distance`` is the
-kernel of :mod:`sandbox.core.geometry.packed` on arrays precomputed at construction: no
-per-point Python or shapely.
+:mod:`sandbox.core.geometry.kernels`, the base class in :mod:`sandbox.core.geometry.base`;
+both re-exported here).  Every ``distance`` is the kernel of
+:mod:`sandbox.core.geometry.packed` on arrays precomputed at construction (the ``PACK``
+kind of each class says which): no per-point Python or shapely.
 
 The signed distance ``d(q)`` is the clearance of Definition 14's obstacles: positive
 outside, negative inside, zero on the boundary.  Its gradient is the outward unit
@@ -20,14 +21,15 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 import shapely
 
 # Re-exported: shapes3d and geometry import these from here.
+from sandbox.core.geometry.base import BaseShape, PackKind
 from sandbox.core.geometry.kernels import (
     _TINY,
-    BaseShape,
     Distance,
     as_points,
     check_cutoff,
@@ -95,6 +97,7 @@ def init_ball(shape: object, dim: int) -> None:
 class Circle(BaseShape):
     """Disc of ``radius`` about ``center``; ``to_shapely`` is a 256-gon."""
 
+    PACK: ClassVar[PackKind] = "ball"
     center: tuple[float, float]
     radius: float
     _c: Array = field(init=False, repr=False, compare=False)
@@ -120,6 +123,7 @@ class Rectangle(BaseShape):
     ``width`` runs along x and ``height`` along y before the rotation.
     """
 
+    PACK: ClassVar[PackKind] = "ring"
     center: tuple[float, float]
     size: tuple[float, float]
     angle: float = 0.0
@@ -169,6 +173,7 @@ class Polygon(BaseShape):
     ``reference`` is the area centroid of the unrounded polygon.
     """
 
+    PACK: ClassVar[PackKind] = "ring"
     vertices: tuple[tuple[float, float], ...]
     rf: float = 0.0
     _seg: Array = field(init=False, repr=False, compare=False)

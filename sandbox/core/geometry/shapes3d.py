@@ -12,7 +12,9 @@ from typing import ClassVar
 import numpy as np
 import shapely
 
-from sandbox.core.geometry.shapes2d import BaseShape, check_positive, check_vector, init_ball
+from sandbox.core.geometry.base import BaseShape, PackKind
+from sandbox.core.geometry.kernels import check_positive, check_vector
+from sandbox.core.geometry.shapes2d import init_ball
 from sandbox.core.types import Array
 
 __all__ = ["Box", "Sphere"]
@@ -29,6 +31,7 @@ class _Shape3D(BaseShape):
 class Sphere(_Shape3D):
     """Ball of ``radius`` about ``center``."""
 
+    PACK: ClassVar[PackKind] = "ball"
     center: tuple[float, float, float]
     radius: float
     _c: Array = field(init=False, repr=False, compare=False)
@@ -54,6 +57,7 @@ class Box(_Shape3D):
     ``d = max(a)`` (nearest face) and the Hessian is 0.
     """
 
+    PACK: ClassVar[PackKind] = "box"
     center: tuple[float, float, float]
     size: tuple[float, float, float]
     _c: Array = field(init=False, repr=False, compare=False)

@@ -40,8 +40,8 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from sandbox.core.geometry import packed_compiled as packed_jit
-from sandbox.core.robots import models_compiled as models_jit
+from sandbox.core.compiled import numba_enabled
+from sandbox.core.robots import models_compiled
 from sandbox.core.robots.limits import LIMIT_NAMES, StepUsage, point_usage, usage, wheel_speeds
 from sandbox.core.rows import clip_norm
 from sandbox.core.types import Array, Command, CommandKind, RobotState
@@ -177,9 +177,9 @@ def wrap_angle(a: Array) -> Array:
 
 def _di_step(p: ModelParams, x: Array, cmd: Command, dt: float) -> tuple[Array, Array]:
     assert isinstance(p, DoubleIntegratorParams)
-    if packed_jit.AVAILABLE:
-        b = models_jit.bound
-        return models_jit.di_step(x, cmd.value, dt, b(p.max_accel), b(p.max_speed))  # type: ignore[no-any-return]
+    if numba_enabled():
+        b = models_compiled.bound
+        return models_compiled.di_step(x, cmd.value, dt, b(p.max_accel), b(p.max_speed))  # type: ignore[no-any-return]
     dim = x.shape[1] // 2
     q, v = x[:, :dim], x[:, dim:]
     u = clip_norm(cmd.value, p.max_accel)
@@ -300,9 +300,9 @@ def _turn_rate(x: Array, x_next: Array, dt: float) -> Array:
 
 def _di_usage(p: ModelParams, x: Array, x_next: Array, applied: Array, dt: float) -> StepUsage:
     assert isinstance(p, DoubleIntegratorParams)
-    if packed_jit.AVAILABLE:
-        b = models_jit.bound
-        turn, wheel, flags = models_jit.point_flags(
+    if numba_enabled():
+        b = models_compiled.bound
+        turn, wheel, flags = models_compiled.point_flags(
             x_next, applied, b(p.max_speed), b(p.max_accel), len(LIMIT_NAMES)
         )
         return StepUsage(turn, wheel, flags)

@@ -13,8 +13,8 @@ import math
 
 import numpy as np
 
+from sandbox.core.compiled import kernel
 from sandbox.core.constants import DIVISION_FLOOR
-from sandbox.core.geometry.packed_compiled import kernel
 
 __all__ = ["bound", "di_step", "point_flags"]
 

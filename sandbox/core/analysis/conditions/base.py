@@ -1,18 +1,28 @@
 """Theorem-condition checker: which of the thesis's sufficient conditions hold here.
 
 Each :class:`Condition` is data: an ``id`` (``lemma-2.3.1-1``), the ``statement``
-as the thesis writes it, the ``source``, which robot ``models`` it concerns, which
-gains it ``needs``, and ``evaluate(inputs) -> Outcome`` (``holds`` plus a
-``detail`` with the numbers).  :data:`CONDITIONS` is the registry of evaluators;
-:func:`register` adds one.  Which conditions apply to a controller is the
-controller's own declaration (``ControllerSpec.conditions``); a condition
-registered with ``any_controller`` is one of the robot model alone (e.g. the
-wheel-speed feasibility (5.3.25)).  :func:`check_conditions` evaluates every
-applicable one for one robot, in registry order.
+as the thesis writes it, the ``source``, which robot ``models`` it concerns, the
+gains it ``reads`` and whether it reads the controller's field (``uses_field``),
+and ``evaluate(inputs) -> Outcome`` (``holds`` plus a ``detail`` with the numbers).
+:data:`CONDITIONS` is the registry of evaluators; :func:`register` adds one.  Which
+conditions apply to a controller is the controller's own declaration
+(``ControllerSpec.conditions``); a controller that does not list a condition is not
+concerned by it, and a condition registered with ``any_controller`` is one of the
+robot model alone (e.g. the wheel-speed feasibility (5.3.25)).
+:func:`check_conditions` evaluates every applicable one for one robot, in registry
+order.
+
+Conditions do not vanish: :func:`register` raises ``ValueError`` when a gain the
+condition reads is not in the params model of a registered controller that lists
+it (or it reads the field of one that descends none), and the package's import
+raises when a controller lists an id nobody registered (:func:`check_registry`;
+the rules are in :mod:`~sandbox.core.analysis.conditions.declared`).  So renaming
+a gain or a condition fails at import instead of dropping a theorem from
+``analyze``.
 
 This module is the mechanism and the shared geometry (:func:`shape_gap`,
-:func:`safety_degree`); the conditions themselves live in
-:mod:`~sandbox.core.analysis.conditions.ch2` (Ch. 2) and
+:func:`safety_degree` of :mod:`~sandbox.core.analysis.conditions.safety`); the
+conditions themselves live in :mod:`~sandbox.core.analysis.conditions.ch2` (Ch. 2) and
 :mod:`~sandbox.core.analysis.conditions.ch3_6` (Ch. 3–6), imported (hence
 registered, in that order) by the package's ``__init__``.  The field a condition sees
 (``inputs.field``) is the controller's own (:func:`~sandbox.core.analysis.field.field_gains`).
@@ -55,8 +65,15 @@ from functools import cached_property
 from typing import Any
 
 import numpy as np
+from pydantic import BaseModel
 
-from sandbox.core.analysis.field import PAIR_BLOCK, PotentialField, controller_spec, field_gains
+from sandbox.core.analysis.conditions.declared import (
+    declaration_faults,
+    params_gains,
+    unknown_conditions,
+)
+from sandbox.core.analysis.conditions.safety import safety_degree
+from sandbox.core.analysis.field import PotentialField, controller_spec, field_gains
 from sandbox.core.analysis.gaps import close_pairs, shape_gap
 from sandbox.core.geometry import Shape
 from sandbox.core.types import Array
@@ -69,6 +86,7 @@ __all__ = [
     "Outcome",
     "applicable_conditions",
     "check_conditions",
+    "check_registry",
     "close_pairs",
     "disjoint_repelling",
     "fmt",
@@ -107,7 +125,8 @@ class ConditionInputs:
         target_speed, obstacle_speed: the largest target and obstacle speeds over
             the run (0 when static).
         params: the controller's parameter object, when the caller has one
-            (lets a condition call the controller's own helpers).
+            (lets a condition call the controller's own helpers, and gives the
+            derived gains, e.g. the formation law's ``xi`` property).
         pr_cap: a finite upper bound ``P̄r`` of the repulsive potential, if the
             field is capped; ``None`` for the log barrier (``P̄r = +∞``).
     """
@@ -131,8 +150,22 @@ class ConditionInputs:
     def dim(self) -> int:
         return int(np.asarray(self.goal).shape[0])
 
+    def _gain(self, name: str) -> Any:
+        value = self.gains.get(name)
+        params = self.params
+        if value is None and isinstance(params, BaseModel) and name in params_gains(type(params)):
+            value = getattr(params, name)  # a derived gain (a property)
+        return value
+
+    def has_gain(self, name: str) -> bool:
+        """Whether gain ``name`` has a value (in ``gains``, else on ``params``)."""
+        return self._gain(name) is not None
+
     def gain(self, name: str, default: float | None = None) -> float:
-        value = self.gains.get(name, default)
+        """Gain ``name`` (``default`` when absent; ``KeyError`` when neither)."""
+        value = self._gain(name)
+        if value is None:
+            value = default
         if value is None:
             raise KeyError(name)
         return float(value)
@@ -189,7 +222,11 @@ class Condition:
         models: robot model kinds it concerns; ``None``: any.
         any_controller: a condition of the robot model, whatever drives it;
             otherwise it applies to the controllers whose spec names it.
-        needs: gains that must be present (e.g. Lemma 3 needs ``ka`` and ``xi``).
+        reads: every gain it reads with ``inputs.gain`` (e.g. Lemma 3 reads ``ka``
+            and ``xi``); each is a gain of every controller it applies to, which
+            :func:`register` checks.
+        uses_field: it reads ``inputs.field`` (``k1``, ``k2``, ``D`` of the
+            controller's field); every controller it applies to descends one.
         evaluate: ``(inputs) -> Outcome``.
     """
 
@@ -198,15 +235,22 @@ class Condition:
     source: str
     evaluate: Callable[[ConditionInputs], Outcome]
     models: frozenset[str] | None = None
-    needs: tuple[str, ...] = ()
+    reads: tuple[str, ...] = ()
+    uses_field: bool = False
     any_controller: bool = False
 
     def applies(self, inputs: ConditionInputs) -> bool:
+        """Declared by the controller (or ``any_controller``), for this model.
+
+        Inputs built by hand may lack a gain it reads: it does not apply to them.
+        For a registered controller that cannot happen (its params model has
+        every gain, :func:`register` checked).
+        """
         if not (self.any_controller or self.id in inputs.declared):
             return False
         if self.models is not None and inputs.model_kind not in self.models:
             return False
-        return all(inputs.gains.get(g) is not None for g in self.needs)
+        return all(inputs.has_gain(g) for g in self.reads)
 
 
 @dataclass(frozen=True)
@@ -239,22 +283,38 @@ def register(
     statement: str,
     source: str,
     *,
+    reads: Iterable[str] = (),
+    uses_field: bool = False,
     models: Iterable[str] | None = None,
-    needs: Iterable[str] = (),
     any_controller: bool = False,
 ) -> Callable[[Callable[[ConditionInputs], Outcome]], Callable[[ConditionInputs], Outcome]]:
-    """Decorator adding ``evaluate`` to :data:`CONDITIONS` under ``id``."""
+    """Decorator adding ``evaluate`` to :data:`CONDITIONS` under ``id``.
+
+    Raises ``ValueError`` (at import of the condition's module) when ``id`` is
+    taken, or when the declaration does not fit the registered controllers it
+    applies to: a gain in ``reads`` missing from one's params model, a field read
+    from one that descends none, an unknown model kind
+    (:func:`~sandbox.core.analysis.conditions.declared.declaration_faults`).
+    """
+    read = tuple(reads)
+    kinds = None if models is None else frozenset(models)
 
     def deco(fn: Callable[[ConditionInputs], Outcome]) -> Callable[[ConditionInputs], Outcome]:
         if id in CONDITIONS:
             raise ValueError(f"condition {id!r} is already registered")
+        faults = declaration_faults(
+            id, read, uses_field=uses_field, models=kinds, any_controller=any_controller
+        )
+        if faults:
+            raise ValueError(f"condition {id!r} ({source}): " + "; ".join(faults))
         CONDITIONS[id] = Condition(
             id=id,
             statement=statement,
             source=source,
             evaluate=fn,
-            models=None if models is None else frozenset(models),
-            needs=tuple(needs),
+            models=kinds,
+            reads=read,
+            uses_field=uses_field,
             any_controller=any_controller,
         )
         return fn
@@ -262,7 +322,18 @@ def register(
     return deco
 
 
+def check_registry() -> None:
+    """Raise ``ValueError`` when a registered controller lists an unregistered condition.
+
+    Run once every condition module is imported (by the package's ``__init__``).
+    """
+    faults = unknown_conditions(CONDITIONS)
+    if faults:
+        raise ValueError("; ".join(faults))
+
+
 def applicable_conditions(inputs: ConditionInputs) -> list[Condition]:
+    """The registered conditions that apply to ``inputs``, in registry order."""
     return [c for c in CONDITIONS.values() if c.applies(inputs)]
 
 
@@ -281,67 +352,6 @@ def check_conditions(
 
 
 # -- geometry helpers ------------------------------------------------------------
-
-
-def safety_degree(field: PotentialField, start: Array, *, resolution: int | None = None) -> float:
-    """``τ`` of Definition 3 from ``start`` to the goal, as a widest path on a grid.
-
-    The value of a path is the smallest robot clearance along it; ``τ`` is the
-    largest value over paths (0 when the goal cannot be reached).  Grid: cells of
-    at most ``D/4`` (at most 256 per axis in 2-D, 64 in 3-D), face and diagonal
-    neighbours in 2-D, face neighbours in 3-D.
-    """
-    dim = field.dim
-    lo, hi = field.bounds
-    cap = 256 if dim == 2 else 64
-    if resolution is None:
-        cells = np.ceil((hi - lo) / (field.D / 4.0)).astype(int) + 1
-        res = [int(np.clip(c, 16, cap)) for c in cells]
-    else:
-        res = [int(resolution)] * dim
-    axes, pts = field.grid(res)
-    shape = tuple(len(a) for a in axes)
-    clear = np.full(pts.shape[0], INF)
-    if field.shapes:  # exact at every distance (no cutoff), a bounded block of rows at a time
-        rows = max(1, PAIR_BLOCK // len(field.shapes))
-        for a in range(0, pts.shape[0], rows):
-            d = field.packed.distance(pts[a : a + rows]).value
-            clear[a : a + rows] = d.min(axis=1) - field.radius
-    c = np.minimum(clear, float(np.linalg.norm(hi - lo))).reshape(shape)
-
-    def cell(p: Array) -> tuple[int, ...]:
-        return tuple(
-            int(
-                np.clip(np.rint((p[k] - lo[k]) / (hi[k] - lo[k]) * (shape[k] - 1)), 0, shape[k] - 1)
-            )
-            for k in range(dim)
-        )
-
-    s_cell, g_cell = cell(np.asarray(start, float)), cell(np.asarray(field.goal, float))
-    # The endpoints' own clearances are exact, not cell samples.
-    c_start = float(field.clearance(np.asarray(start, float)[None, :])[0])
-    c_goal = float(field.clearance(np.asarray(field.goal, float)[None, :])[0])
-    w = np.full(shape, -INF)
-    w[s_cell] = min(c[s_cell], c_start)
-    offsets: list[tuple[int, ...]]
-    if dim == 2:
-        offsets = [(i, j) for i in (-1, 0, 1) for j in (-1, 0, 1) if (i, j) != (0, 0)]
-    else:
-        offsets = [tuple(int(k == a) * s for k in range(dim)) for a in range(dim) for s in (-1, 1)]
-    for _ in range(int(np.prod(shape))):
-        best = np.full(shape, -INF)
-        for off in offsets:
-            src = tuple(slice(max(0, -o), n - max(0, o)) for o, n in zip(off, shape, strict=True))
-            dst = tuple(slice(max(0, o), n - max(0, -o)) for o, n in zip(off, shape, strict=True))
-            np.maximum(best[dst], w[src], out=best[dst])
-        new = np.maximum(w, np.minimum(best, c))
-        if np.array_equal(new, w):
-            break
-        w = new
-    tau = float(w[g_cell])
-    if not math.isfinite(tau):
-        return 0.0
-    return max(0.0, min(tau, c_start, c_goal))
 
 
 def disjoint_repelling(inputs: ConditionInputs, D: float) -> tuple[bool, list[str], float]:

@@ -4,7 +4,8 @@ Registered in :data:`~sandbox.core.analysis.conditions.base.CONDITIONS` on impor
 interpretations (``Fa``, ``Fr``, ``P̄a``, ``P̄r``, ``τ``, sensor range) are listed in
 :mod:`sandbox.core.analysis.conditions.base`.  The field quantities (``k1``, ``k2``,
 ``D``) are those of ``inputs.field``, i.e. of
-:func:`~sandbox.core.analysis.field.field_gains`.
+:func:`~sandbox.core.analysis.field.field_gains` (declared ``uses_field``); the gains
+read by name are declared in ``reads``.
 """
 
 from __future__ import annotations
@@ -99,7 +100,7 @@ def _fr(inputs: ConditionInputs) -> tuple[float, float]:
     "lemma-2.3.1-1",
     "(ka+ξ)·v̄ < ā",
     "Ch. 2, Lemma 2.3.1 (1)",
-    needs=("ka", "xi"),
+    reads=("ka", "xi"),
 )
 def _lemma_231_1(inputs: ConditionInputs) -> Outcome:
     ka, xi = inputs.gain("ka"), inputs.gain("xi")
@@ -118,7 +119,8 @@ def _lemma_231_1(inputs: ConditionInputs) -> Outcome:
     "lemma-2.3.1-2",
     "Fa + Fr ≤ min(ξv̄, ā − ξv̄)",
     "Ch. 2, Lemma 2.3.1 (2)",
-    needs=("k1", "k2", "D", "xi"),
+    reads=("xi",),
+    uses_field=True,
 )
 def _lemma_231_2(inputs: ConditionInputs) -> Outcome:
     xi = inputs.gain("xi")
@@ -140,7 +142,7 @@ def _lemma_231_2(inputs: ConditionInputs) -> Outcome:
     "remark-2.3.2-3",
     "P̄r > P̄a + ½v̄²",
     "Ch. 2, Remark 2.3.2 (3)",
-    needs=("k1",),
+    uses_field=True,
 )
 def _remark_232_3(inputs: ConditionInputs) -> Outcome:
     vbar = inputs.bound("max_speed")
@@ -177,7 +179,7 @@ def _delta_bound(inputs: ConditionInputs) -> float:
     "eq-2.3.4",
     "δ < √(λmin(Q)/λmax(Q))·min(ε, v̄), Q = [[1, γ], [γ, ka + γξ]]",
     "Ch. 2, (2.3.4)",
-    needs=("delta", "gamma", "ka", "xi", "epsilon"),
+    reads=("delta", "gamma", "ka", "xi", "epsilon"),
 )
 def _eq_234(inputs: ConditionInputs) -> Outcome:
     delta = inputs.gain("delta")
@@ -197,7 +199,7 @@ def _eq_234(inputs: ConditionInputs) -> Outcome:
     "lemma-2.3.2",
     "D ≤ 0.5τ",
     "Ch. 2, Lemma 2.3.2",
-    needs=("D",),
+    uses_field=True,
 )
 def _lemma_232(inputs: ConditionInputs) -> Outcome:
     D = inputs.field.D
@@ -217,7 +219,7 @@ def _lemma_232(inputs: ConditionInputs) -> Outcome:
     "remark-2.2.1",
     "only disjoint round obstacles (Ω̄oi ∩ Ω̄oj = ∅) ⇒ no local minima",
     "Ch. 2, Remark 2.2.1",
-    needs=("D",),
+    uses_field=True,
 )
 def _remark_221(inputs: ConditionInputs) -> Outcome:
     D = inputs.field.D
@@ -245,7 +247,7 @@ def _remark_221(inputs: ConditionInputs) -> Outcome:
     "sensor-range",
     "D + R ≤ Rs",
     "Ch. 2, §2.1 and §2.4 (Rs = D + R: repulsion switches on at sensor range)",
-    needs=("D",),
+    uses_field=True,
 )
 def _sensor_range(inputs: ConditionInputs) -> Outcome:
     D, R = inputs.field.D, inputs.radius

@@ -31,7 +31,7 @@ __all__: list[str] = []
     "lemma-6.3",
     "ξ = 2√ka (critical damping)",
     "Ch. 6, Lemma 3 (6.3.9)",
-    needs=("ka", "xi"),
+    reads=("ka", "xi"),
 )
 def _lemma_6_3(inputs: ConditionInputs) -> Outcome:
     ka, xi = inputs.gain("ka"), inputs.gain("xi")
@@ -113,7 +113,7 @@ def _assumption_10(inputs: ConditionInputs) -> Outcome:
     "theorem-5.3.1",
     "D > (v̄r + vg)/ω̄r",
     "Ch. 5, Theorem 5.3.1",
-    needs=("D",),
+    reads=("D",),
 )
 def _theorem_531(inputs: ConditionInputs) -> Outcome:
     D, v, w, vg = (
@@ -135,7 +135,7 @@ def _theorem_531(inputs: ConditionInputs) -> Outcome:
     "eq-5.3.5",
     "k ≤ (ω̄r − (v̄r + vg)/D)/π",
     "Ch. 5, (5.3.5)",
-    needs=("k", "D"),
+    reads=("k", "D"),
 )
 def _eq_535(inputs: ConditionInputs) -> Outcome:
     k, D = inputs.gain("k"), inputs.gain("D")
@@ -153,7 +153,7 @@ def _eq_535(inputs: ConditionInputs) -> Outcome:
     "eq-5.3.20",
     "Do − (ln 3/ko)(v̄r + voi) > 0",
     "Ch. 5, Theorem 5.3.2 (5.3.20)",
-    needs=("ko", "Do"),
+    reads=("ko", "Do"),
 )
 def _eq_5320(inputs: ConditionInputs) -> Outcome:
     ko, Do = inputs.gain("ko"), inputs.gain("Do")
@@ -168,7 +168,7 @@ def _eq_5320(inputs: ConditionInputs) -> Outcome:
     "eq-5.3.21",
     "ko·π + (v̄r + voi)/(Do − (ln 3/ko)(v̄r + voi)) < ω̄r",
     "Ch. 5, Theorem 5.3.2 (5.3.21)",
-    needs=("ko", "Do"),
+    reads=("ko", "Do"),
 )
 def _eq_5321(inputs: ConditionInputs) -> Outcome:
     ko, Do = inputs.gain("ko"), inputs.gain("Do")
@@ -201,6 +201,7 @@ def _rounded_shapes(inputs: ConditionInputs) -> tuple[Shape, ...]:
     "assumption-6",
     "h(Ω′oi, Ω′oj) ≥ r + 2R",
     "Ch. 3, Assumption 6",
+    reads=("r", "rf"),
 )
 def _assumption_6(inputs: ConditionInputs) -> Outcome:
     r = inputs.gain("r", 3.0)
@@ -208,7 +209,7 @@ def _assumption_6(inputs: ConditionInputs) -> Outcome:
     gaps, worst = close_pairs(_rounded_shapes(inputs), need)
     bad = [f"obstacles {i} and {j}: {fmt(g)} m" for i, j, g in gaps if g < need]
     holds = not bad
-    note = "" if "r" in inputs.gains else " (r = 3 m, §3.3: the controller has no gain r)"
+    note = "" if inputs.has_gain("r") else " (r = 3 m, §3.3: the controller has no gain r)"
     return Outcome(
         holds,
         f"smallest gap between the rounded obstacles Ω′o {fmt(worst)} m "
@@ -222,7 +223,7 @@ def _assumption_6(inputs: ConditionInputs) -> Outcome:
     "lemma-3.2.2",
     "Ω*oi ∩ Ω*oj = ∅, i.e. h(Ω′oi, Ω′oj) > 2(Ds + D*)",
     "Ch. 3, Lemma 3.2.2 (proof)",
-    needs=("Ds", "D_star"),
+    reads=("Ds", "D_star", "rf"),
 )
 def _lemma_3_2_2(inputs: ConditionInputs) -> Outcome:
     need = 2.0 * (inputs.gain("Ds") + inputs.gain("D_star"))
@@ -243,7 +244,7 @@ def _lemma_3_2_2(inputs: ConditionInputs) -> Outcome:
     "theorem-3.2.1",
     "d(qr(t0), Ω′o) > Ds > R",
     "Ch. 3, Theorem 3.2.1 (3.2.18), (3.2.24)",
-    needs=("Ds",),
+    reads=("Ds", "rf"),
 )
 def _theorem_3_2_1(inputs: ConditionInputs) -> Outcome:
     ds, radius = inputs.gain("Ds"), inputs.radius
@@ -272,7 +273,7 @@ def _theorem_3_2_1(inputs: ConditionInputs) -> Outcome:
     "assumption-7",
     "Ω̄oj ∩ Ω̄ok = ∅ for j ≠ k",
     "Ch. 4, Assumption 7",
-    needs=("D",),
+    reads=("D",),
 )
 def _assumption_7(inputs: ConditionInputs) -> Outcome:
     D = inputs.gain("D")

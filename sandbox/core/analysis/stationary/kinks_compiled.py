@@ -1,8 +1,8 @@
 """Compiled steps of the kink-minimum descent (:mod:`sandbox.core.analysis.stationary.kinks`).
 
-Optional like :mod:`sandbox.core.geometry.packed_compiled` (numba, the ``fast`` extra):
+Optional (numba, the ``fast`` extra):
 :func:`~sandbox.core.analysis.stationary.kinks.kink_minima` uses them when
-:data:`~sandbox.core.geometry.packed_compiled.AVAILABLE`; its numpy :func:`plan_step` and
+:func:`sandbox.core.compiled.numba_enabled`; its numpy :func:`plan_step` and
 :func:`accept_step` stay the reference in the tests.  Each loop performs the numpy
 code's floating-point operations in the same order (row sums left to right, as
 ``np.add.reduce`` over a row of two or three; ``a − b·c`` as numpy evaluates it),
@@ -17,8 +17,8 @@ import math
 
 import numpy as np
 
-from sandbox.core.analysis.stationary.kinks import near_known
-from sandbox.core.geometry.packed_compiled import kernel
+from sandbox.core.analysis.stationary.cells import near_known
+from sandbox.core.compiled import kernel
 
 __all__ = ["accept_step", "first_cells", "plan_step"]
 
@@ -42,7 +42,7 @@ def plan_step(q, g, gp, gm, alpha, known, scale, near, merge, active, kink):  # 
     The merge of seeds sharing a cell is compiled (two stable sorts, as the numpy
     path's :func:`~sandbox.core.analysis.stationary.kinks.active_firsts`); so is the
     test against the ``known`` points up to ``_SMALL`` pairs, beyond which it is the
-    numpy path's :func:`~sandbox.core.analysis.stationary.kinks.near_known`.  Both
+    numpy path's :func:`~sandbox.core.analysis.stationary.cells.near_known`.  Both
     give the same index sets as the numpy path.  The outputs are allocated here (an
     array a kernel creates costs more to hand back).
     """

@@ -16,9 +16,8 @@ import math
 import numpy as np
 
 from sandbox.core.analysis.field import PotentialField
+from sandbox.core.compiled import kernel, numba_enabled
 from sandbox.core.fields.barrier_compiled import barrier_derivatives
-from sandbox.core.geometry import packed_compiled as packed_jit
-from sandbox.core.geometry.packed_compiled import kernel
 from sandbox.core.types import Array
 
 __all__ = ["hessians", "newton_step"]
@@ -33,7 +32,7 @@ def newton_step(grad: Array, hess: Array, floor: float, cap: float) -> Array:
     erases): the same steps as the numpy code, which stays the reference.
     """
     w, v = np.linalg.eigh(hess)
-    if grad.shape[1] == 2 and packed_jit.AVAILABLE:
+    if grad.shape[1] == 2 and numba_enabled():
         step = np.empty_like(grad)
         _step_2d(w, v, grad, floor, cap, step)
         return step

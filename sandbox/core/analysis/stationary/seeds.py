@@ -12,7 +12,8 @@ from __future__ import annotations
 import numpy as np
 
 from sandbox.core.analysis.field import LOCAL_FROM, PAIR_BLOCK, PotentialField
-from sandbox.core.analysis.stationary.kinks import first_rows, search_length
+from sandbox.core.analysis.stationary.cells import first_rows
+from sandbox.core.analysis.stationary.kinks import search_length
 from sandbox.core.geometry import Shape
 from sandbox.core.types import Array, BoolArray
 

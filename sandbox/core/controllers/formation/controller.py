@@ -292,6 +292,7 @@ SPEC = ControllerSpec(
     field=field,
     lyapunov="V1 = ½‖vr − vg + Σ η‖vg − vo‖²‖² + Pa + Σ Pr (Lemma 2)",
     monitors=(),
+    conditions=("lemma-6.3",),
     needs_peers=True,
     tracked="formation_error",
     channels=(

@@ -14,8 +14,8 @@ import math
 
 import numpy as np
 
+from sandbox.core.compiled import kernel
 from sandbox.core.fields.barrier_compiled import log_barrier_sum
-from sandbox.core.geometry.packed_compiled import kernel
 from sandbox.core.types import Array, BoolArray, RobotState
 from sandbox.core.world import WorldView
 

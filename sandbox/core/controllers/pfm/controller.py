@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydantic import Field
 
+from sandbox.core.compiled import numba_enabled
 from sandbox.core.controllers.channels import event
 from sandbox.core.controllers.common import (
     POTENTIAL_CHANNELS,
@@ -21,7 +22,6 @@ from sandbox.core.controllers.common import (
 )
 from sandbox.core.controllers.pfm.compiled import standard_law
 from sandbox.core.controllers.registry import ControllerSpec, MonitorRule
-from sandbox.core.geometry import packed_compiled as packed_jit
 from sandbox.core.rows import row_norm
 from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import WorldView
@@ -55,8 +55,8 @@ def init(state: RobotState, world: WorldView, params: PfmParams) -> PfmMemory:
 def step(
     state: RobotState, world: WorldView, t: float, params: PfmParams, memory: PfmMemory
 ) -> tuple[Command, PfmMemory, Telemetry]:
-    """(2.1.6) for a batch (compiled by :mod:`.pfm_fast` when numba is there)."""
-    if packed_jit.AVAILABLE:
+    """(2.1.6) for a batch (through :mod:`~sandbox.core.controllers.pfm.compiled` with numba)."""
+    if numba_enabled():
         pa_v, pr_v, u, V, trapped, entered = standard_law(
             state, world, params.k1, params.k2, params.D, params.xi, params.sigma, memory.trapped
         )

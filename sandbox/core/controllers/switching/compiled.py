@@ -17,20 +17,23 @@ the same order.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
+from sandbox.core.compiled import kernel
 from sandbox.core.constants import DIVISION_FLOOR, TINY
+from sandbox.core.controllers.switching.memory import (
+    STAGE_NAMES,
+    SwitchingMemory,
+    memory_arrays,
+    stage_a,
+)
 from sandbox.core.controllers.switching.params import SwitchingParams, delta_bound
 from sandbox.core.controllers.switching.plan import escape_tangent, project_to_level
 from sandbox.core.fields.barrier_compiled import log_barrier_sum
-from sandbox.core.geometry.packed_compiled import kernel
 from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
 from sandbox.core.world import WorldView
-
-StageA = Callable[..., tuple[Command, Any, Telemetry]]
 
 __all__ = ["advance_finish", "advance_targets", "law_a", "step", "transitions"]
 
@@ -59,7 +62,7 @@ def law_a(
     xi: float,
     sigma: float,
     vel_cmd: bool,
-    stage: Array,
+    stage: npt.NDArray[np.int64],
 ) -> tuple[Array, Array, Array, Array, Array, Array, Array, BoolArray]:
     """(2.1.3), (2.1.6), ``V`` of Lemma 2.3.3 and Definition 7, per robot.
 
@@ -308,25 +311,17 @@ def transitions(
             out[5, i] = level[i]
 
 
-_FIELDS = (
-    "stage", "qp", "level", "V_AB", "Pa_AB", "switch_point", "t_switch",
-    "tangent", "grad", "stopped", "closed", "travelled", "level_error",
-)  # fmt: skip
-
-
 def step(
     state: RobotState,
     world: WorldView,
     t: float,
     params: SwitchingParams,
-    memory: Any,
-    stage_a: StageA,
-    stage_names: tuple[str, ...],
-) -> tuple[Command, Any, Telemetry]:
+    memory: SwitchingMemory,
+) -> tuple[Command, SwitchingMemory, Telemetry]:
     """:func:`sandbox.core.controllers.switching.controller.step` through the kernels above.
 
-    ``stage_a`` is the switching module's step for a batch all in stage A with none
-    trapped, shared by both paths; ``stage_names`` are the spec's.
+    A batch all in stage A with none trapped takes
+    :func:`~sandbox.core.controllers.switching.memory.stage_a`, as on the numpy path.
     """
     q, v = state.position, state.velocity
     n, dim = q.shape
@@ -339,8 +334,8 @@ def step(
         params.xi, params.sigma, vel_cmd, memory.stage,
     )  # fmt: skip
     if not (memory.stage == 1).any() and not trapped.any():
-        return stage_a(memory, world, params, u_v if vel_cmd else u_std, pa, pr, V, trapped)  # type: ignore[no-any-return]
-    m = {k: getattr(memory, k).copy() for k in _FIELDS}
+        return stage_a(memory, world, params, u_v if vel_cmd else u_std, pa, pr, V, trapped)
+    m = memory_arrays(memory)
     closed_before = m["closed"].copy()
     sign = 1.0 if params.direction == "ccw" else -1.0
     rows = np.flatnonzero(m["stage"] == 1)
@@ -375,7 +370,7 @@ def step(
         m["tangent"][trapped] = escape_tangent(m["grad"][trapped], sign)
     telemetry = Telemetry(
         stage=m["stage"].copy(),
-        stage_names=stage_names,
+        stage_names=STAGE_NAMES,
         lyapunov=V,
         points={"planned_goal": planned, "switch_point": m["switch_point"].copy()},
         scalars={
@@ -396,4 +391,4 @@ def step(
             "level_set_closed": m["closed"] & ~closed_before,
         },
     )
-    return Command("accel", u), type(memory)(**m), telemetry
+    return Command("accel", u), SwitchingMemory(**m), telemetry

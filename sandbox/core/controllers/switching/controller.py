@@ -36,9 +36,9 @@ Interpretations (documented choices where the thesis is silent):
   has travelled more than ``4ε`` and comes back within ``ε/2`` of ``qp(t_AB)``,
   ``qp`` stops and stage B holds the robot there (event ``level_set_closed``)
   instead of cycling forever.
-- **Vanishing ∇Pr** along the curve: see ``switching_plan`` (coast on the last
-  direction).  Every robot-wise branch is a mask; stage-B work runs only on the
-  rows in stage B.
+- **Vanishing ∇Pr** along the curve: see :mod:`~sandbox.core.controllers.switching.plan`
+  (coast on the last direction).  Every robot-wise branch is a mask; stage-B work
+  runs only on the rows in stage B.
 - **δ.**  The bound (2.3.4) ``δ < sqrt(λmin(Q)/λmax(Q))·min(ε, v̄r)`` with
   ``Q = [[1, γ], [γ, ka + γξ]]`` is ≈ 0.092 for the §2.4 gains and ``ε = 0.3``:
   ``qp`` would crawl at ≈ 2 mm/s.  The default ``δ = 1.5`` moves ``qp`` at
@@ -56,24 +56,35 @@ Interpretations (documented choices where the thesis is silent):
   ``u1 = F/(1 + ξ)`` with ``F = −∇Pa − ∇Pr`` (A) or ``−ka(qr − qp)`` (B).  Off by
   default: double integrators integrate ``u1`` as an acceleration.
 
-Files: gains and the δ bound in ``switching_params``, the planned goal's geometry
-(tangent ``T``, ``n⊥``, Newton projection, level-set kinks) in ``switching_plan``,
-the compiled step (used when numba is installed; this module's numpy step is its
-reference) in ``switching_fast``.
+Files: gains and the δ bound in :mod:`~sandbox.core.controllers.switching.params`, the
+planned goal's geometry (tangent ``T``, ``n⊥``, Newton projection, level-set kinks)
+in :mod:`~sandbox.core.controllers.switching.plan`, the memory and the all-stage-A step
+both paths share in :mod:`~sandbox.core.controllers.switching.memory`, the compiled
+step (used when :func:`sandbox.core.compiled.numba_enabled`; this module's numpy
+step is its reference) in :mod:`~sandbox.core.controllers.switching.compiled`.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
+from sandbox.core.compiled import numba_enabled
 from sandbox.core.controllers.channels import Channel, LevelCurve, Marker, event, point, scalar
 from sandbox.core.controllers.common import POTENTIAL_CHANNELS, clip_norm, gains_field, kinetic
 from sandbox.core.controllers.registry import ControllerSpec, MonitorRule
-from sandbox.core.controllers.switching import compiled as switching_fast
+from sandbox.core.controllers.switching import compiled
+from sandbox.core.controllers.switching.memory import (
+    STAGE_A,
+    STAGE_B,
+    STAGE_NAMES,
+    SwitchingMemory,
+    init,
+    memory_arrays,
+    stage_a,
+)
 from sandbox.core.controllers.switching.params import SwitchingParams, delta_bound, vt_floor
 from sandbox.core.controllers.switching.plan import (
     TINY,
@@ -82,67 +93,12 @@ from sandbox.core.controllers.switching.plan import (
     project_to_level,
 )
 from sandbox.core.fields.potentials import attractive, repulsive
-from sandbox.core.geometry import packed_compiled as packed_jit
 from sandbox.core.palette import AMBER, INK
 from sandbox.core.rows import row_dot, row_norm
-from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
+from sandbox.core.types import Command, RobotState, Telemetry
 from sandbox.core.world import WorldView
 
 __all__ = ["SPEC", "SwitchingMemory", "SwitchingParams", "delta_bound", "init", "step"]
-
-STAGE_A, STAGE_B = 0, 1
-
-
-@dataclass(frozen=True)
-class SwitchingMemory:
-    """Per-robot state of the switching law (every array has the batch axis first).
-
-    Attributes:
-        stage: 0 = A, 1 = B.
-        qp: planned goal (equal to the goal in stage A).
-        level: ``Pr(qp(t_AB))``, the followed equipotential.
-        V_AB: ``V(t_AB)``.  Pa_AB: ``Pa(qp(t_AB))``.
-        switch_point: ``qp(t_AB)`` of the latest stage B (NaN before any).
-        t_switch: time of the latest switch (either way; NaN before any).
-        tangent: 3-D ``T`` of the current stage B, ``(N, 3)`` (zeros in 2-D).
-        grad: last non-vanishing ``∇Pr(qp)``.
-        stopped: (2.3.5) has set δ = 0.  closed: the level curve closed (see module doc).
-        travelled: arc length of ``qp`` in this stage B.  level_error: metres.
-    """
-
-    stage: npt.NDArray[np.int64]
-    qp: Array
-    level: Array
-    V_AB: Array
-    Pa_AB: Array
-    switch_point: Array
-    t_switch: Array
-    tangent: Array
-    grad: Array
-    stopped: BoolArray
-    closed: BoolArray
-    travelled: Array
-    level_error: Array
-
-
-def init(state: RobotState, world: WorldView, params: SwitchingParams) -> SwitchingMemory:
-    n, dim = state.position.shape
-    nan = np.full(n, np.nan)
-    return SwitchingMemory(
-        stage=np.zeros(n, dtype=np.int64),
-        qp=np.array(world.goal, dtype=float, copy=True),
-        level=nan.copy(),
-        V_AB=nan.copy(),
-        Pa_AB=nan.copy(),
-        switch_point=np.full((n, dim), np.nan),
-        t_switch=nan.copy(),
-        tangent=np.zeros((n, 3)),
-        grad=np.zeros((n, dim)),
-        stopped=np.zeros(n, dtype=bool),
-        closed=np.zeros(n, dtype=bool),
-        travelled=np.zeros(n),
-        level_error=np.zeros(n),
-    )
 
 
 def _sign(params: SwitchingParams) -> float:
@@ -198,60 +154,12 @@ def _advance_planned_goal(
     m["closed"][sub] |= closed & ~m["stopped"][sub]
 
 
-def _stage_a(
-    memory: SwitchingMemory,
-    world: WorldView,
-    params: SwitchingParams,
-    u: Array,
-    pa: Array,
-    pr: Array,
-    V: Array,
-    trapped: BoolArray,
-) -> tuple[Command, SwitchingMemory, Telemetry]:
-    """The step when every robot is in stage A and none is trapped: the standard law.
-
-    Gives what the general step gives in that case, without its bookkeeping.
-    """
-    n = pa.shape[0]
-    if not np.array_equal(memory.qp, world.goal):
-        memory = replace(memory, qp=np.array(world.goal, dtype=float, copy=True))
-    nan = np.full(n, np.nan)
-    none = np.zeros(n, dtype=bool)
-    telemetry = Telemetry(
-        stage=memory.stage.copy(),
-        stage_names=SPEC.stage_names,
-        lyapunov=V,
-        points={
-            "planned_goal": np.full(memory.qp.shape, np.nan),
-            "switch_point": memory.switch_point.copy(),
-        },
-        scalars={
-            "Pa": pa,
-            "Pr": pr,
-            "V_AB": nan,
-            "VT": nan,
-            "tracking_error": nan,
-            "level_error": nan,
-            "delta": nan,
-            "delta_bound": np.full(n, delta_bound(params, world.limits.max_speed)),
-        },
-        contours={"repulsive": nan},
-        events={
-            "trapped": trapped,
-            "switch_AB": none,
-            "switch_BA": none,
-            "level_set_closed": none,
-        },
-    )
-    return Command("accel", clip_norm(u, world.limits.max_accel)), memory, telemetry
-
-
 def step(
     state: RobotState, world: WorldView, t: float, params: SwitchingParams, memory: SwitchingMemory
 ) -> tuple[Command, SwitchingMemory, Telemetry]:
     """One call per engine step for a batch (see the module doc)."""
-    if packed_jit.AVAILABLE:
-        return switching_fast.step(state, world, t, params, memory, _stage_a, SPEC.stage_names)
+    if numba_enabled():
+        return compiled.step(state, world, t, params, memory)
     q, v = state.position, state.velocity
     n, dim = q.shape
     dt = world.dt
@@ -274,16 +182,10 @@ def step(
         & (row_norm(u_std_v) <= params.sigma)
     )  # Definition 7
     if not (memory.stage == STAGE_B).any() and not trapped.any():
-        return _stage_a(memory, world, params, u_std_v if params.velocity_command else u_std,
-                        pa.value, pr.value, V, trapped)  # fmt: skip
+        return stage_a(memory, world, params, u_std_v if params.velocity_command else u_std,
+                       pa.value, pr.value, V, trapped)  # fmt: skip
 
-    m: dict[str, Any] = {
-        k: np.array(getattr(memory, k), copy=True)
-        for k in (
-            "stage", "qp", "level", "V_AB", "Pa_AB", "switch_point", "t_switch",
-            "tangent", "grad", "stopped", "closed", "travelled", "level_error",
-        )
-    }  # fmt: skip
+    m = memory_arrays(memory)
     was_b = m["stage"] == STAGE_B
     closed_before = m["closed"].copy()
 
@@ -339,7 +241,7 @@ def step(
     delta_now = np.where(m["stopped"] | m["closed"], 0.0, params.delta)
     telemetry = Telemetry(
         stage=m["stage"].copy(),
-        stage_names=SPEC.stage_names,
+        stage_names=STAGE_NAMES,
         lyapunov=V,
         points={
             "planned_goal": np.where(in_b[:, None], m["qp"], np.nan),
@@ -363,8 +265,7 @@ def step(
             "level_set_closed": m["closed"] & ~closed_before,
         },
     )
-    new_memory = replace(memory, **m)  # type: ignore[arg-type]
-    return Command("accel", u), new_memory, telemetry
+    return Command("accel", u), SwitchingMemory(**m), telemetry
 
 
 SPEC = ControllerSpec(
@@ -374,7 +275,7 @@ SPEC = ControllerSpec(
     params=SwitchingParams,
     output="accel",
     dims=frozenset({2, 3}),
-    stage_names=("A", "B"),
+    stage_names=STAGE_NAMES,
     init=init,
     step=step,
     description=(

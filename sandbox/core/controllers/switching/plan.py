@@ -32,10 +32,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from sandbox.core.compiled import numba_enabled
 from sandbox.core.constants import TINY
 from sandbox.core.fields.barrier_compiled import log_barrier_sum, newton_rows
 from sandbox.core.fields.potentials import repulsive
-from sandbox.core.geometry import packed_compiled as packed_jit
 from sandbox.core.rows import row_dot, row_norm
 from sandbox.core.types import Array, BoolArray
 from sandbox.core.world import WorldView
@@ -118,7 +118,7 @@ def project_to_level(
     the level set round the corner instead of stalling there.  On smooth parts the
     two gradients differ by the drift of one step.
     """
-    if packed_jit.AVAILABLE:
+    if numba_enabled():
         return _project_compiled(
             world, points, level, tangent, D=D, k2=k2, max_step=max_step,
             iterations=iterations, tol=tol,

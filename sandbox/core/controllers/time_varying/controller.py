@@ -336,7 +336,7 @@ def field(params: TimeVaryingParams) -> FieldSpec:
     toward the virtual goal, and qd's barrier is measured from Ω′′o (the obstacles
     rounded with ``rf`` and grown by ``Ds``), not from the obstacles."""
     return FieldSpec(
-        params.ka, params.kr, params.Di, {"k1": "ka", "k2": "kr", "D": "Di"}, indicative=True
+        params.ka, params.kr, params.D, {"k1": "ka", "k2": "kr", "D": "D"}, indicative=True
     )
 
 

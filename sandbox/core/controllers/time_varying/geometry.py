@@ -11,8 +11,8 @@
 The rounding runs shapely once per world (:meth:`Prepared.build`, at ``init``); a
 moving world then only translates the prepared obstacles (their reference points
 follow the world's), and a static one reuses them every step.  Distances go
-through :class:`~sandbox.core.geometry.packed.PackedObstacles` when this tree has it (packed
-once here), else through :func:`~sandbox.core.geometry.stack_distances`.
+through :class:`~sandbox.core.geometry.packed.PackedObstacles` (packed once here; a
+world without obstacles through :func:`~sandbox.core.geometry.stack_distances`).
 
 :func:`obstacle_outlines` gives the rings of Ω′o, Ω′′o, the repelling region and
 Ω*o for drawing (shapely, not for the hot path).
@@ -21,12 +21,12 @@ once here), else through :func:`~sandbox.core.geometry.stack_distances`.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import shapely
 
 from sandbox.core.geometry import Distance, Polygon, Shape, stack_distances
+from sandbox.core.geometry.packed import PackedObstacles
 from sandbox.core.types import Array
 
 __all__ = ["GoalGeometry", "Prepared", "obstacle_outlines", "round_shape"]
@@ -39,14 +39,6 @@ def round_shape(shape: Shape, rf: float) -> Shape:
     return shape
 
 
-def _pack(shapes: tuple[Shape, ...]) -> Any:
-    try:
-        from sandbox.core.geometry.packed import PackedObstacles
-    except ImportError:  # pragma: no cover - trees without the packed kernels
-        return None
-    return PackedObstacles.from_shapes(shapes, 2)
-
-
 @dataclass(frozen=True)
 class Prepared:
     """Ω′o for one world, as placed when it was prepared.
@@ -56,19 +48,21 @@ class Prepared:
         refs: ``(M, 2)`` reference points of the world's shapes they were built
             from (a moving world translates them by the change of these).
         rf: the rounding radius used.
-        packed: the packed kernels of ``shapes`` (``None`` without them).
+        packed: ``shapes`` packed for the distance kernels (``None`` without obstacles).
     """
 
     shapes: tuple[Shape, ...]
     refs: Array
     rf: float
-    packed: Any = None
+    packed: PackedObstacles | None = None
 
     @classmethod
     def build(cls, world_shapes: tuple[Shape, ...], rf: float) -> Prepared:
         shapes = tuple(round_shape(s, rf) for s in world_shapes)
         refs = np.array([s.reference for s in world_shapes], dtype=float).reshape(-1, 2)
-        return cls(shapes, refs, float(rf), _pack(shapes) if shapes else None)
+        return cls(
+            shapes, refs, float(rf), PackedObstacles.from_shapes(shapes, 2) if shapes else None
+        )
 
     @property
     def m(self) -> int:
@@ -88,8 +82,7 @@ class Prepared:
         """Signed distances ``(N, M)`` of ``points`` to Ω′o (radius 0), with normals and
         nearest points; beyond ``cutoff`` they may be lower bounds."""
         if self.packed is not None:
-            d: Distance = self.packed.distance(points, cutoff=cutoff)
-            return d
+            return self.packed.distance(points, cutoff=cutoff)
         return stack_distances(self.shapes, points, cutoff=cutoff)
 
 

@@ -282,8 +282,8 @@ def evaluate(
     pa = p.ka * (e * e).sum(axis=1)  # (3.3.1)
     in_star = d < p.D_star
     # (3.2.7) with t0 the latest restart (NaN: none, D = Di).
-    D_now = p.Di + p.delta_D * (1.0 - np.exp(-np.fmax(t - t_D, 0.0)))
-    D_now[np.isnan(t_D)] = p.Di
+    D_now = p.D + p.delta_D * (1.0 - np.exp(-np.fmax(t - t_D, 0.0)))
+    D_now[np.isnan(t_D)] = p.D
     no = np.zeros(n, dtype=bool)
     entered = exited = freed = attracted = no
     nan2 = np.full((n, 2), np.nan)
@@ -307,7 +307,7 @@ def evaluate(
         t_D[entered & np.isnan(t_D)] = t
         reset = exited | (~inside & ~in_star)
         t_D[reset] = np.nan
-        D_now[reset] = p.Di  # a restart at t gives D(t) = Di too
+        D_now[reset] = p.D  # a restart at t gives D(t) = Di too
     else:
         t_D = np.full(n, np.nan)
     # The first term's gate f1(Rs(1 − g(d(qd, Ω̄′′o(t))))) of (3.2.13), (3.2.3).

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import AliasChoices, BaseModel, ConfigDict, Field, model_validator
 
 __all__ = ["TimeVaryingParams"]
 
@@ -47,12 +47,13 @@ class TimeVaryingParams(BaseModel):
         description="Radius Ds (m) of the virtual circle about qd that holds the robot "
         "(‖qr − qd‖ < Ds − R, (3.2.18)); Ω′′o is Ω′o grown by Ds.",
     )
-    Di: float = Field(
+    D: float = Field(
         1.0,
         gt=0,
         le=10,
-        description="Repelling range D = Di (m) of (3.2.5)/(3.2.7), measured from Ω′′o: "
-        "qd enters the repelling region at distance Di from Ω′′o.",
+        validation_alias=AliasChoices("D", "Di"),
+        description="Repelling range Di (m) of (3.2.5)/(3.2.7), measured from Ω′′o: "
+        "qd enters the repelling region at distance Di from Ω′′o (also read as ``Di``).",
     )
     delta_D: float = Field(
         0.5,
@@ -149,9 +150,9 @@ class TimeVaryingParams(BaseModel):
 
     @model_validator(mode="after")
     def _ranges_nest(self) -> TimeVaryingParams:
-        if not self.D_star > self.Di + self.delta_D:
+        if not self.D_star > self.D + self.delta_D:
             raise ValueError(
-                f"D_star ({self.D_star}) must exceed Di + delta_D ({self.Di + self.delta_D}): "
+                f"D_star ({self.D_star}) must exceed Di + delta_D ({self.D + self.delta_D}): "
                 "Definition 16 needs Ω′′o(t) ⊂ Ω*o"
             )
         return self
