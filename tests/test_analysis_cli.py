@@ -10,7 +10,6 @@ from pathlib import Path
 import pytest
 
 from sandbox.cli.main import main
-from sandbox.core.controllers import CONTROLLERS
 
 EXAMPLE = {
     "version": 1,
@@ -141,9 +140,6 @@ def test_analyze_bad_scenario_exits_2(tmp_path, capsys):
     assert main(["analyze", str(tmp_path / "missing.json")]) == 2
 
 
-@pytest.mark.skipif(
-    "switching" not in CONTROLLERS, reason="the switching controller is not registered"
-)
 def test_analyze_switching_lists_its_conditions(tmp_path, capsys):
     doc = copy.deepcopy(EXAMPLE)
     doc["robots"][0]["controller"] = {"kind": "switching"}
@@ -267,8 +263,7 @@ def _builtin(name: str) -> Path:
 )
 def test_builtin_thesis_examples(name, kind, eig, krq, capsys):
     path = _builtin(name)
-    if not path.is_file():
-        pytest.skip(f"{name} is not in the scenario catalog yet")
+    assert path.is_file(), path
     assert main(["analyze", str(path), "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     on_axis = [p for p in doc["stationary_points"] if abs(p["position"][0]) < 1e-6]

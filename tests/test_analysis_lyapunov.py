@@ -11,7 +11,7 @@ from sandbox.core.analysis.lyapunov import (
     monitor_history,
     monitor_series,
 )
-from sandbox.core.controllers import CONTROLLERS, get_controller
+from sandbox.core.controllers import get_controller
 from sandbox.core.geometry import Circle, Polygon
 from sandbox.sim.engine import Simulation
 from tests.engine_util import point_mass_setup
@@ -133,9 +133,6 @@ def test_custom_rule_and_unknown_controller():
     assert monitor_history(hist, 0, "pfm", rules=[rule]) == []
 
 
-@pytest.mark.skipif(
-    "switching" not in CONTROLLERS, reason="the switching controller is not registered"
-)
 def test_switching_run_respects_its_lemmas():
     setup = point_mass_setup(
         [(6.0, 1.0)],

@@ -8,7 +8,6 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from sandbox.core.controllers import CONTROLLERS
 from sandbox.core.geometry import Circle, Polygon
 from sandbox.sim.batch import (
     BLOCKED,
@@ -67,9 +66,6 @@ def test_pfm_basin_of_the_u_trap():
     assert np.all(np.isnan(bm.time_to_goal[trapped]))
 
 
-@pytest.mark.skipif(
-    "switching" not in CONTROLLERS, reason="the switching controller is not registered yet"
-)
 def test_switching_wins_the_starts_pfm_loses():
     pfm = basin_map(trap_setup("pfm"), grid=8)
     # δ = 3 (above the (2.3.4) bound, as the default is) keeps the escape short.
@@ -83,8 +79,6 @@ def test_switching_wins_the_starts_pfm_loses():
 
 
 def test_controller_override_uses_that_controller():
-    if "switching" not in CONTROLLERS:
-        pytest.skip("the switching controller is not registered yet")
     s = basin_setup(trap_setup("pfm"), 0, np.array([[1.0, 1.0]]), controller="switching")
     assert s.robots[0].controller.kind == "switching"
     with pytest.raises(KeyError):

@@ -239,15 +239,19 @@ def test_every_listed_scenario_is_exportable_or_refused_with_a_reason(tmp_path: 
 
 
 @pytest.mark.parametrize("path", TWO_D, ids=lambda p: p.stem)
-def test_irsim_itself_builds_the_exported_world(path: Path, tmp_path: Path, monkeypatch) -> None:
-    """Where IR-SIM is installed (``pip install ir-sim``; not a dependency): it loads
-    the export and places robots, goals and obstacles where the scenario has them."""
-    irsim = pytest.importorskip("irsim", reason="IR-SIM is not installed")
-    monkeypatch.setenv("MPLBACKEND", "Agg")
+def test_irsim_itself_builds_the_exported_world(path: Path, tmp_path: Path) -> None:
+    """IR-SIM (``ir-sim``, in the ``test`` extra) loads the export and places robots,
+    goals and obstacles where the scenario has them.
+
+    ``headless=True``: IR-SIM builds no figure, opens no window and listens to no
+    keyboard, so this runs without a display (and ``env.end()`` does not wait).
+    """
+    import irsim  # a test dependency: missing, this fails rather than skips
+
     scenario = load_scenario(path)
     world = tmp_path / f"{path.stem}.yaml"
     world.write_text(dump_yaml(to_irsim(scenario)))
-    env = irsim.make(str(world))
+    env = irsim.make(str(world), headless=True)
     try:
         assert [r.name for r in env.robot_list] == [r.id for r in scenario.robots]
         for robot, mine in zip(env.robot_list, scenario.robots, strict=True):
@@ -261,6 +265,4 @@ def test_irsim_itself_builds_the_exported_world(path: Path, tmp_path: Path, monk
             # IR-SIM draws a circle as a polygon: compare within its chord error.
             assert region.symmetric_difference(ours).area <= 0.02 * ours.area
     finally:
-        import matplotlib.pyplot as plt
-
-        plt.close("all")  # not env.end(): it waits for the window to be closed
+        env.end()

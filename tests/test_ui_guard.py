@@ -29,6 +29,7 @@ from sandbox.session.inputs import gain_refusal
 from sandbox.ui.app import SandboxApp
 from sandbox.ui.guard import FRAMES, OriginPolicy
 from sandbox.ui.tab import Session
+from sandbox.ui.wire import WireSnapshot
 from tests.browser_util import free_port, wait_for
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -253,21 +254,56 @@ def test_levels_are_one_node_each_and_publish_only_what_changed(app: SandboxApp)
         wait_for(lambda: s.analysis.result is not None, timeout=60, what="the analysis")
         nodes = field._curves["composite"]
         assert len(nodes) >= 5 and all(n.colors.shape == (3,) for n in nodes.values())
-        # Paused and untouched: nothing is sent.
-        time.sleep(1.0)
+        # Paused and untouched: nothing is sent but the heartbeat (~190 B a beat).
+        assert s._heartbeat is not None
+        w0 = on_the_wire(s)  # the first analysis drawn and sent
+        b0 = s._heartbeat._n
+        idle = on_the_wire(s, beats=3) - w0
+        beats = s._heartbeat._n - b0
+        assert idle.sent_frames <= beats + 1, (idle, beats)
+        assert idle.sent_bytes < 300 * (beats + 1), (idle, beats)
+        # A field update sends the level sets once per field (coarse while the edit
+        # settles, then full), far under the old ~0.5 MB.
+        assert field.grid is not None
+        gen, columns, result = field.generation, len(field.grid.x), s.analysis.result
         w0 = s.meter.snapshot()
-        time.sleep(1.0)
-        assert (s.meter.snapshot() - w0).sent_bytes < 600
-        # A field update sends the level sets once, far under the old ~0.5 MB.
-        gen, w0 = field.generation, s.meter.snapshot()
         s.put(c.MoveObstacle(0, (11.0, 9.0)))
-        wait_for(lambda: field.generation > gen, what="a new field")
-        time.sleep(0.5)
-        sent = (s.meter.snapshot() - w0).sent_bytes
+        wait_for(
+            lambda: (
+                field.generation > gen
+                and field.grid is not None
+                and len(field.grid.x) == columns
+                and s.analysis is not None
+                and s.analysis.result is not result
+            ),
+            what="the full-resolution field and the analysis of the moved obstacle",
+        )
+        sent = (on_the_wire(s) - w0).sent_bytes
         assert 1_000 < sent < 60_000, sent
         assert np.allclose(s.state.setup.world.obstacles[0].shape.reference, [11.0, 9.0])
     finally:
         cl.close()
+
+
+def on_the_wire(s: Session, beats: int = 1) -> WireSnapshot:
+    """The tab's wire meter once ``beats`` more heartbeats have been published and a
+    websocket frame has gone out after them.
+
+    A tab's messages leave in the order they were queued, so everything the session
+    published before those heartbeats has been sent by then (a condition, not a
+    pause); the window holds ``beats`` or ``beats + 1`` heartbeats.
+    """
+    heartbeat = s._heartbeat
+    assert heartbeat is not None
+    target = heartbeat._n + beats
+    wait_for(lambda: heartbeat._n >= target, what=f"{beats} heartbeats")
+    frames = s.meter.snapshot().sent_frames
+
+    def after() -> WireSnapshot | None:
+        snap = s.meter.snapshot()
+        return snap if snap.sent_frames > frames else None
+
+    return wait_for(after, what="a websocket frame after the heartbeats")
 
 
 def live(kind: type) -> int:
