@@ -22,7 +22,7 @@ from sandbox.session.recordings import Decimating, Trail
 from sandbox.session.state import SessionState
 from sandbox.ui.scene import SceneView, gizmo_drag_command, node_drag_command
 from sandbox.ui.tab import Session
-from tests.browser_util import free_port
+from tests.browser_util import free_port, wait_for
 from tests.engine_util import point_mass_setup
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -291,15 +291,21 @@ def test_headless_session_thread_runs_and_stops():
     session = Session(None, [], from_setup(setup), fps=60).start()
     assert session.ready.wait(5)
     session.put(c.Play())
-    time.sleep(0.3)
+    wait_for(lambda: session.state.sim.t > 0.2, timeout=30, what="the run past t = 0.2 s")
     frames0 = session.frames
-    time.sleep(0.2)
-    assert session.frames > frames0  # frames keep coming (their rate: benchmarks.browser)
-    assert session.state.sim.t > 0.2
+    # Frames keep coming while it plays (their rate: benchmarks.browser).
+    wait_for(lambda: session.frames > frames0 + 2, timeout=30, what="more frames")
+    timed = len(session.latencies)
     session.put(c.MoveObstacle(0, (12.0, 9.0)))
-    time.sleep(0.1)
-    assert np.allclose(session.state.setup.world.obstacles[0].shape.reference, [12.0, 9.0])
-    assert session.latencies  # the drag was published and timed
+
+    def moved() -> bool:
+        reference = session.state.setup.world.obstacles[0].shape.reference
+        return bool(np.allclose(reference, [12.0, 9.0]))
+
+    wait_for(moved, timeout=30, what="the obstacle at the dragged position")
+    # The drag was applied, then the frame published and timed.
+    wait_for(lambda: len(session.latencies) > timed, timeout=30, what="the drag's latency")
+    assert 0.0 < session.latencies[-1] < 30.0
     session.stop()
     assert not session.alive and not session.errors
     names = [t.name for t in threading.enumerate()]

@@ -1,22 +1,24 @@
 """Scenario authoring as pure edits of the scenario document (format v1 JSON data).
 
-The sandbox keeps, beside the running :class:`~sandbox.sim.engine.Setup`, the
-scenario *document*: the JSON data of the file it loaded (what the author wrote,
-defaults left out), edited in place of the file.  Every function here takes a
-document and returns a new one (the argument is never changed); none of them
-validates: the caller (:mod:`sandbox.session.document`) runs the result through
-:func:`sandbox.scenario.validate_scenario`, exactly as ``reactive-sandbox
-validate`` does, and refuses it with the faults' JSON paths when it is invalid.
+The scenario *document* is the JSON data of the file the sandbox loaded (what the
+author wrote, defaults left out), edited in place of the file.  It is the single
+source of truth of a tab: every change made in the browser — a click, a field, a
+drag that ended, a gain, a controller — is one of these edits, and the running
+:class:`~sandbox.sim.engine.Setup` is derived from the result
+(:mod:`sandbox.session.document`).  Every function here takes a document and returns
+a new one (the argument is never changed, and what is not changed is shared);
+none of them validates: the caller runs the result through
+:func:`sandbox.scenario.validate_scenario`, exactly as ``reactive-sandbox validate``
+does, and refuses it with the faults' JSON paths when it is invalid.
 
 - :func:`add_obstacle` (circle, rectangle, sphere, box at a clicked point, sized
   from the scene bounds), :func:`add_polygon` (clicked vertices), :func:`add_robot`,
   :func:`add_target`, :func:`delete` (any item of a list);
 - :func:`set_fields` (exact values of one item), :func:`set_robot_model` (keeps
   the parameters and start fields the new model also has), :func:`set_robot_controller`;
-- :func:`sync_from_setup`: the document brought in line with a setup edited by the
-  direct manipulations (drags translate obstacles, targets and robot starts — a
-  motion's waypoints and samples are absolute and stay — and gain or controller
-  changes), so a drag and a typed value end in the same document.
+- the direct manipulations: :func:`translate_obstacle`, :func:`move_obstacle_to`,
+  :func:`move_target` and :func:`move_robot_start` (drags: a motion's waypoints and
+  samples are absolute and stay), :func:`set_gains` and :func:`set_controllers`.
 """
 
 from __future__ import annotations
@@ -32,7 +34,6 @@ from sandbox.core.controllers import CONTROLLERS
 from sandbox.scenario import Scenario, build_shape
 from sandbox.scenario.kinds import MODEL_CLASSES, START_CLASSES
 from sandbox.scenario.parts import SHAPE_DIMS
-from sandbox.sim.engine import Setup
 
 __all__ = [
     "ADDABLE",
@@ -45,15 +46,20 @@ __all__ = [
     "default_size",
     "delete",
     "fresh_id",
+    "index_of",
     "item_label",
     "items",
     "move_obstacle_to",
+    "move_robot_start",
+    "move_target",
     "nice",
     "placeable",
+    "set_controllers",
     "set_fields",
+    "set_gains",
     "set_robot_controller",
     "set_robot_model",
-    "sync_from_setup",
+    "translate_obstacle",
 ]
 
 Doc = dict[str, Any]
@@ -65,8 +71,6 @@ ItemKind = Literal["obstacles", "targets", "robots"]
 ADDABLE = ("robot", "target")
 #: Positions are written with this many decimals (0.1 mm): readable files.
 DECIMALS = 4
-#: Moves shorter than this (m) are rounding, not edits.
-_TOL = 1e-6
 
 
 def _r(x: float) -> float:
@@ -123,7 +127,13 @@ def fresh_id(doc: Mapping[str, Any], kind: ItemKind, stem: str) -> str:
 
 
 def _with(doc: Mapping[str, Any], kind: ItemKind, new: list[dict[str, Any]]) -> Doc:
-    out = copy.deepcopy(dict(doc))
+    """``doc`` with its list ``kind`` replaced by ``new`` (a fresh list).
+
+    The other entries are shared with ``doc``: a document is never changed in place
+    (every edit copies what it changes), so a gain typed at frame rate does not copy
+    every obstacle of the scene.
+    """
+    out = dict(doc)
     out[kind] = new
     return out
 
@@ -260,52 +270,74 @@ def move_obstacle_to(
     return _with(doc, "obstacles", new)
 
 
-def _controller_data(old: Mapping[str, Any], kind: str, params: Any) -> dict[str, Any]:
-    """The controller object for ``params``: the keys the author wrote, plus every
-    gain away from its default (the formation ``team`` is the scenario's block)."""
-    defaults = CONTROLLERS[kind].params().model_dump(mode="json")
-    values = params.model_dump(mode="json")
-    same_kind = old.get("kind") == kind
-    out: dict[str, Any] = {"kind": kind}
-    for name, value in values.items():
-        if name == "team":
-            continue
-        if (same_kind and name in old) or value != defaults.get(name):
-            out[name] = value
-    return out
+def translate_obstacle(doc: Mapping[str, Any], index: int, delta: Point) -> Doc:
+    """Obstacle ``index`` translated by ``delta`` (its centre or vertices; a motion's
+    waypoints and samples are absolute positions and stay)."""
+    new = copy.deepcopy(items(doc, "obstacles"))
+    if not 0 <= index < len(new):
+        raise IndexError(f"no obstacle {index}")
+    _translate(new[index], np.asarray(delta, dtype=float))
+    return _with(doc, "obstacles", new)
 
 
-def sync_from_setup(doc: Mapping[str, Any], scenario: Scenario, setup: Setup) -> Doc:
-    """``doc`` (valid, parsed as ``scenario``) brought in line with ``setup``.
+def index_of(doc: Mapping[str, Any], kind: ItemKind, item_id: str) -> int:
+    """The index of the item of ``kind`` whose id is ``item_id`` (``KeyError`` if none)."""
+    for i, item in enumerate(doc.get(kind, [])):
+        if str(item.get("id")) == item_id:
+            return i
+    raise KeyError(f"no {kind[:-1]} {item_id!r}")
 
-    ``setup`` is the document's setup after direct edits: obstacles, targets and
-    robot starts translated (drags), controllers and gains changed.  The same
-    document comes back (``is``) when nothing differs.
+
+def move_target(doc: Mapping[str, Any], target_id: str, at: Point) -> Doc:
+    """Target ``target_id`` placed at ``at`` (its ``t = 0`` position)."""
+    dim = int(doc["dimension"])
+    return set_fields(doc, "targets", index_of(doc, "targets", target_id),
+                      {"position": _point(at, dim)})  # fmt: skip
+
+
+def move_robot_start(doc: Mapping[str, Any], index: int, at: Point) -> Doc:
+    """Robot ``index`` starting at ``at`` (the rest of its start state kept)."""
+    return set_fields(doc, "robots", index, {"start.position": _point(at, int(doc["dimension"]))})
+
+
+def set_gains(doc: Mapping[str, Any], robots: Sequence[int], gains: Mapping[str, Any]) -> Doc:
+    """The controllers of ``robots`` (indices) with ``gains`` (name → value) written.
+
+    Nothing is checked here: a gain the controller does not have, or a value out of
+    its range, is the validator's fault to report (``robots[0].controller.k2: …``).
     """
-    out = copy.deepcopy(dict(doc))
-    changed = False
-    world = setup.world
-    for i, (obs, item) in enumerate(zip(scenario.obstacles, out.get("obstacles", []), strict=True)):
-        ref = np.asarray(build_shape(obs).reference, dtype=float)
-        delta = np.asarray(world.obstacles[i].shape.reference, dtype=float) - ref
-        if np.max(np.abs(delta), initial=0.0) > _TOL:
-            _translate(item, delta)
-            changed = True
-    for target, item in zip(scenario.targets, out.get("targets", []), strict=True):
-        p = np.asarray(world.targets[target.id].position, dtype=float)
-        if np.max(np.abs(p - np.asarray(target.position)), initial=0.0) > _TOL:
-            item["position"] = _point(p, world.dim)
-            changed = True
-    for robot, item, rs in zip(scenario.robots, out.get("robots", []), setup.robots, strict=True):
-        p = np.asarray(rs.x0[: world.dim], dtype=float)
-        if np.max(np.abs(p - np.asarray(robot.position)), initial=0.0) > _TOL:
-            item.setdefault("start", {})["position"] = _point(p, world.dim)
-            changed = True
-        kind = rs.controller.kind
-        params = rs.controller_params
-        if kind != robot.controller.kind or params.model_dump(exclude={"team"}) != (
-            robot.controller_params().model_dump(exclude={"team"})
-        ):
-            item["controller"] = _controller_data(item.get("controller", {}), kind, params)
-            changed = True
-    return out if changed else dict(doc) if not isinstance(doc, dict) else doc
+    new = list(items(doc, "robots"))
+    for i in robots:
+        if not 0 <= i < len(new):
+            raise IndexError(f"no robot {i}")
+        robot = dict(new[i])
+        robot["controller"] = {**robot.get("controller", {}), **copy.deepcopy(dict(gains))}
+        new[i] = robot
+    return _with(doc, "robots", new)
+
+
+def set_controllers(
+    doc: Mapping[str, Any],
+    kind: str,
+    original: Mapping[str, Any] | None,
+    robots: Sequence[int] | None = None,
+) -> Doc:
+    """``robots`` (indices; all by default) driven by controller ``kind``.
+
+    A robot gets the controller object it has in ``original`` (the document as loaded
+    or last saved; matched by id) when that is of ``kind``, else ``kind``'s defaults.
+    ``KeyError`` for an unknown kind.
+    """
+    if kind not in CONTROLLERS:
+        raise KeyError(f"unknown controller {kind!r}")
+    written = {str(r.get("id")): r.get("controller") for r in items(original or {}, "robots")}
+    new = list(items(doc, "robots"))
+    for i in range(len(new)) if robots is None else robots:
+        robot = dict(new[i])
+        before = written.get(str(robot.get("id")))
+        if isinstance(before, Mapping) and before.get("kind") == kind:
+            robot["controller"] = copy.deepcopy(dict(before))
+        else:
+            robot["controller"] = {"kind": kind}
+        new[i] = robot
+    return _with(doc, "robots", new)

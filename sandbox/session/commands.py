@@ -179,7 +179,7 @@ class MoveObstacle(Command):
 
     index: int
     position: tuple[float, ...]
-    #: The move that ends a drag (the document follows it: :mod:`sandbox.session.document`).
+    #: The move that ends a drag: the edit of the document (:mod:`sandbox.session.direct`).
     final: bool = False
 
     def coalesce_key(self) -> object:
@@ -192,7 +192,7 @@ class MoveTarget(Command):
 
     target_id: str
     position: tuple[float, ...]
-    #: The move that ends a drag (the document follows it: :mod:`sandbox.session.document`).
+    #: The move that ends a drag: the edit of the document (:mod:`sandbox.session.direct`).
     final: bool = False
 
     def coalesce_key(self) -> object:
@@ -205,7 +205,7 @@ class MoveRobotStart(Command):
 
     index: int
     position: tuple[float, ...]
-    #: The move that ends a drag (the document follows it: :mod:`sandbox.session.document`).
+    #: The move that ends a drag: the edit of the document (:mod:`sandbox.session.direct`).
     final: bool = False
 
     def coalesce_key(self) -> object:

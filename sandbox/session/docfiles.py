@@ -1,83 +1,92 @@
 """The document's files: *Save* in the work folder and *Upload JSON* (session thread).
 
-Split from :mod:`sandbox.session.document`, whose :meth:`~sandbox.session.document.Document.apply`
-calls these.  Saving goes through :func:`sandbox.session.savefiles.save` (validated,
-atomic, only inside the work folder); an upload is parsed as ``reactive-sandbox
-validate`` parses a file, and an invalid one lists every fault while the scene stays.
+The handlers of :class:`~sandbox.session.edit_commands.Save` and
+:class:`~sandbox.session.edit_commands.Upload`.  Saving goes through
+:func:`sandbox.session.savefiles.save` (validated, atomic, only inside the work
+folder); a saved file joins the *Scenario* dropdown and becomes the scenario shown.
+An upload is parsed as ``reactive-sandbox validate`` parses a file, and an invalid
+one lists every fault while the scene stays.  They see the session as a
+:class:`Shelf` (what they change of it).
 """
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 from sandbox.scenario import ScenarioError, parse_scenario
+from sandbox.session.document import SHOWN, Document
+from sandbox.session.edit_commands import Save, Upload
+from sandbox.session.loader import Loaded, ScenarioChoice, loaded, with_choice
 from sandbox.session.notices import Notice
-from sandbox.session.savefiles import SaveError, save, scenario_label
+from sandbox.session.savefiles import SaveError, save
 from sandbox.sim.setup import setup_from_scenario
 
-if TYPE_CHECKING:
-    from sandbox.session.document import Document
-    from sandbox.session.edit_commands import Upload
-    from sandbox.session.state import SessionState
-
-__all__ = ["save_document", "upload"]
-
-#: At most this many faults are listed in one notification (all are in the panel).
-SHOWN = 6
+__all__ = ["Shelf", "save_document", "upload"]
 
 
-def save_document(document: Document, state: SessionState, name: str) -> None:
-    """Save the document as ``name``.json in the work folder (refusals become notices)."""
-    assert document.data is not None
+class Shelf(Protocol):
+    """The session as saving and uploading see it
+    (:class:`~sandbox.session.state.SessionState`)."""
+
+    document: Document
+    choices: list[ScenarioChoice]
+    choices_rev: int
+    loaded: Loaded | None
+    error: str | None
+
+    def notify(self, notice: Notice) -> None: ...
+
+    def show(self, loaded: Loaded) -> None: ...
+
+
+def save_document(shelf: Shelf, cmd: Save) -> None:
+    """Save the document as ``cmd.name``.json in the work folder (refusals are notices)."""
+    document = shelf.document
+    if document.data is None or document.scenario is None or document.setup is None:
+        shelf.notify(Notice("Cannot save", "this scenario was not loaded from a file", "yellow"))
+        return
     if document.workdir is None:
-        state.notify_refusal("Cannot save", "this server has no work folder")
+        shelf.notify(Notice("Cannot save", "this server has no work folder", "yellow"))
         return
     try:
-        path = save(document.workdir, name, document.data)
+        path = save(document.workdir, cmd.name, document.data)
     except SaveError as exc:
         document.faults = exc.faults
-        body = "\n".join([*exc.faults[:SHOWN]]) or str(exc)
-        state.notify_refusal(str(exc) if exc.faults else "Not saved", body)
+        body = "\n".join(exc.faults[:SHOWN]) or str(exc)
+        shelf.notify(Notice(str(exc) if exc.faults else "Not saved", body, "yellow"))
         return
-    _saved(document, state, path, json.loads(path.read_text(encoding="utf-8")))
+    data: dict[str, Any] = json.loads(path.read_text(encoding="utf-8"))
+    choices = with_choice(shelf.choices, path)
+    if choices is not None:
+        shelf.choices = choices
+        shelf.choices_rev += 1
+    shelf.loaded = loaded(document.scenario, document.setup, path, data)
+    shelf.notify(Notice("Saved", f"{path.name} in {path.parent}", "green"))
 
 
-def _saved(document: Document, state: SessionState, path: Path, data: dict[str, Any]) -> None:
-    """The scene was saved as ``path``: it is in the catalog and the one shown."""
-    from sandbox.session.loader import ScenarioChoice, loaded
-
-    assert state.setup is not None and document.scenario is not None
-    if all(ch.path.resolve() != path.resolve() for ch in state.choices):
-        label = scenario_label(path, saved=True)
-        if label in {ch.label for ch in state.choices}:
-            label = f"{label} ({path.parent.name}/{path.name})"
-        state.choices = [*state.choices, ScenarioChoice(label, path)]
-        state.choices_rev += 1
-    state.loaded = loaded(document.scenario, state.setup, path, data)
-    state.notify(Notice("Saved", f"{path.name} in {path.parent}", "green"))
-
-
-def upload(document: Document, state: SessionState, cmd: Upload) -> None:
+def upload(shelf: Shelf, cmd: Upload) -> None:
     """Show the uploaded file, or list its faults with the scene left as it was."""
     name = Path(cmd.name).name or "upload.json"
+    document = shelf.document
     try:
         text = cmd.content.decode("utf-8")
         scenario = parse_scenario(text, name)
         data = json.loads(text.lstrip("\ufeff"))
     except UnicodeDecodeError as exc:
-        document.refuse(state, f"upload {name}", [f"not valid UTF-8 (byte {exc.start})"])
+        fault = f"not valid UTF-8 (byte {exc.start})"
+        document.faults = [fault]
+        document.rev += 1
+        shelf.notify(Notice(f"Refused: upload {name}", fault, "yellow"))
         return
     except ScenarioError as exc:
         document.faults = list(exc.faults)  # every fault in the panel; the scene stays
         shown = name.replace("`", "'")
-        state.error = f"**Cannot load `{shown}`** ({len(exc.faults)} faults):\n\n" + "\n".join(
+        shelf.error = f"**Cannot load `{shown}`** ({len(exc.faults)} faults):\n\n" + "\n".join(
             "- `{}`".format(f.replace("`", "'")) for f in exc.faults
         )  # code spans: shown verbatim, never as HTML
-        state.notify(Notice(f"Cannot load {name}", "\n".join(exc.faults[:SHOWN])))
+        shelf.notify(Notice(f"Cannot load {name}", "\n".join(exc.faults[:SHOWN])))
         return
-    from sandbox.session.loader import loaded
-
-    state.show(loaded(scenario, setup_from_scenario(scenario), None, data))
-    state.notify(Notice("Uploaded", name, "green"))
+    shelf.show(loaded(scenario, setup_from_scenario(scenario), None, data))
+    shelf.notify(Notice("Uploaded", name, "green"))

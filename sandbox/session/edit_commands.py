@@ -2,7 +2,8 @@
 
 Like every command (:mod:`sandbox.session.commands`) they are immutable and only
 enqueued by viser's callbacks; the session loop applies them, through
-:meth:`sandbox.session.document.Document.apply`.
+:meth:`sandbox.session.document.Document.apply` (:class:`Save` and :class:`Upload`:
+:mod:`sandbox.session.docfiles`).
 """
 
 from __future__ import annotations

@@ -2,21 +2,22 @@
 
 Two layers:
 
-- :func:`install_gui_guard` sits in front of viser's own handler of GUI updates
-  for one client.  A value of the wrong type (a string where a number belongs),
-  a non-finite number, a dropdown value not among its options or a slider value
-  outside its range never reaches the widget or its callbacks: the session is
-  told (a notification) and the widget is sent back the value in force.
+- :func:`value_refusal` says why a GUI update is refused: a value of the wrong type
+  (a string where a number belongs), a non-finite number, a dropdown value not among
+  its options or a slider value outside its range.  The UI's guard in front of
+  viser's own handler of GUI updates (:func:`sandbox.ui.tab.install_gui_guard`) asks
+  it, so such a value never reaches the widget or its callbacks.
 - :func:`gain_refusal` checks a typed gain against its controller's pydantic
   model and says, in one line, why it is refused: the gain, its bounds and its
-  thesis meaning (never pydantic's raw message with a URL).
+  thesis meaning (never pydantic's raw message with a URL); :func:`checked_gain`
+  gives the new params instead when the gain is accepted.  A scenario loaded from a
+  file validates a gain with its whole document
+  (:mod:`sandbox.session.direct`), and a refusal is worded by :func:`gain_refusal`.
 """
 
 from __future__ import annotations
 
 import math
-import traceback
-from collections.abc import Callable
 from typing import Any
 
 import annotated_types as at
@@ -25,10 +26,10 @@ from pydantic import BaseModel, ValidationError
 __all__ = [
     "Bounds",
     "bounds_text",
+    "checked_gain",
     "gain_bounds",
     "gain_label",
     "gain_refusal",
-    "install_gui_guard",
     "value_refusal",
 ]
 
@@ -93,6 +94,13 @@ def _shown(value: object) -> str:
 
 def gain_refusal(params: BaseModel, name: str, value: object) -> str | None:
     """Why ``value`` cannot be gain ``name`` of ``params`` (one line), or ``None``."""
+    checked = checked_gain(params, name, value)
+    return checked if isinstance(checked, str) else None
+
+
+def checked_gain(params: BaseModel, name: str, value: object) -> BaseModel | str:
+    """``params`` with gain ``name`` set to ``value`` (validated by its model), or why
+    it cannot be (one line: the gain, its bounds and its thesis meaning)."""
     model = type(params)
     if name not in model.model_fields:
         return f"this controller has no gain {name!r}"
@@ -112,12 +120,11 @@ def gain_refusal(params: BaseModel, name: str, value: object) -> str | None:
         if not _inside(float(value), b):
             return f"{label} = {_shown(float(value))} refused: {label} must be in {bounds_text(b)} — {meaning}"
     try:
-        model(**{**params.model_dump(), name: value})
+        return model(**{**params.model_dump(), name: value})
     except ValidationError as e:
         first = e.errors(include_url=False)[0]
         msg = str(first.get("msg", "invalid")).removeprefix("Value error, ")
         return f"{label} = {_shown(value)} refused: {msg}"
-    return None
 
 
 def value_refusal(handle: Any, prop: str, value: object) -> str | None:
@@ -152,49 +159,3 @@ def value_refusal(handle: Any, prop: str, value: object) -> str | None:
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 return f"{label}: {_shown(value)} is not {len(current)} finite numbers"
     return None
-
-
-def install_gui_guard(
-    client: Any, on_refuse: Callable[[str], object], on_error: Callable[[str], object]
-) -> bool:
-    """Check every GUI update ``client`` sends before viser applies it.
-
-    ``on_refuse(message)`` is called for a refused value (the widget is sent the
-    value in force again), ``on_error(traceback)`` if checking itself fails.
-    Returns False when viser's internals are not where expected.
-    """
-    from viser import _messages
-
-    conn = client._websock_connection
-    handlers = getattr(conn, "_incoming_handlers", {}).get(_messages.GuiUpdateMessage)
-    gui = client.gui
-    lookup = getattr(gui, "_gui_input_handle_from_uuid", None)
-    if not handlers or lookup is None:
-        return False
-    inner = [h for h in handlers if getattr(h, "__self__", None) is gui]
-    if not inner:
-        return False
-    original = inner[0]
-
-    async def guarded(client_id: Any, message: Any) -> None:
-        try:
-            handle = lookup.get(message.uuid)
-            updates = message.updates if isinstance(message.updates, dict) else None
-            if handle is None:
-                return
-            why = "malformed update" if updates is None else None
-            for prop, value in (updates or {}).items():
-                why = why or value_refusal(handle, str(prop), value)
-            if why is not None:
-                on_refuse(why)
-                conn.queue_message(
-                    _messages.GuiUpdateMessage(message.uuid, {"value": handle.value})
-                )
-                return
-        except Exception:
-            on_error(traceback.format_exc())
-            return
-        await original(client_id, message)
-
-    handlers[handlers.index(original)] = guarded
-    return True

@@ -4,6 +4,10 @@ Dragging moves the *drawn* position of a thing at the current time ``t``; for an
 object with a prescribed motion this shifts its whole trajectory (its ``t = 0``
 placement) by the same offset.  :func:`rebuild` swaps a new :class:`Setup` into a
 running simulation while keeping every robot's state, the clock and the statistics.
+
+A scenario loaded from a file is edited through its document
+(:mod:`sandbox.session.direct`); these edit the setup itself only for a drag's
+preview, and for a setup built in code (no document: the setup is all there is).
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ from sandbox.core.world import Obstacle, Target, World
 from sandbox.sim.engine import Setup, Simulation
 
 __all__ = [
+    "design_gains",
     "move_obstacle",
     "move_robot_start",
     "move_target",
@@ -29,7 +34,7 @@ __all__ = [
     "robot_start",
     "same_robots",
     "scenario_params",
-    "set_gain",
+    "set_params",
     "switch_controller",
 ]
 
@@ -124,20 +129,9 @@ def switch_controller(setup: Setup, original: Setup | None, kind: str) -> Setup 
     return replace(setup, robots=robots)
 
 
-def set_gain(setup: Setup, index: int, name: str, value: object) -> Setup:
-    """Gain ``name`` of robot ``index``'s controller (and its peers') set to ``value``.
-
-    Validated by the controller's params model (``ValueError`` when out of range);
-    returns ``setup`` itself when nothing changes.
-    """
-    robot = setup.robots[index]
-    data = robot.controller_params.model_dump()
-    if name not in data:
-        raise KeyError(f"controller {robot.controller.kind!r} has no gain {name!r}")
-    if data[name] == value:
-        return setup
-    data[name] = value
-    params = robot.controller.params(**data)
+def set_params(setup: Setup, index: int, params: BaseModel) -> Setup:
+    """Robot ``index``'s controller (and its peers') with the gains ``params``
+    (validated by the caller: :func:`sandbox.session.inputs.checked_gain`)."""
     robots = list(setup.robots)
     for i in peers(setup, index):
         robots[i] = replace(robots[i], controller_params=params)
@@ -159,8 +153,8 @@ def rebuild(old: Simulation, setup: Setup, *, keep_memory: bool) -> Simulation:
     return old
 
 
-def theorem_gains(setup: Setup, index: int) -> tuple[Setup, str]:
-    """Robot ``index``'s peers with its controller's gain design, and a report.
+def design_gains(setup: Setup, index: int) -> tuple[BaseModel, str]:
+    """Robot ``index``'s gains by its controller's gain design, and a report.
 
     The report names the gains set and every condition of the controller as
     ✓/✗ under the new gains.  ``ValueError`` when the controller has no design,
@@ -181,11 +175,7 @@ def theorem_gains(setup: Setup, index: int) -> tuple[Setup, str]:
         raise ValueError(f"{design.source} needs the model's speed and turn-rate bounds")
     old = robot.controller_params.model_dump()
     changed = [f"{k} = {v:.4g}" for k, v in params.model_dump().items() if v != old[k]]
-    robots = list(setup.robots)
-    for i in peers(setup, index):
-        robots[i] = replace(robots[i], controller_params=params)
-    new = replace(setup, robots=tuple(robots))
-    results = check_conditions(condition_inputs(new, index))
+    results = check_conditions(condition_inputs(set_params(setup, index, params), index))
     marks = ", ".join(f"{'✓' if r.holds else '✗'} {r.source}" for r in results)
     gains = ", ".join(changed) or "the gains already follow it"
-    return new, f"{design.source}: {gains}. Conditions: {marks or 'none apply'}."
+    return params, f"{design.source}: {gains}. Conditions: {marks or 'none apply'}."

@@ -28,6 +28,7 @@ __all__ = [
     "from_setup",
     "load",
     "loaded",
+    "with_choice",
 ]
 
 
@@ -69,6 +70,13 @@ class LoadError(Exception):
         self.faults = faults or ["invalid scenario"]
         super().__init__(f"{path.name}: " + "; ".join(self.faults))
 
+    def markdown(self, shown: int = 12) -> str:
+        """The panel's text in place of the scene: the file and its first faults, as
+        code spans (shown verbatim, never as HTML)."""
+        name = self.path.name.replace("`", "'")
+        faults = "\n".join("- `{}`".format(f.replace("`", "'")) for f in self.faults[:shown])
+        return f"**Cannot load `{name}`:**\n\n" + faults
+
 
 def catalog(extra: Path | None = None, workdir: Path | None = None) -> list[ScenarioChoice]:
     """Every scenario file of the scenario directory by chapter, ``extra`` first if not
@@ -95,6 +103,17 @@ def catalog(extra: Path | None = None, workdir: Path | None = None) -> list[Scen
         taken.add(label)
         out.append(ScenarioChoice(label, path))
     return out
+
+
+def with_choice(choices: list[ScenarioChoice], path: Path) -> list[ScenarioChoice] | None:
+    """``choices`` with the file ``path`` (just saved) at the end, labelled as the work
+    folder's files are; ``None`` when it is listed already."""
+    if any(ch.path.resolve() == path.resolve() for ch in choices):
+        return None
+    label = scenario_label(path, saved=True)
+    if label in {ch.label for ch in choices}:
+        label = f"{label} ({path.parent.name}/{path.name})"
+    return [*choices, ScenarioChoice(label, path)]
 
 
 def default_path() -> Path | None:

@@ -1,18 +1,24 @@
-"""Where a click in the scene lands, and what it selects (split from the document).
+"""Where a click in the scene lands, and what it selects or places (split from the document).
 
 :func:`click_point` meets the pointer's ray with the floor (2-D) or the scene's
-mid-height plane (3-D); :func:`pick` finds the object under that point: a robot's
-start or a target marker within 2 % of the scene, else the obstacle it is in.
+mid-height plane (3-D), :func:`scene_point` keeps it only inside the bounds;
+:func:`pick` finds the object under that point: a robot's start or a target marker
+within 2 % of the scene, else the obstacle it is in; :func:`placed` is the document
+with what an armed click adds there.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import Any
+
 import numpy as np
 
+from sandbox.session import authoring as a
 from sandbox.session.authoring import ItemKind
 from sandbox.sim.engine import Setup
 
-__all__ = ["click_point", "pick"]
+__all__ = ["click_point", "pick", "placed", "scene_point"]
 
 
 def click_point(
@@ -51,3 +57,30 @@ def pick(setup: Setup, t: float, p: np.ndarray) -> tuple[ItemKind, int] | None:
             if d <= 0 and (best is None or d < best[0]):
                 best = (d, "obstacles", i)
     return None if best is None else (best[1], best[2])
+
+
+def scene_point(
+    setup: Setup, origin: tuple[float, ...], direction: tuple[float, ...]
+) -> np.ndarray | None:
+    """Where a click's ray meets the scene's floor (2-D) or mid-height plane (3-D),
+    or ``None`` when it misses it or lands outside the bounds."""
+    world = setup.world
+    lo, hi = (np.asarray(b, dtype=float) for b in world.bounds)
+    z = 0.0 if world.dim == 2 else float(lo[2] + hi[2]) / 2.0
+    p = click_point(origin, direction, world.dim, z)
+    if p is None or np.any(p < lo) or np.any(p > hi):
+        return None
+    return p
+
+
+def placed(
+    doc: Mapping[str, Any], what: str, p: np.ndarray, selected: tuple[ItemKind, int] | None
+) -> tuple[a.Doc, ItemKind]:
+    """The document with a ``what`` (a shape, ``robot`` or ``target``) added at ``p``, and
+    the list it went to; a robot copies the selected one, if a robot is selected."""
+    if what == "robot":
+        like = selected[1] if selected and selected[0] == "robots" else None
+        return a.add_robot(doc, p, like), "robots"
+    if what == "target":
+        return a.add_target(doc, p), "targets"
+    return a.add_obstacle(doc, what, p), "obstacles"

@@ -4,15 +4,22 @@
 other sample and from then on records every second one (and so on), so the plots
 always span ``t = 0`` to now.  :class:`Trail` keeps the most recent robot
 positions with a global index, so the scene can draw finished chunks once.
+:func:`plot_rows` is what the plots record of each robot at one moment
+(:data:`PLOT_COLUMNS`), :func:`telemetry_of` a robot's row of the last step's telemetry.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from sandbox.core.types import Array
+from sandbox.core.geometry import stack_distances
+from sandbox.core.types import Array, Telemetry
+from sandbox.sim.engine import Setup, Simulation
 
-__all__ = ["Decimating", "Trail"]
+__all__ = ["PLOT_COLUMNS", "Decimating", "Trail", "plot_rows", "telemetry_of"]
+
+#: Plot columns per robot.
+PLOT_COLUMNS = ("t", "V", "clearance", "speed", "max_speed", "stage", "distance")
 
 
 class Decimating:
@@ -97,3 +104,40 @@ class Trail:
     def clear(self) -> None:
         self.first = 0
         self.total = 0
+
+
+def telemetry_of(sim: Simulation, i: int) -> tuple[Telemetry, int] | None:
+    """``(Telemetry, row)`` of robot ``i`` from ``sim``'s last step, if any."""
+    for gi, g in enumerate(sim.groups):
+        if i in g.members:
+            tel = sim.telemetry[gi]
+            return None if tel is None else (tel, g.members.index(i))
+    return None
+
+
+def plot_rows(sim: Simulation, setup: Setup) -> Array:
+    """One row of :data:`PLOT_COLUMNS` per robot of ``setup`` at ``sim``'s time: the
+    Lyapunov value, clearance, speed and its bound, stage, and distance (to the goal,
+    or what the controller tracks)."""
+    pos = sim.positions()
+    speed = np.linalg.norm(sim.velocities(), axis=1)
+    shapes, _, _ = setup.world.shapes_at(sim.t)
+    radii = np.array([float(r.model_params.radius) for r in setup.robots])
+    dist = np.linalg.norm(pos - sim.goals(), axis=1)
+    if shapes:
+        clear = stack_distances(shapes, pos).value.min(axis=1) - radii
+    else:
+        clear = np.full(len(pos), np.nan)
+    rows = np.full((len(setup.robots), len(PLOT_COLUMNS)), np.nan)
+    for i, r in enumerate(setup.robots):
+        tel = telemetry_of(sim, i)
+        v = float(tel[0].lyapunov[tel[1]]) if tel is not None else np.nan
+        stage = float(tel[0].stage[tel[1]]) if tel is not None else np.nan
+        bound = r.model_params.limits.max_speed
+        near = dist[i]
+        if r.controller.tracked is not None and tel is not None:
+            scalars = tel[0].scalars
+            if r.controller.tracked in scalars:
+                near = float(scalars[r.controller.tracked][tel[1]])
+        rows[i] = [sim.t, v, clear[i], speed[i], np.nan if bound is None else bound, stage, near]
+    return rows

@@ -1,9 +1,10 @@
 """One tab's sandbox, with no UI in it: scenario, edited world, simulation, clock.
 
 :class:`SessionState` is owned by its session's loop thread.  Commands
-(:mod:`sandbox.session.commands`) change it through :meth:`SessionState.apply`;
-:meth:`SessionState.advance` runs the simulation for a slice of real time; the
-renderers read it.  Revision counters tell renderers what to redraw:
+(:mod:`sandbox.session.commands`) change it through :meth:`SessionState.apply`, which
+looks each command's handler up in a table by its type; :meth:`SessionState.advance`
+runs the simulation for a slice of real time; the renderers read it.  Revision
+counters tell renderers what to redraw:
 
 - ``scene_rev``: a new scenario (rebuild everything);
 - ``world_rev``: obstacles, targets, gains or robot starts changed (recompute the
@@ -17,34 +18,38 @@ renderers read it.  Revision counters tell renderers what to redraw:
 - ``gains_rev``: a gain was set or refused (show the values in force in the gain
   controls; between changes the boxes are left to the user's typing).
 
-The scenario document the author edits is :attr:`SessionState.document`
-(:class:`~sandbox.session.document.Document`); its accepted edits come back here through
-:meth:`SessionState.adopt`.
+A scenario loaded from a file is edited only through its document,
+:attr:`SessionState.document` (:class:`~sandbox.session.document.Document`), the single
+source of truth: authoring commands go to it, the direct manipulations become edits
+of it (:mod:`sandbox.session.direct`), and an accepted edit hands the setup derived
+from it back here (:meth:`SessionState.adopt`).  So :attr:`SessionState.setup` *is*
+``document.setup``, but while a drag previews its object.  A setup built in code has
+no document: then the commands edit the setup itself (:mod:`sandbox.session.live_edits`).
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any, TypeVar
 
 import numpy as np
 
-from sandbox.core.controllers import CONTROLLERS
-from sandbox.core.geometry import stack_distances
 from sandbox.core.types import Telemetry
-from sandbox.core.world import World
 from sandbox.session import commands as c
-from sandbox.session import edit_commands as edits
+from sandbox.session import direct, docfiles
+from sandbox.session import edit_commands as e
 from sandbox.session import live_edits as editing
-from sandbox.session.document import DIRECT, Document
-from sandbox.session.inputs import gain_refusal
+from sandbox.session.document import Document
+from sandbox.session.eventlog import RateLimit, step_events
+from sandbox.session.host import EDIT, Change
 from sandbox.session.loader import Loaded, LoadError, ScenarioChoice, load
 from sandbox.session.notices import Notice
-from sandbox.session.recordings import Decimating, Trail
+from sandbox.session.recordings import PLOT_COLUMNS, Decimating, Trail, plot_rows, telemetry_of
 from sandbox.sim.engine import Setup, Simulation, SimulationError
 
-__all__ = ["OVERLAYS", "SPEEDS", "Notice", "SessionState"]
+__all__ = ["OVERLAYS", "PLOT_COLUMNS", "SPEEDS", "Notice", "SessionState"]
 
 #: Overlay toggles and their defaults.
 OVERLAYS: dict[str, bool] = {
@@ -61,20 +66,6 @@ OVERLAYS: dict[str, bool] = {
 }
 #: Speed multipliers offered (simulated seconds per real second).
 SPEEDS: tuple[float, ...] = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0)
-#: Plot columns per robot.
-PLOT_COLUMNS = ("t", "V", "clearance", "speed", "max_speed", "stage", "distance")
-
-
-@dataclass
-class _RateLimit:
-    last: dict[tuple[int, str], float] = field(default_factory=dict)
-
-    def allow(self, key: tuple[int, str], t: float, every: float = 1.0) -> bool:
-        prev = self.last.get(key)
-        if prev is not None and t - prev < every:
-            return False
-        self.last[key] = t
-        return True
 
 
 class SessionState:
@@ -114,7 +105,7 @@ class SessionState:
         #: True when the last :meth:`advance` dropped simulated time (CPU-bound).
         self.behind = False
         self._debt = 0.0
-        self._limit = _RateLimit()
+        self._limit = RateLimit()
         if isinstance(initial, Loaded):
             self._install(initial)
         elif initial is not None:
@@ -125,6 +116,11 @@ class SessionState:
     @property
     def dim(self) -> int:
         return self.setup.world.dim if self.setup is not None else 2
+
+    @property
+    def t(self) -> float:
+        """The simulated time now (0 without a run)."""
+        return float(self.sim.t) if self.sim is not None else 0.0
 
     @property
     def scenario_label(self) -> str | None:
@@ -149,13 +145,7 @@ class SessionState:
 
     def telemetry_of(self, i: int) -> tuple[Telemetry, int] | None:
         """``(Telemetry, row)`` of robot ``i`` from the last step, if any."""
-        if self.sim is None:
-            return None
-        for gi, g in enumerate(self.sim.groups):
-            if i in g.members:
-                tel = self.sim.telemetry[gi]
-                return None if tel is None else (tel, g.members.index(i))
-        return None
+        return None if self.sim is None else telemetry_of(self.sim, i)
 
     def notify(self, notice: Notice) -> None:
         """Queue a toast, dropping a repeat of the same one within 2 s (e.g. per drag step)."""
@@ -172,12 +162,9 @@ class SessionState:
     def _load_path(self, path: Path) -> bool:
         try:
             loaded = load(path)
-        except LoadError as e:
-            name = path.name.replace("`", "'")
-            self.error = f"**Cannot load `{name}`:**\n\n" + "\n".join(
-                "- `{}`".format(f.replace("`", "'")) for f in e.faults[:12]
-            )  # code spans: shown verbatim, never as HTML
-            self.notify(Notice(f"Cannot load {path.name}", "; ".join(e.faults[:3])))
+        except LoadError as exc:
+            self.error = exc.markdown()
+            self.notify(Notice(f"Cannot load {path.name}", "; ".join(exc.faults[:3])))
             return False
         self._install(loaded)
         return True
@@ -185,15 +172,19 @@ class SessionState:
     def _install(self, loaded: Loaded) -> None:
         self.loaded = loaded
         self.error = None
-        self.setup = loaded.setup
+        self.document.reset(loaded)
+        self.setup = loaded.setup  # the document's setup, when it has one
         self.robot = 0
         self.playing = False
         self.scene_rev += 1
         self.frame_rev += 1
-        self.document.reset(loaded)
         self.world_rev += 1
         self.controller_rev += 1
         self._restart()
+
+    def show(self, loaded: Loaded) -> None:
+        """Show ``loaded`` (an uploaded scenario) in place of the current one."""
+        self._install(loaded)
 
     def _restart(self) -> None:
         assert self.setup is not None
@@ -201,7 +192,7 @@ class SessionState:
         self.finished = False
         self._debt = 0.0
         self.events = []
-        self._limit = _RateLimit()
+        self._limit = RateLimit()
         self.reset_rev += 1
         lo, hi = self.setup.world.bounds
         span = float(np.max(np.asarray(hi) - np.asarray(lo)))
@@ -215,174 +206,99 @@ class SessionState:
     def apply(self, command: c.Command) -> None:
         """Apply one command (unknown or inapplicable ones become notices)."""
         self.last_command_issued = command.issued
-        if isinstance(command, c.LoadScenario):
-            choice = next((ch for ch in self.choices if ch.label == command.label), None)
-            if choice is None:
-                self.notify(Notice("Unknown scenario", command.label))
-            else:
-                self._load_path(choice.path)
+        kind = type(command)
+        handler = next((_HANDLERS[k] for k in kind.__mro__ if k in _HANDLERS), None)
+        if handler is None:
+            self.notify(Notice(kind.__name__, f"unknown command {command!r}"))
             return
-        if isinstance(command, c.SetSpeed):
-            self.speed = float(np.clip(command.multiplier, 0.1, 100.0))
-            return
-        if isinstance(command, c.ResetView):
-            self.view_rev += 1
-            return
-        if isinstance(command, c.SetOverlay):
-            if command.name in self.overlays:
-                self.overlays[command.name] = bool(command.on)
-            return
-        if isinstance(command, c.Refused):
-            self.notify(Notice("Input refused", command.message, "yellow"))
-            return
-        if self.setup is None or self.sim is None:
+        if (self.setup is None or self.sim is None) and kind not in _WITHOUT_SCENARIO:
             return
         try:
-            if isinstance(command, edits.EditCommand):
-                self.document.apply(self, command)
-                return
-            self._apply_sim(command)
-            if isinstance(command, DIRECT):
-                self.document.after_direct(self, command)
-        except (ValueError, KeyError, IndexError, SimulationError) as e:
-            self.notify(Notice(type(command).__name__, str(e)))
+            handler(self, command)
+        except (ValueError, KeyError, IndexError, SimulationError) as exc:
+            self.notify(Notice(kind.__name__, str(exc)))
 
-    def _apply_sim(self, command: c.Command) -> None:
-        assert self.setup is not None and self.sim is not None
-        if isinstance(command, c.TogglePlay):
-            command = c.Pause() if self.playing else c.Play()
-        if isinstance(command, c.Play):
-            if self.finished:
-                self._restart()
-            self.playing = True
-        elif isinstance(command, c.Pause):
-            self.playing = False
-        elif isinstance(command, c.Step):
-            self.playing = False
-            for _ in range(max(1, command.count)):
-                self._step_once()
-            self.sample()
-        elif isinstance(command, c.Reset):
-            self.playing = False
-            self._restart()
-        elif isinstance(command, c.SelectRobot):
-            if not 0 <= command.index < len(self.setup.robots):
-                raise IndexError(f"no robot {command.index}")
-            self.robot = command.index
-            self.world_rev += 1
-            self.controller_rev += 1
-        elif isinstance(command, c.SetController):
-            self._set_controller(command.kind)
-        elif isinstance(command, c.SetGain):
-            self._set_gain(command.name, command.value)
-        elif isinstance(command, c.ResetGains):
-            self._reset_gains()
-        elif isinstance(command, c.TheoremGains):
-            new, report = editing.theorem_gains(self.setup, self.robot)
-            self._swap(setup=new, keep=True)
-            self.notify(Notice("Theorem gains", report, "green"))
-        elif isinstance(command, c.MoveObstacle):
-            world = editing.move_obstacle(
-                self.setup.world, command.index, self._clamp(command.position), self.sim.t
-            )
-            self._swap(world=world)
-        elif isinstance(command, c.MoveTarget):
-            world = editing.move_target(
-                self.setup.world, command.target_id, self._clamp(command.position), self.sim.t
-            )
-            self._swap(world=world)
-        elif isinstance(command, c.MoveRobotStart):
-            if self.playing:
-                self.notify(
-                    Notice("Pause first", "A robot's start can be moved while paused.", "yellow")
-                )
-                return
-            self.setup = editing.move_robot_start(
-                self.setup, command.index, self._clamp(command.position)
-            )
-            self.world_rev += 1
-            self._restart()
+    def _load_scenario(self, cmd: c.LoadScenario) -> None:
+        choice = next((ch for ch in self.choices if ch.label == cmd.label), None)
+        if choice is None:
+            self.notify(Notice("Unknown scenario", cmd.label))
         else:
-            raise ValueError(f"unknown command {command!r}")
+            self._load_path(choice.path)
 
-    # -- authoring (called by the document) --------------------------------------
+    def _set_speed(self, cmd: c.SetSpeed) -> None:
+        self.speed = float(np.clip(cmd.multiplier, 0.1, 100.0))
 
-    def notify_refusal(self, title: str, body: str) -> None:
-        self.notify(Notice(title, body, "yellow"))
+    def _reset_view(self, cmd: c.ResetView) -> None:
+        self.view_rev += 1
 
-    def adopt(self, setup: Setup, *, structural: bool = True) -> None:
-        """Continue in ``setup``, an accepted edit of the document.
+    def _set_overlay(self, cmd: c.SetOverlay) -> None:
+        if cmd.name in self.overlays:
+            self.overlays[cmd.name] = bool(cmd.on)
+
+    def _refused(self, cmd: c.Refused) -> None:
+        self.notify(Notice("Input refused", cmd.message, "yellow"))
+
+    def _toggle_play(self, cmd: c.TogglePlay) -> None:
+        (self._pause if self.playing else self._play)(cmd)
+
+    def _play(self, cmd: c.Command) -> None:
+        if self.finished:
+            self._restart()
+        self.playing = True
+
+    def _pause(self, cmd: c.Command) -> None:
+        self.playing = False
+
+    def _step(self, cmd: c.Step) -> None:
+        self.playing = False
+        for _ in range(max(1, cmd.count)):
+            self._step_once()
+        self.sample()
+
+    def _reset(self, cmd: c.Reset) -> None:
+        self.playing = False
+        self._restart()
+
+    def _select_robot(self, cmd: c.SelectRobot) -> None:
+        assert self.setup is not None
+        if not 0 <= cmd.index < len(self.setup.robots):
+            raise IndexError(f"no robot {cmd.index}")
+        self.robot = cmd.index
+        self.world_rev += 1
+        self.controller_rev += 1
+
+    def _edit(self, cmd: e.EditCommand) -> None:
+        self.document.apply(self, cmd)
+
+    # -- continuing the run in an edited setup --------------------------------------------
+
+    def adopt(self, setup: Setup, change: Change = EDIT) -> None:
+        """Continue in ``setup``, the document's after an accepted edit (see :class:`Change`).
 
         With the same robots (ids, models, starts) the run goes on (:meth:`_swap`);
-        otherwise it restarts at ``t = 0``.  ``structural``: objects were added,
-        removed or reshaped, so the scene is rebuilt (the camera stays).
+        otherwise it restarts at ``t = 0``.
         """
         old = self.setup
         if old is not None and self.sim is not None and editing.same_robots(old, setup):
-            self._swap(setup=setup)
+            self._swap(setup, keep=change.keep_memory)
         else:
             self.setup = setup
             self._restart()
             self.world_rev += 1
         self.robot = min(self.robot, max(0, len(setup.robots) - 1))
-        self.controller_rev += 1
-        if structural:
+        if change.controls:
+            self.controller_rev += 1
+        if change.structural:
             self.scene_rev += 1
 
-    def show(self, loaded: Loaded) -> None:
-        """Show ``loaded`` (an uploaded scenario) in place of the current one."""
-        self._install(loaded)
-
-    def _clamp(self, p: tuple[float, ...]) -> np.ndarray:
-        assert self.setup is not None
-        lo, hi = self.setup.world.bounds
-        q = np.asarray(p, dtype=float)[: self.dim]
-        if q.shape != (self.dim,) or not np.all(np.isfinite(q)):
-            raise ValueError(f"bad position {p!r}")
-        return np.clip(q, lo, hi)
-
-    def _swap(
-        self, *, world: World | None = None, setup: Setup | None = None, keep: bool = False
-    ) -> None:
-        """Continue the run in an edited world/setup, keeping the robots' states."""
-        assert self.setup is not None and self.sim is not None
-        if setup is None:
-            assert world is not None
-            setup = replace(self.setup, world=world)
+    def _swap(self, setup: Setup, *, keep: bool) -> None:
+        """Continue the run in an edited setup, keeping the robots' states (``keep``: and
+        the controllers' memory)."""
+        assert self.sim is not None
         self.setup = setup
         self.sim = editing.rebuild(self.sim, setup, keep_memory=keep)
         self.finished = False
         self.world_rev += 1
-
-    def _set_controller(self, kind: str) -> None:
-        assert self.setup is not None
-        if kind == self.controller_kind():
-            return
-        original = self.loaded.setup if self.loaded is not None else None
-        result = editing.switch_controller(self.setup, original, kind)
-        if isinstance(result, str):
-            self.notify(Notice(f"Cannot use {CONTROLLERS[kind].title}", result))
-            self.controller_rev += 1  # the dropdown snaps back
-            return
-        self._swap(setup=result)
-        self.controller_rev += 1
-
-    def _set_gain(self, name: str, value: object) -> None:
-        assert self.setup is not None
-        why = gain_refusal(self.setup.robots[self.robot].controller_params, name, value)
-        self.gains_rev += 1
-        if why is not None:  # refused: the gain controls show the value in force again
-            self.notify(Notice("Gain refused", why, "yellow"))
-            return
-        new = editing.set_gain(self.setup, self.robot, name, value)
-        if new is not self.setup:
-            self._swap(setup=new, keep=True)
-
-    def _reset_gains(self) -> None:
-        assert self.setup is not None
-        original = self.loaded.setup if self.loaded is not None else None
-        self._swap(setup=editing.reset_gains(self.setup, original, self.robot), keep=True)
-        self.controller_rev += 1
 
     # -- running ---------------------------------------------------------------
 
@@ -394,34 +310,16 @@ class SessionState:
         start = time.perf_counter()
         try:
             sim.step()
-        except SimulationError as e:
+        except SimulationError as exc:
             self.engine_seconds += time.perf_counter() - start
             self.playing = False
-            self.notify(Notice("Simulation stopped", str(e)))
-            self.events.append(f"t = {sim.t:.2f} s: stopped ({e})")
+            self.notify(Notice("Simulation stopped", str(exc)))
+            self.events.append(f"t = {sim.t:.2f} s: stopped ({exc})")
             return
         self.engine_seconds += time.perf_counter() - start
         self.steps_taken += 1
-        # Every step: test with .any() first (flatnonzero costs more when nothing happened).
         ids = [r.id for r in self.setup.robots]
-        hit_now = sim.collided & ~collided
-        if hit_now.any():
-            for i in np.flatnonzero(hit_now):
-                hit = sim.collision_obstacle[i]
-                self.events.append(f"t = {sim.t:.2f} s: **{ids[i]} collided** with {hit}")
-        arrived = np.isfinite(sim.time_to_goal) & ~reached
-        if arrived.any():
-            for i in np.flatnonzero(arrived):
-                self.events.append(f"t = {sim.t:.2f} s: {ids[i]} reached its goal")
-        for gi, g in enumerate(sim.groups):
-            for name, flags in sim.events(gi).items():
-                if not flags.any():
-                    continue
-                for k in np.flatnonzero(flags):
-                    r = g.members[int(k)]
-                    if self._limit.allow((r, name), sim.t):
-                        label = name.replace("_", " ")
-                        self.events.append(f"t = {sim.t:.2f} s: {ids[r]} {label}")
+        self.events.extend(step_events(sim, ids, collided, reached, self._limit))
         if len(self.events) > 200:
             del self.events[:100]
 
@@ -462,24 +360,48 @@ class SessionState:
         if sim is None or setup is None:
             return
         pos = sim.positions()
-        speed = np.linalg.norm(sim.velocities(), axis=1)
-        shapes, _, _ = setup.world.shapes_at(sim.t)
-        radii = np.array([self.robot_radius(i) for i in range(len(setup.robots))])
-        dist = np.linalg.norm(pos - sim.goals(), axis=1)
-        if shapes:
-            clear = stack_distances(shapes, pos).value.min(axis=1) - radii
-        else:
-            clear = np.full(len(pos), np.nan)
-        for i, r in enumerate(setup.robots):
-            tel = self.telemetry_of(i)
-            v = float(tel[0].lyapunov[tel[1]]) if tel is not None else np.nan
-            stage = float(tel[0].stage[tel[1]]) if tel is not None else np.nan
-            bound = r.model_params.limits.max_speed
-            near = dist[i]
-            if r.controller.tracked is not None and tel is not None:
-                scalars = tel[0].scalars
-                if r.controller.tracked in scalars:
-                    near = float(scalars[r.controller.tracked][tel[1]])
-            row = [sim.t, v, clear[i], speed[i], np.nan if bound is None else bound, stage, near]
-            self.plots[i].append(np.array(row, dtype=float))
+        for i, row in enumerate(plot_rows(sim, setup)):
+            self.plots[i].append(row)
             self.trails[i].append(pos[i])
+
+
+C = TypeVar("C", bound=c.Command)
+_Handler = Callable[[SessionState, Any], None]
+
+
+def _on(kind: type[C], handler: Callable[[SessionState, C], None]) -> tuple[type[C], _Handler]:
+    """A table entry: ``kind``'s handler (statically checked to take a ``kind``)."""
+    return kind, handler
+
+
+#: Each command type's handler; a type not listed goes to its nearest listed base
+#: (every authoring command but Save and Upload: :class:`~sandbox.session.document.Document`).
+_HANDLERS: dict[type[c.Command], _Handler] = dict(
+    [
+        _on(c.LoadScenario, SessionState._load_scenario),
+        _on(c.SetSpeed, SessionState._set_speed),
+        _on(c.ResetView, SessionState._reset_view),
+        _on(c.SetOverlay, SessionState._set_overlay),
+        _on(c.Refused, SessionState._refused),
+        _on(c.TogglePlay, SessionState._toggle_play),
+        _on(c.Play, SessionState._play),
+        _on(c.Pause, SessionState._pause),
+        _on(c.Step, SessionState._step),
+        _on(c.Reset, SessionState._reset),
+        _on(c.SelectRobot, SessionState._select_robot),
+        _on(c.SetGain, direct.set_gain),
+        _on(c.ResetGains, direct.reset_gains),
+        _on(c.TheoremGains, direct.theorem_gains),
+        _on(c.SetController, direct.set_controller),
+        _on(c.MoveObstacle, direct.move_obstacle),
+        _on(c.MoveTarget, direct.move_target),
+        _on(c.MoveRobotStart, direct.move_robot_start),
+        _on(e.EditCommand, SessionState._edit),
+        _on(e.Save, docfiles.save_document),
+        _on(e.Upload, docfiles.upload),
+    ]
+)
+#: The commands that apply with no scenario shown (the others wait for one).
+_WITHOUT_SCENARIO: frozenset[type[c.Command]] = frozenset(
+    {c.LoadScenario, c.SetSpeed, c.ResetView, c.SetOverlay, c.Refused, e.Upload}
+)

@@ -4,9 +4,10 @@ Honest by construction:
 
 - every numeric gain has an exact number box with *no* client-side bounds, so the
   browser never clamps (and never sends) a value the user did not type; the
-  server checks it against the model (:func:`sandbox.session.inputs.gain_refusal`)
-  and a refused value is named with its bounds and meaning, after which the box
-  shows the value in force again (:meth:`GainControls.sync`);
+  server makes it an edit of the scenario document, validated with the whole
+  document (:mod:`sandbox.session.direct`), and a refused value is named with its
+  bounds and meaning (:func:`sandbox.session.inputs.gain_refusal`), after which the
+  box shows the value in force again (:meth:`GainControls.sync`);
 - beside it a slider over a practical range, logarithmic (in decades, labelled)
   where the gain's range spans two decades or more, so the default sits mid-way
   instead of at the left end;

@@ -12,7 +12,8 @@
 - :class:`OnceLog`: an exception in one session's handler is logged once per
   session and place, as one line naming the session.
 
-GUI values are validated by :mod:`sandbox.session.inputs`.
+- :func:`install_gui_guard`: every GUI update a client sends is checked by
+  :func:`sandbox.session.inputs.value_refusal` before viser applies it.
 """
 
 from __future__ import annotations
@@ -23,11 +24,16 @@ import ipaddress
 import socket
 import sys
 import threading
+import traceback
 import weakref
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 from urllib.parse import urlsplit
+
+from viser import _messages
+
+from sandbox.session.inputs import value_refusal
 
 __all__ = [
     "FRAMES",
@@ -259,3 +265,48 @@ def quiet_loop_errors(loop: Any) -> None:
         log_once(f"event loop ({what})", text)
 
     loop.set_exception_handler(handler)
+
+
+def install_gui_guard(
+    client: Any, on_refuse: Callable[[str], object], on_error: Callable[[str], object]
+) -> bool:
+    """Check every GUI update ``client`` sends before viser applies it
+    (:func:`sandbox.session.inputs.value_refusal`).
+
+    ``on_refuse(message)`` is called for a refused value (the widget is sent the
+    value in force again), ``on_error(traceback)`` if checking itself fails.
+    Returns False when viser's internals are not where expected.
+    """
+    conn = client._websock_connection
+    handlers = getattr(conn, "_incoming_handlers", {}).get(_messages.GuiUpdateMessage)
+    gui = client.gui
+    lookup = getattr(gui, "_gui_input_handle_from_uuid", None)
+    if not handlers or lookup is None:
+        return False
+    inner = [h for h in handlers if getattr(h, "__self__", None) is gui]
+    if not inner:
+        return False
+    original = inner[0]
+
+    async def guarded(client_id: Any, message: Any) -> None:
+        try:
+            handle = lookup.get(message.uuid)
+            updates = message.updates if isinstance(message.updates, dict) else None
+            if handle is None:
+                return
+            why = "malformed update" if updates is None else None
+            for prop, value in (updates or {}).items():
+                why = why or value_refusal(handle, str(prop), value)
+            if why is not None:
+                on_refuse(why)
+                conn.queue_message(
+                    _messages.GuiUpdateMessage(message.uuid, {"value": handle.value})
+                )
+                return
+        except Exception:
+            on_error(traceback.format_exc())
+            return
+        await original(client_id, message)
+
+    handlers[handlers.index(original)] = guarded
+    return True

@@ -8,7 +8,9 @@ thread and brings the widgets in line with the state: the scenario dropdown
 stays on the scenario shown (a file that failed to load is not left selected),
 the controller dropdown snaps back after a refusal, the gain controls are
 regenerated when the controller changes and show the values in force.
-Gain controls are :class:`~sandbox.ui.gains.GainControls`.
+Gain controls are :class:`~sandbox.ui.gains.GainControls`; a gain, *Default gains*,
+*Theorem gains* and the controller are edits of the scenario document
+(:mod:`sandbox.session.direct`), and the widgets show the setup derived from it.
 """
 
 from __future__ import annotations

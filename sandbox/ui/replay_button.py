@@ -39,7 +39,8 @@ def replay_request(state: SessionState) -> tuple[Loaded, ReplayOptions] | None:
     loaded = state.loaded
     if loaded is None:
         loaded = from_setup(setup)
-    loaded = replace(loaded, setup=setup)
+    doc = state.document
+    loaded = replace(loaded, setup=setup, data=None if doc is None else doc.data)
     overlays = tuple(sorted(dict(state.overlays).items()))
     return loaded, ReplayOptions(duration=duration, overlays=overlays)
 

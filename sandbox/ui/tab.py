@@ -24,21 +24,22 @@ import collections
 import threading
 import time
 import traceback
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import viser
 
 from sandbox.report.framing import CameraPose, camera_pose, world_extent
 from sandbox.session import commands as c
-from sandbox.session.inputs import install_gui_guard
 from sandbox.session.loader import Loaded, ScenarioChoice
 from sandbox.session.pacing import Pacer
 from sandbox.session.state import SessionState
 from sandbox.ui.analysisview import AnalysisView
 from sandbox.ui.authorpanel import AuthorPanel
 from sandbox.ui.fieldview import FieldView, LatestWorker
-from sandbox.ui.guard import OnceLog
+from sandbox.ui.guard import OnceLog, install_gui_guard
 from sandbox.ui.panel import Panel
 from sandbox.ui.plots import Plots, set_text, status_text
 from sandbox.ui.scene import SceneView
@@ -262,20 +263,23 @@ class Session:
             self.queue.wait(max(0.0, wait))
 
     def _apply(self, command: c.Command) -> None:
-        """Apply one command; drags go through the scene view, which owns the grabs."""
-        if isinstance(command, c.SelectPoint):
-            if self.analysis is not None:
-                self.analysis.select(command.index)
-            return
-        if isinstance(command, c.CameraMoved):
-            self._camera_reported(command)
-            return
-        if isinstance(command, c.DragCommand):
-            move = self.view.drag(command) if self.view is not None else None
-            if move is None:
-                return
-            command = move
-        self.state.apply(command)
+        """Apply one command: the tab's own (a stationary point selected, the camera, a
+        drag phase) here, by the table :data:`_OWN`; every other one in the state."""
+        own = next((_OWN[k] for k in type(command).__mro__ if k in _OWN), None)
+        if own is None:
+            self.state.apply(command)
+        else:
+            own(self, command)
+
+    def _select_point(self, command: c.SelectPoint) -> None:
+        if self.analysis is not None:
+            self.analysis.select(command.index)
+
+    def _drag(self, command: c.DragCommand) -> None:
+        """A drag phase: the scene view, which owns the grabs, turns it into a move."""
+        move = self.view.drag(command) if self.view is not None else None
+        if move is not None:
+            self.state.apply(move)
 
     def _camera_reported(self, report: c.CameraMoved) -> None:
         """Keep a 2-D view top-down: a rotation the browser reports is turned back.
@@ -349,3 +353,12 @@ class Session:
             self._framed_size = canvas_size(client)
             cam = client.camera
             self._framed_pose = np.concatenate([cam.position, cam.look_at])
+
+
+#: The commands a tab applies itself (a type not listed goes to its nearest listed base,
+#: then to :meth:`~sandbox.session.state.SessionState.apply`).
+_OWN: dict[type[c.Command], Callable[[Session, Any], None]] = {
+    c.SelectPoint: Session._select_point,
+    c.CameraMoved: Session._camera_reported,
+    c.DragCommand: Session._drag,
+}
