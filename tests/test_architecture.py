@@ -156,3 +156,119 @@ def test_subset_continues_only_the_kept_robots() -> None:
         part.step()
     np.testing.assert_array_equal(part.positions(), full.positions()[[0, 2]])
     np.testing.assert_array_equal(part.path_length, full.path_length[[0, 2]])
+
+
+# -- the layers (issue #20): an allowed-imports table, checked on the code's own imports --
+
+#: Which of the package's layers each layer may import (its own included).  A layer
+#: is a folder of ``sandbox``; ``facade`` is ``sandbox/__init__.py``, ``sandbox/api.py``
+#: and ``sandbox/__main__.py``.
+ALLOWED: dict[str, frozenset[str]] = {
+    "core": frozenset({"core"}),
+    "scenario": frozenset({"core", "scenario"}),
+    "sim": frozenset({"core", "scenario", "sim"}),
+    "report": frozenset({"core", "scenario", "sim", "report"}),
+    "session": frozenset({"core", "scenario", "sim", "report", "session"}),
+    "export": frozenset({"core", "scenario", "sim", "report", "export"}),
+    "ui": frozenset({"core", "scenario", "sim", "report", "session", "export", "ui"}),
+    "cli": frozenset({"core", "scenario", "sim", "report", "session", "export", "ui", "cli"}),
+    "facade": frozenset(
+        {"core", "scenario", "sim", "report", "session", "export", "ui", "cli", "facade"}
+    ),
+}
+#: Layers that never import viser (the browser is the UI's alone).
+NO_VISER = frozenset({"core", "scenario", "sim", "report", "session", "export"})
+
+
+def _module_name(path: Path) -> str:
+    parts = path.relative_to(SANDBOX.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _layer(module: str) -> str:
+    parts = module.split(".")
+    if len(parts) == 1 or parts[1] in ("api", "__main__"):
+        return "facade"
+    return parts[1]
+
+
+def _imports() -> dict[str, set[str]]:
+    """Every module's imports of the package and of viser: module level, deferred
+    (inside functions) and ``TYPE_CHECKING`` alike; ``from pkg import submodule``
+    counts as the submodule."""
+    paths = {_module_name(p): p for p in SANDBOX.rglob("*.py")}
+    out: dict[str, set[str]] = {}
+    for name, path in paths.items():
+        is_pkg = path.name == "__init__.py"
+        found: set[str] = set()
+        for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+            if isinstance(node, ast.Import):
+                found.update(a.name for a in node.names)
+            elif isinstance(node, ast.ImportFrom):
+                if node.level:
+                    base = name.split(".")[: len(name.split(".")) - node.level + int(is_pkg)]
+                    prefix = ".".join([*base, *([node.module] if node.module else [])])
+                else:
+                    prefix = node.module or ""
+                for a in node.names:
+                    sub = f"{prefix}.{a.name}"
+                    found.add(sub if sub in paths else prefix)
+        out[name] = {m for m in found if (m in paths and m != name) or m.split(".")[0] == "viser"}
+    return out
+
+
+def test_every_folder_of_sandbox_has_a_row_in_the_table() -> None:
+    layers = {_layer(_module_name(p)) for p in SANDBOX.rglob("*.py")}
+    assert layers <= set(ALLOWED), layers - set(ALLOWED)
+
+
+def test_every_import_keeps_to_the_allowed_imports_table() -> None:
+    breaches = []
+    for module, targets in _imports().items():
+        layer = _layer(module)
+        for t in targets:
+            if t.split(".")[0] == "viser":
+                if layer in NO_VISER:
+                    breaches.append(f"{module} -> viser")
+            elif _layer(t) not in ALLOWED[layer]:
+                breaches.append(f"{module} -> {t}")
+    assert breaches == []
+
+
+def test_no_module_imports_another_in_a_circle() -> None:
+    graph = {m: {t for t in ts if t.startswith("sandbox")} for m, ts in _imports().items()}
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    cycles: list[list[str]] = []
+
+    def strong(v: str) -> None:  # Tarjan's strongly connected components
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in graph[v]:
+            if w not in index:
+                strong(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                cycles.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            strong(v)
+    assert cycles == []
+
+
+def test_the_table_catches_a_breach_and_a_circle() -> None:
+    """The checks above can fail: a core module importing the UI is a breach."""
+    assert "ui" not in ALLOWED["core"] and "cli" not in ALLOWED["ui"]
+    assert _layer("sandbox.core.geometry.packed") == "core"
+    assert _layer("sandbox.api") == "facade" and _layer("sandbox") == "facade"

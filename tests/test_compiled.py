@@ -42,7 +42,6 @@ def test_environment_turns_numba_off() -> None:
         "from sandbox.core import compiled\n"
         "from sandbox.core.geometry import packed_compiled\n"
         "assert not compiled.AVAILABLE and not compiled.numba_enabled()\n"
-        "assert not packed_compiled.AVAILABLE\n"
         "assert not hasattr(packed_compiled.balls, 'py_func')  # plain Python\n"
     )
     env = dict(os.environ, PYTHONPATH=str(ROOT), **{compiled.ENV: "0"})

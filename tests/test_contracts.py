@@ -13,8 +13,8 @@ every other one keeps.
   default gains; the params model is a frozen pydantic model with a default for
   every gain, and has the gains CONTRACTS.md names.
 - A shipped scenario: it validates, round-trips through its JSON, and has its
-  regression fixtures (``tests/data/regression``: the trace in ``traces.npz``,
-  ``run_<name>.json`` and ``analyze_<name>.json``, read by tests/test_regression.py).
+  regression fixtures (``tests/data/regression``, as tests/test_regression.py names
+  them: its trace, ``run_<name>.json`` and ``analyze_<name>.json``).
 - A robot model: a frozen params model with defaults, in the scenario format's
   unions, and a one-robot scenario of every dimension it supports validates and runs.
 - An obstacle shape: in the schema, builds to a core shape of its dimension, is
@@ -34,6 +34,7 @@ import numpy as np
 import pytest
 from pydantic import BaseModel, ValidationError
 
+from sandbox.core import compiled
 from sandbox.core.analysis.conditions.base import CONDITIONS, ConditionInputs
 from sandbox.core.controllers import CONTROLLERS
 from sandbox.core.controllers.channels import Channel, ChannelKind
@@ -165,6 +166,35 @@ def test_every_telemetry_channel_a_step_emits_is_declared(kind: str) -> None:
     assert not undeclared, f"{kind} emits channels its spec does not declare: {undeclared}"
 
 
+#: Steps of each shipped scenario run twice, compiled and numpy, for the comparison below.
+COMPARED_STEPS = 200
+
+
+def _run(path: Path, compiled_on: bool) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+    """Positions, velocities and every group's V after :data:`COMPARED_STEPS` steps."""
+    with compiled.forced(compiled_on):
+        sim = Simulation(setup_from_scenario(load_scenario(path), duration=60.0), record=False)
+        lyap = []
+        for _ in range(COMPARED_STEPS):
+            sim.step()
+            lyap += [np.asarray(t.lyapunov) for t in sim.telemetry if t is not None]
+        return sim.positions(), sim.velocities(), lyap
+
+
+@pytest.mark.skipif(not compiled.AVAILABLE, reason="numba is not installed")
+@pytest.mark.parametrize("kind", sorted(CONTROLLERS))
+def test_a_controllers_compiled_step_is_its_numpy_step_bit_for_bit(kind: str) -> None:
+    """Where a controller (or a kernel its step calls) is compiled, the run is the same
+    to the last bit as with numba off, on every shipped scenario that runs it."""
+    for path in SHIPPED[kind]:
+        fast, slow = _run(path, True), _run(path, False)
+        np.testing.assert_array_equal(fast[0], slow[0], err_msg=f"{path.name}: positions")
+        np.testing.assert_array_equal(fast[1], slow[1], err_msg=f"{path.name}: velocities")
+        assert len(fast[2]) == len(slow[2])
+        for a, b in zip(fast[2], slow[2], strict=True):
+            np.testing.assert_array_equal(a, b, err_msg=f"{path.name}: V")
+
+
 @pytest.mark.parametrize("kind", sorted(CONTROLLERS))
 def test_every_gain_an_applicable_condition_reads_is_in_the_params_model(kind: str) -> None:
     spec = CONTROLLERS[kind]
@@ -236,15 +266,9 @@ def test_a_shipped_scenario_validates_and_round_trips(path: Path) -> None:
 
 @pytest.mark.parametrize("path", SCENARIO_FILES, ids=lambda p: p.stem)
 def test_a_shipped_scenario_has_its_regression_fixtures(path: Path) -> None:
-    with np.load(REGRESSION / "traces.npz") as traces:
-        traced = set(traces.files)
-    name = path.stem
-    missing = [f"traces.npz[{name!r}]"] if name not in traced else []
-    missing += [
-        f.name
-        for f in (REGRESSION / f"run_{name}.json", REGRESSION / f"analyze_{name}.json")
-        if not f.is_file()
-    ]
+    from tests.test_regression import missing_fixtures
+
+    missing = missing_fixtures(path.stem)
     assert not missing, f"{path.name} lacks regression fixtures: {', '.join(missing)}"
 
 

@@ -18,6 +18,7 @@ import sys
 import sysconfig
 import time
 import urllib.request
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -195,6 +196,7 @@ def test_the_wheel_installs_into_a_fresh_venv_and_works_from_another_folder(
     skip = shutil.ignore_patterns("__pycache__", "*.pyc", "*.nbi", "*.nbc")
     shutil.copytree(ROOT / "sandbox", src / "sandbox", symlinks=True, ignore=skip)
     shutil.copytree(ROOT / "scenarios", src / "scenarios", ignore=skip)
+    shutil.copytree(ROOT / "benchmarks", src / "benchmarks", ignore=skip)  # as in a checkout
     dist = tmp_path / "dist"
     build_env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     pip = [sys.executable, "-m", "pip", "--disable-pip-version-check", "-q"]
@@ -213,6 +215,14 @@ def test_the_wheel_installs_into_a_fresh_venv_and_works_from_another_folder(
         build_env,
     )
     (wheel,) = dist.glob("reactive_sandbox-*.whl")
+    with zipfile.ZipFile(wheel) as zf:
+        names = zf.namelist()
+    tools = {"loadtest.py", "loadtabs.py", "memtrace.py", "browser.py"}
+    shipped_tools = [
+        n for n in names if n.startswith(("benchmarks/", "tests/")) or n.split("/")[-1] in tools
+    ]
+    assert shipped_tools == [], "development tools inside the wheel"
+    assert "sandbox/ui/malloc.py" in names and "sandbox/cli/bench.py" in names
 
     # A fresh venv that sees this interpreter's packages (viser, numpy, …) but not
     # the checkout: a .pth line adds them *after* its own site-packages, and .pth

@@ -2,7 +2,7 @@
 
 On the top-disc scene of ``test_ui_floor_images.py``: turning the shading of M on
 changes the pixels at a free point below the disc and leaves the collision ring
-around the disc as it was. Drawn mirrored, it would do the opposite.
+around the disc (nearly) as it was. Drawn mirrored, it would do the opposite.
 """
 
 from __future__ import annotations
@@ -51,8 +51,11 @@ def test_region_of_attraction_on_screen_is_not_mirrored(browser: Any, tmp_path, 
         hole, mirror = t.to_page(HOLE), t.to_page(MIRROR)
         change_hole = np.abs(_patch(on, hole, box) - _patch(off, hole, box)).sum()
         change_mirror = np.abs(_patch(on, mirror, box) - _patch(off, mirror, box)).sum()
-        assert change_mirror > 20.0, "M is not shaded at a free point of M"
-        assert change_hole < 4.0, "the collision ring is shaded: M is drawn mirrored"
+        figures = f"change {change_mirror:.1f} at the free point, {change_hole:.1f} in the ring"
+        assert change_mirror > 20.0, f"M is not shaded at a free point of M ({figures})"
+        # Mirrored, the ring would change as much as the free point (measured: 0-6 of
+        # 112-116, the 0-6 from antialiasing that differs between two renders).
+        assert change_hole < 0.25 * change_mirror, f"M is drawn mirrored ({figures})"
         t.close()
     finally:
         a.stop()
