@@ -1,7 +1,7 @@
 """The compiled step of the standard law (2.1.6), used with numba.
 
 The same law as :func:`sandbox.core.controllers.pfm.controller.step`, whose numpy code stays
-the reference (``tests/test_engine_fast.py`` compares both paths to the last bit):
+the reference (``tests/sim/test_engine_fast.py`` compares both paths to the last bit):
 after the repulsion (2.1.5) of :func:`~sandbox.core.fields.barrier_compiled.log_barrier_sum`,
 one kernel computes ``Pa`` (2.1.3), the command, ``V`` of Lemma 2.3.3 and
 Definition 7 per robot, instead of ≈ 20 small numpy calls.  It performs the numpy
