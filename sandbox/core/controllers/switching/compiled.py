@@ -24,12 +24,13 @@ import numpy.typing as npt
 from sandbox.core.compiled import kernel
 from sandbox.core.constants import DIVISION_FLOOR, TINY
 from sandbox.core.controllers.switching.memory import (
-    STAGE_NAMES,
+    STAGE_B_SCALARS,
     SwitchingMemory,
     memory_arrays,
     stage_a,
+    step_telemetry,
 )
-from sandbox.core.controllers.switching.params import SwitchingParams, delta_bound
+from sandbox.core.controllers.switching.params import SwitchingParams
 from sandbox.core.controllers.switching.plan import escape_tangent, project_to_level
 from sandbox.core.fields.barrier_compiled import log_barrier_sum
 from sandbox.core.types import Array, BoolArray, Command, RobotState, Telemetry
@@ -368,27 +369,10 @@ def step(
     )  # fmt: skip
     if dim == 3 and trapped.any():
         m["tangent"][trapped] = escape_tangent(m["grad"][trapped], sign)
-    telemetry = Telemetry(
-        stage=m["stage"].copy(),
-        stage_names=STAGE_NAMES,
-        lyapunov=V,
-        points={"planned_goal": planned, "switch_point": m["switch_point"].copy()},
-        scalars={
-            "Pa": pa,
-            "Pr": pr,
-            "V_AB": out[0],
-            "VT": out[1],
-            "tracking_error": out[2],
-            "level_error": out[3],
-            "delta": out[4],
-            "delta_bound": np.full(n, delta_bound(params, world.limits.max_speed)),
-        },
-        contours={"repulsive": out[5]},
-        events={
-            "trapped": trapped,
-            "switch_AB": trapped.copy(),
-            "switch_BA": to_a,
-            "level_set_closed": m["closed"] & ~closed_before,
-        },
-    )
+    telemetry = step_telemetry(
+        m["stage"], m["switch_point"], V=V, pa=pa, pr=pr, planned=planned,
+        stage_b=dict(zip(STAGE_B_SCALARS, out[:5], strict=True)), level=out[5],
+        trapped=trapped, switch_ab=trapped.copy(), switch_ba=to_a,
+        closed=m["closed"] & ~closed_before, params=params, world=world,
+    )  # fmt: skip
     return Command("accel", u), SwitchingMemory(**m), telemetry

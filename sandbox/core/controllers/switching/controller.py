@@ -79,11 +79,13 @@ from sandbox.core.controllers.switching import compiled
 from sandbox.core.controllers.switching.memory import (
     STAGE_A,
     STAGE_B,
+    STAGE_B_SCALARS,
     STAGE_NAMES,
     SwitchingMemory,
     init,
     memory_arrays,
     stage_a,
+    step_telemetry,
 )
 from sandbox.core.controllers.switching.params import SwitchingParams, delta_bound, vt_floor
 from sandbox.core.controllers.switching.plan import (
@@ -239,32 +241,14 @@ def step(
         + (params.ka + params.gamma * params.xi) * err_norm**2
     )  # (2.3.7)
     delta_now = np.where(m["stopped"] | m["closed"], 0.0, params.delta)
-    telemetry = Telemetry(
-        stage=m["stage"].copy(),
-        stage_names=STAGE_NAMES,
-        lyapunov=V,
-        points={
-            "planned_goal": np.where(in_b[:, None], m["qp"], np.nan),
-            "switch_point": m["switch_point"].copy(),
-        },
-        scalars={
-            "Pa": pa.value,
-            "Pr": pr.value,
-            "V_AB": np.where(in_b, m["V_AB"], nan),
-            "VT": np.where(in_b, vt, nan),
-            "tracking_error": np.where(in_b, err_norm, nan),
-            "level_error": np.where(in_b, m["level_error"], nan),
-            "delta": np.where(in_b, delta_now, nan),
-            "delta_bound": np.full(n, delta_bound(params, world.limits.max_speed)),
-        },
-        contours={"repulsive": np.where(in_b, m["level"], nan)},
-        events={
-            "trapped": trapped,
-            "switch_AB": trapped.copy(),
-            "switch_BA": to_a,
-            "level_set_closed": m["closed"] & ~closed_before,
-        },
-    )
+    stage_b = (m["V_AB"], vt, err_norm, m["level_error"], delta_now)
+    telemetry = step_telemetry(
+        m["stage"], m["switch_point"], V=V, pa=pa.value, pr=pr.value,
+        planned=np.where(in_b[:, None], m["qp"], np.nan),
+        stage_b={k: np.where(in_b, x, nan) for k, x in zip(STAGE_B_SCALARS, stage_b, strict=True)},
+        level=np.where(in_b, m["level"], nan), trapped=trapped, switch_ab=trapped.copy(),
+        switch_ba=to_a, closed=m["closed"] & ~closed_before, params=params, world=world,
+    )  # fmt: skip
     return Command("accel", u), SwitchingMemory(**m), telemetry
 
 

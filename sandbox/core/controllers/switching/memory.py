@@ -32,11 +32,14 @@ __all__ = [
     "init",
     "memory_arrays",
     "stage_a",
+    "step_telemetry",
 ]
 
 STAGE_A, STAGE_B = 0, 1
 #: The stages' names, in the order of their numbers.
 STAGE_NAMES = ("A", "B")
+#: The scalars only stage B defines (NaN in stage A), in the order they are reported.
+STAGE_B_SCALARS = ("V_AB", "VT", "tracking_error", "level_error", "delta")
 
 
 @dataclass(frozen=True)
@@ -124,30 +127,58 @@ def stage_a(
         memory = replace(memory, qp=np.array(world.goal, dtype=float, copy=True))
     nan = np.full(n, np.nan)
     none = np.zeros(n, dtype=bool)
-    telemetry = Telemetry(
-        stage=memory.stage.copy(),
+    telemetry = step_telemetry(
+        memory.stage, memory.switch_point, V=V, pa=pa, pr=pr,
+        planned=np.full(memory.qp.shape, np.nan), stage_b=dict.fromkeys(STAGE_B_SCALARS, nan),
+        level=nan, trapped=trapped, switch_ab=none, switch_ba=none, closed=none,
+        params=params, world=world,
+    )  # fmt: skip
+    return Command("accel", clip_norm(u, world.limits.max_accel)), memory, telemetry
+
+
+def step_telemetry(
+    stage: npt.NDArray[np.int64],
+    switch_point: Array,
+    *,
+    V: Array,
+    pa: Array,
+    pr: Array,
+    planned: Array,
+    stage_b: dict[str, Array],
+    level: Array,
+    trapped: BoolArray,
+    switch_ab: BoolArray,
+    switch_ba: BoolArray,
+    closed: BoolArray,
+    params: SwitchingParams,
+    world: WorldView,
+) -> Telemetry:
+    """One step's telemetry, as the numpy step, the compiled step and stage A report it.
+
+    Args:
+        stage, switch_point: the memory's, after the step (copied).
+        V, pa, pr: the Lyapunov function and the potentials Pa, Pr at the robots.
+        planned: the planned goal qp (NaN in stage A).
+        stage_b: :data:`STAGE_B_SCALARS` (NaN in stage A).
+        level: the level of Pr the planned goal follows (the ``repulsive`` contour).
+        trapped, switch_ab, switch_ba, closed: the step's events.
+    """
+    return Telemetry(
+        stage=stage.copy(),
         stage_names=STAGE_NAMES,
         lyapunov=V,
-        points={
-            "planned_goal": np.full(memory.qp.shape, np.nan),
-            "switch_point": memory.switch_point.copy(),
-        },
+        points={"planned_goal": planned, "switch_point": switch_point.copy()},
         scalars={
             "Pa": pa,
             "Pr": pr,
-            "V_AB": nan,
-            "VT": nan,
-            "tracking_error": nan,
-            "level_error": nan,
-            "delta": nan,
-            "delta_bound": np.full(n, delta_bound(params, world.limits.max_speed)),
+            **{k: stage_b[k] for k in STAGE_B_SCALARS},
+            "delta_bound": np.full(len(stage), delta_bound(params, world.limits.max_speed)),
         },
-        contours={"repulsive": nan},
+        contours={"repulsive": level},
         events={
             "trapped": trapped,
-            "switch_AB": none,
-            "switch_BA": none,
-            "level_set_closed": none,
+            "switch_AB": switch_ab,
+            "switch_BA": switch_ba,
+            "level_set_closed": closed,
         },
     )
-    return Command("accel", clip_norm(u, world.limits.max_accel)), memory, telemetry
