@@ -118,7 +118,7 @@ def _custom(scenario: Scenario) -> dict[str, Any]:
     """What IR-SIM has no key for, in the scenario format's own words."""
     data = scenario.to_json_data()
     out: dict[str, Any] = {"format": "reactive-sandbox scenario v1", "name": scenario.name}
-    for key in ("title", "description", "formation"):
+    for key in ("title", "description", "formation", "view"):
         if key in data:
             out[key] = data[key]
     out["sim"] = data["sim"]

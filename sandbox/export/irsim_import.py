@@ -328,7 +328,7 @@ def from_irsim(doc: Any, fallback_name: str = "irsim-world") -> tuple[dict[str, 
         "robots": robots,
         "sim": sim,
     }
-    for key in ("title", "description", "formation"):
+    for key in ("title", "description", "formation", "view"):
         if custom.get(key) is not None:
             data[key] = custom[key]
     return data, notes

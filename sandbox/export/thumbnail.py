@@ -1,6 +1,9 @@
 """A run drawn as a small SVG picture (pure Python: no browser, no GPU).
 
-Seen from above: the floor and the scene bounds, level curves of the composite
+Seen from above, framed as the browser frames the scene when it opens
+(:func:`sandbox.report.framing.scene_frame`: the scenario's ``view``, else the robots,
+obstacles and targets' paths with a margin; the picture's aspect ratio kept within
+:data:`ASPECTS`): the floor and the scene bounds, level curves of the composite
 potential ``P = Pa + Pr`` ((2.1.3) + (2.1.5)) of the first robot's field in 2-D
 (the level sets of :mod:`sandbox.report.field_grid`, in the colours of the live UI),
 the obstacles at ``t = 0`` (a moving one also with its path, dashed), the targets
@@ -19,14 +22,21 @@ import shapely
 
 from sandbox.core.geometry import Box, Shape, Sphere
 from sandbox.report.field_grid import choose_levels, compute_field, level_sets
-from sandbox.report.framing import world_extent
+from sandbox.report.framing import Frame, scene_frame
 from sandbox.report.style import COLORS, ROBOT_COLORS, level_colors, tint
+from sandbox.scenario.viewport import View
 from sandbox.sim.batch import field_for_robot
 from sandbox.sim.engine import Setup
 
-__all__ = ["thumbnail_svg"]
+__all__ = ["ASPECTS", "thumbnail_frame", "thumbnail_svg"]
 
 RGB = tuple[int, int, int]
+#: The narrowest and widest picture (width / height); a ``view`` (its width alone
+#: fixed) gets 4:3, the gallery card's shape.
+ASPECTS = (0.75, 2.0)
+VIEW_ASPECT = 4.0 / 3.0
+#: Radius (px) of the start rings and final-position dots, at least.
+ROBOT_PX = 3.5
 
 
 def _rgb(c: Sequence[int] | np.ndarray) -> str:
@@ -49,8 +59,7 @@ class _Canvas:
     """World → pixel mapping (y up) and the SVG elements drawn so far."""
 
     def __init__(self, lo: np.ndarray, hi: np.ndarray, width: int) -> None:
-        pad = 0.03 * float(np.max(hi[:2] - lo[:2]))
-        self.lo, self.hi = lo[:2] - pad, hi[:2] + pad
+        self.lo, self.hi = np.asarray(lo, dtype=float)[:2], np.asarray(hi, dtype=float)[:2]
         span = self.hi - self.lo
         self.k = width / float(span[0])
         self.width, self.height = width, max(1, round(float(span[1]) * self.k))
@@ -113,10 +122,23 @@ def _decimate(points: np.ndarray, tolerance: float) -> np.ndarray:
     return np.asarray(line.coords, dtype=float)
 
 
-def thumbnail_svg(setup: Setup, trails: Sequence[np.ndarray], *, width: int = 320) -> str:
-    """The picture of a run of ``setup`` whose robots went along ``trails`` (``(n, dim)``)."""
+def thumbnail_frame(
+    setup: Setup, view: View | None = None
+) -> tuple[Frame, tuple[np.ndarray, np.ndarray]]:
+    """The frame of the picture and the x–y rectangle it shows (m)."""
+    frame = scene_frame(setup, view)
+    w, h = float(frame.size[0]), float(frame.size[1])
+    aspect = VIEW_ASPECT if h <= 0 else float(np.clip(w / h, *ASPECTS))
+    return frame, frame.shown(aspect)
+
+
+def thumbnail_svg(
+    setup: Setup, trails: Sequence[np.ndarray], *, width: int = 320, view: View | None = None
+) -> str:
+    """The picture of a run of ``setup`` whose robots went along ``trails`` (``(n, dim)``),
+    framed on the scenario's ``view`` if given (:func:`thumbnail_frame`)."""
     world = setup.world
-    lo, hi = (np.asarray(b, dtype=float) for b in world_extent(setup))
+    _, (lo, hi) = thumbnail_frame(setup, view)
     cv = _Canvas(lo, hi, width)
     b_lo, b_hi = (np.asarray(b, dtype=float) for b in world.bounds)
     floor = np.array(
@@ -143,13 +165,14 @@ def thumbnail_svg(setup: Setup, trails: Sequence[np.ndarray], *, width: int = 32
         cv.circle(end, 2.0, fill=goal)
     for i, robot in enumerate(setup.robots):
         c = ROBOT_COLORS[i % len(ROBOT_COLORS)]
-        cv.circle(robot.x0[: world.dim], 3.5, fill="none", stroke=_rgb(tint(c, 0.3)))
+        r_px = max(ROBOT_PX, float(robot.model_params.radius) * cv.k)
+        cv.circle(robot.x0[: world.dim], r_px, fill="none", stroke=_rgb(tint(c, 0.3)))
         trail = np.asarray(trails[i] if i < len(trails) else np.zeros((0, 2)), dtype=float)
         if len(trail) >= 2:
             pts = _decimate(trail, 0.6 / cv.k)
             cv.path(cv.d(pts), fill="none", stroke=_rgb(c), stroke_width="1.8")
         if len(trail):
-            cv.circle(trail[-1], 3.5, fill=_rgb(c), stroke="#ffffff", stroke_width="1")
+            cv.circle(trail[-1], r_px, fill=_rgb(c), stroke="#ffffff", stroke_width="1")
     title = escape(setup.name)
     return (
         f'<svg xmlns="http://www.w3.org/2000/svg" width="{cv.width}" height="{cv.height}" '

@@ -3,8 +3,12 @@
 The colours of what a controller reports are its channels' (declared on its spec,
 :mod:`sandbox.core.controllers.channels`, from :mod:`sandbox.core.palette`), not listed here.
 
-Sizes scale with the world: :class:`Scale` derives marker sizes, extrusion heights
-and gizmo sizes from the largest side of the scene bounds.
+Sizes scale with what is shown: :class:`Scale` derives marker sizes, extrusion
+heights, label and gizmo sizes from a span, which should be the largest side of the
+part of the world the camera shows (:func:`sandbox.report.framing.shown_span`, or
+:meth:`Scale.shown`), not of the scene bounds: a Ch. 6 scene is 17 km long but
+opens on a formation 400 m wide, and sizes taken from the bounds (a 1-km target
+gizmo, 300-m labels) would cover it.
 """
 
 from __future__ import annotations
@@ -91,6 +95,12 @@ class Scale:
     #: The smallest robot radius (m); telemetry markers are kept within a few of it
     #: so that a formation tens of metres wide in a kilometres-wide world stays legible.
     robot: float = float("inf")
+
+    @classmethod
+    def shown(cls, lo: Array, hi: Array, robot: float = float("inf")) -> Scale:
+        """The sizes for a view showing the box ``lo``–``hi`` (its largest side)."""
+        side = np.asarray(hi, dtype=float) - np.asarray(lo, dtype=float)
+        return cls(float(np.max(side)), robot)
 
     @property
     def marker(self) -> float:

@@ -39,6 +39,7 @@ from sandbox.scenario.models import (
     Sim,
     Target,
 )
+from sandbox.scenario.viewport import View, view_of
 
 __all__ = [
     "FORMAT_VERSION",
@@ -52,6 +53,7 @@ __all__ = [
     "ScenarioError",
     "Sim",
     "Target",
+    "View",
     "build_motion",
     "build_obstacle",
     "build_shape",
@@ -61,4 +63,5 @@ __all__ = [
     "parse_scenario",
     "scenario_schema",
     "validate_scenario",
+    "view_of",
 ]

@@ -4,9 +4,10 @@ Two passes, both run by :class:`~sandbox.scenario.models.Scenario`'s validator:
 
 - :func:`check_document` works on the *raw* JSON data, so its faults are
   reported together with the structural (pydantic) ones: non-finite numbers,
-  duplicate keys, coordinate lengths against ``dimension``, shapes of the wrong
-  dimension, ``bounds.min < bounds.max``, duplicate ids, unknown target ids,
-  model dimensions and controller/model compatibility.  It tolerates any input.
+  duplicate keys, coordinate lengths against ``dimension`` (the ``view`` centre's
+  too), shapes of the wrong dimension, ``bounds.min < bounds.max``, duplicate ids,
+  unknown target ids, model dimensions and controller/model compatibility.  It
+  tolerates any input.
 - :func:`check_scenario` needs a structurally valid scenario: it builds the core
   shapes and rejects robots that start inside or touching an obstacle.
 
@@ -192,6 +193,12 @@ class _Checker:
                         f"must be > bounds.min[{axis}] ({_AXES[axis]}: max {b} <= min {a})",
                     )
 
+    def view(self) -> None:
+        """The optional ``view``: its centre has ``dimension`` coordinates."""
+        view = self.data.get("view")
+        if isinstance(view, Mapping):
+            self.coords(("view", "center"), view.get("center"), self.dim)
+
     def obstacles(self) -> None:
         total = 0
         for i, obs in _items(self.data, "obstacles"):
@@ -266,6 +273,7 @@ def check_document(data: Any) -> list[Fault]:
     if isinstance(data.get("version"), bool):  # JSON true is not the number 1
         checker.fault(("version",), "must be the number 1")
     checker.bounds()
+    checker.view()
     checker.obstacles()
     checker.targets()
     checker.unique("obstacles", "obstacle")

@@ -67,6 +67,7 @@ from sandbox.scenario.parts import (
     Target,
     WaypointsMotion,
 )
+from sandbox.scenario.viewport import View
 
 __all__ = [
     "FAULTS",
@@ -92,6 +93,7 @@ __all__ = [
     "StartState",
     "StaticMotion",
     "Target",
+    "View",
     "WaypointsMotion",
 ]
 
@@ -191,6 +193,12 @@ class Scenario(BaseModel):
         "behind a leader target, with slot offsets in the leader's frame and the "
         "communication schedule S(t).",
     )
+    view: View | None = Field(
+        default=None,
+        description="Optional: what the browser and the thumbnails show when the scenario "
+        "opens, {center, width}; absent, the view is framed on the robots, the obstacles "
+        "and the targets' paths. Changes nothing of a run.",
+    )
 
     @model_validator(mode="wrap")  # type: ignore[arg-type]  # pydantic's stub: ValidationInfo
     @classmethod
@@ -230,7 +238,7 @@ class Scenario(BaseModel):
     def to_json_data(self) -> dict[str, Any]:
         """The scenario as JSON-ready data that parses back to an equal scenario."""
         data: dict[str, Any] = self.model_dump(mode="json", by_alias=True)
-        for key in ("$schema", "title", "description", "formation"):
+        for key in ("$schema", "title", "description", "formation", "view"):
             if data.get(key) is None:
                 data.pop(key, None)
         return data

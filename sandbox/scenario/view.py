@@ -5,6 +5,7 @@ modules of the lines above it)::
 
     limits            (sizes and number types of the format)
     faults, kinds     (JSON-path faults; the registries' models and controllers)
+    viewport          (the optional top-level ``view``: what is shown first)
     parts             (motions, obstacles, targets, robots, sim)
     view              (this protocol)
     build, formation  (to the core's world; the formation block's checks)

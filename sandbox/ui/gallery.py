@@ -135,6 +135,7 @@ def build_gallery(
     """
     from sandbox.export.thumbnail import thumbnail_svg
     from sandbox.scenario.catalog import scenario_files
+    from sandbox.scenario.viewport import view_of
     from sandbox.session.loader import LoadError, load
     from sandbox.ui.replay import ReplayOptions, record_replay
 
@@ -160,7 +161,7 @@ def build_gallery(
         try:
             replay = record_replay(loaded, ReplayOptions(fps=fps, duration=cut))
             write_atomic(out / f"{path.stem}.html", replay.html.encode("utf-8"))
-            svg = thumbnail_svg(loaded.setup, replay.trails)
+            svg = thumbnail_svg(loaded.setup, replay.trails, view=view_of(loaded.data))
             write_atomic(out / f"{path.stem}.svg", svg.encode("utf-8"))
         except Exception as e:  # one scenario's failure does not stop the gallery
             entries.append(GalleryEntry(**base, error=f"{type(e).__name__}: {e}"))  # type: ignore[arg-type]
