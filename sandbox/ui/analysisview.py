@@ -32,11 +32,19 @@ from sandbox.sim.engine import Setup
 from sandbox.ui.fieldview import LatestWorker
 from sandbox.ui.labels import LabelLayout
 
-__all__ = ["AnalysisResult", "AnalysisView", "analysis_job", "point_names"]
+__all__ = ["AnalysisResult", "AnalysisView", "analysis_job", "point_names", "stable_names"]
 
 ROOT = "/sandbox/analysis"
 _SETTLE = 0.3
 _KIND_LETTER = {"local_minimum": "m", "saddle": "s", "local_maximum": "M"}
+#: How far (a fraction of the bounds' largest side) a point may move in one edit and
+#: keep its name.
+MATCH_REACH = 0.1
+#: Named points remembered (the current ones first, then those that vanished).
+_MEMORY = 64
+#: Layout rank of the points' labels: placed first, so moving labels never move them.
+POINT_RANK = 0
+Named = tuple[str, str, np.ndarray]  # name, kind, position
 
 
 @dataclass(frozen=True)
@@ -53,6 +61,39 @@ class AnalysisResult:
 def point_names(points: list[dict[str, Any]]) -> list[str]:
     """``m1``, ``s2``, … in the order ``analyze`` lists the points."""
     return [f"{_KIND_LETTER.get(p['kind'], '?')}{j + 1}" for j, p in enumerate(points)]
+
+
+def stable_names(
+    old: list[Named], points: list[dict[str, Any]], reach: float, fresh: int
+) -> tuple[list[str], int]:
+    """Names for ``points`` that keep ``old``'s across an edit, and the next fresh number.
+
+    A point takes the name of the nearest old point of its kind within ``reach``
+    (closest pairs first, each old name once); the others get ``m<fresh>``,
+    ``s<fresh + 1>``, … in the order ``analyze`` lists them.
+    """
+    pairs = []
+    for j, p in enumerate(points):
+        pos = np.asarray(p["position"], dtype=float)
+        for k, (_, kind, at) in enumerate(old):
+            if kind == p["kind"] and at.shape == pos.shape:
+                d = float(np.linalg.norm(at - pos))
+                if d <= reach:
+                    pairs.append((d, j, k))
+    names: list[str | None] = [None] * len(points)
+    taken: set[int] = set()
+    for _, j, k in sorted(pairs):
+        if names[j] is None and k not in taken:
+            names[j] = old[k][0]
+            taken.add(k)
+    out = []
+    for j, p in enumerate(points):
+        name = names[j]
+        if name is None:
+            name = f"{_KIND_LETTER.get(p['kind'], '?')}{fresh}"
+            fresh += 1
+        out.append(name)
+    return out, fresh
 
 
 def analysis_job(setup: Setup, index: int) -> Callable[[], AnalysisResult]:
@@ -112,6 +153,12 @@ class AnalysisView:
         self._basin_gen = 0
         self._basin_key: object = None
         self._basin_drawn: object = None
+        #: The names of the current result's points (:func:`stable_names`), and what
+        #: they were matched against: the named points and the next fresh number.
+        self.names: list[str] = []
+        self._named: list[Named] = []
+        self._fresh = 1
+        self._naming: object = None
 
     def stop(self, timeout: float = 2.0) -> None:
         self._basin_gen += 1
@@ -124,9 +171,32 @@ class AnalysisView:
         self._basin_key = self._basin_drawn = None
         self._basin_gen += 1
         self.basin_progress = self.basin_counts = None
+        self.names = []  # the naming memory stays: a structural edit keeps the names
 
     def select(self, index: int | None) -> None:
         self.selected = index
+
+    def _take(self, result: AnalysisResult, state: SessionState) -> None:
+        """Take a new result: name its points after the last ones (a new scenario starts
+        from ``m1``) and keep the selected point selected by name."""
+        scenario = state.loaded.path if state.loaded is not None else None
+        if scenario != self._naming:
+            self._naming, self._named, self._fresh = scenario, [], 1
+        chosen = None
+        if self.selected is not None and self.selected < len(self.names):
+            chosen = self.names[self.selected]
+        self.result = result
+        points = self.points
+        assert state.setup is not None
+        lo, hi = (np.asarray(b, dtype=float) for b in state.setup.world.bounds)
+        reach = MATCH_REACH * float(np.max(hi - lo))
+        self.names, self._fresh = stable_names(self._named, points, reach, self._fresh)
+        if result.error is None:  # points that vanish keep their name for a return
+            now = [(n, p["kind"], np.asarray(p["position"], dtype=float))
+                   for n, p in zip(self.names, points, strict=True)]  # fmt: skip
+            gone = [o for o in self._named if o[0] not in self.names]
+            self._named = (now + gone)[:_MEMORY]
+        self.selected = self.names.index(chosen) if chosen in self.names else None
 
     # -- per frame ---------------------------------------------------------------
 
@@ -145,9 +215,8 @@ class AnalysisView:
         fresh = False
         done = self.worker.take()
         if done is not None and done[0] == self._key:
-            self.result, self.busy, fresh = done[1], False, True
-            if self.selected is not None and self.selected >= len(self.points):
-                self.selected = None
+            self.busy, fresh = False, True
+            self._take(done[1], state)
         self._draw(state, grid)
         self._update_basin(state)
         return fresh
@@ -175,10 +244,12 @@ class AnalysisView:
             self.scene.remove_by_name(f"{ROOT}/points")
             self.layout.clear("points")
             if self.result is not None and show:
-                names = point_names(self.points)
-                for j, (p, name) in enumerate(zip(self.points, names, strict=True)):
+                if len(self.names) != len(self.points):  # a result set from outside
+                    self.names = point_names(self.points)
+                for j, (p, name) in enumerate(zip(self.points, self.names, strict=True)):
                     self._glyph(j, p, name, s, state.dim)
             self._draw_region(state, shade, lo, hi)
+            self.layout.commit()  # the scene's labels make way in this frame
         curve = (key, id(grid))
         if curve != self._curve:  # the selected level curve follows the field
             self._curve = curve
@@ -215,11 +286,8 @@ class AnalysisView:
                 f"{base}/kink", circle_ring(1.8 * r), COLORS["stationary_min"], thickness=2.0,
                 thickness_units="screen",
             )  # fmt: skip
-        at = self.layout.place("points", j, (xyz[0], xyz[1]), name, r * 1.2, 0.7)
-        self.scene.add_label(
-            f"{base}/label", name, position=(*at.offset, 0.0), anchor=at.anchor,
-            font_screen_scale=0.7,
-        )  # fmt: skip
+        label = self.scene.add_label(f"{base}/label", name, font_screen_scale=0.7)
+        self.layout.track("points", j, label, (xyz[0], xyz[1]), name, r * 1.2, 0.7, POINT_RANK)
 
         @node.on_click
         def _(event: Any, j: int = j) -> None:

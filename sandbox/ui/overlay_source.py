@@ -51,7 +51,8 @@ class Drawable:
         position: the node's position ``(3,)`` (a dot's centre, the lines' origin).
         points: ``lines``: segments ``(S, 2, 3)`` in the node's frame.
         label: ``dot``: the text beside it.
-        slot: ``dot``: which corner its label takes (markers of one robot differ).
+        slot: ``dot``: its index among its robot's markers (the label layout places
+            the label: :mod:`sandbox.ui.labels`).
         thickness: ``lines``: screen pixels.
     """
 

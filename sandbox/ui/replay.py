@@ -123,6 +123,24 @@ def _corners(setup: Setup) -> tuple[tuple[float, float, float], tuple[float, flo
     return (float(lo[0]), float(hi[1]), z), (float(hi[0]), float(hi[1]), z)
 
 
+def _captions(
+    view: SceneView, setup: Setup, caption: str, clock: str
+) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """Where the caption and the clock go, their boxes reserved in the scene's layout:
+    side by side above the scene, or the clock a row higher when they would meet."""
+    left, right = _corners(setup)
+    layout = view.layout
+    w, h = layout.size(caption, 0.9)
+    wc, _ = layout.size(clock, 0.9)
+    x0, y, z = left
+    x1 = right[0]
+    if x0 + w > x1 - wc:  # the caption would run into the clock: the clock goes up
+        right = (x1, y + 1.1 * h, z)
+    layout.reserve("replay", "caption", (x0, y, x0 + w, y + h))
+    layout.reserve("replay", "clock", (x1 - wc, right[1], x1, right[1] + h))
+    return left, right
+
+
 def record_replay(
     loaded: Loaded,
     options: ReplayOptions | None = None,
@@ -168,10 +186,11 @@ def record_replay(
         field = FieldView(scene, None, clock=lambda: clock[0], period=FIELD_PERIOD)
         view.build(state)
         kind = state.controller_kind() or "?"
-        left, right = _corners(setup)
+        caption = f"{loaded.title} · {kind} · {_speed_text(speed)}"
+        left, right = _captions(view, setup, caption, f"t = {duration:.1f} s")
         scene.add_label(
-            "/sandbox/replay/caption", f"{loaded.title} · {kind} · {_speed_text(speed)}",
-            position=left, anchor="bottom-left", font_screen_scale=0.9,
+            "/sandbox/replay/caption", caption, position=left, anchor="bottom-left",
+            font_screen_scale=0.9,
         )  # fmt: skip
         clock_label = scene.add_label(
             "/sandbox/replay/time", "t = 0.0 s", position=right, anchor="bottom-right",

@@ -23,10 +23,11 @@ import numpy as np
 import viser
 
 from sandbox.core.geometry import Box, Circle, Shape, Sphere
+from sandbox.report.framing import world_extent
 from sandbox.report.style import COLORS, ROBOT_COLORS, Scale, tint
 from sandbox.session import commands as c
 from sandbox.session.state import SessionState
-from sandbox.ui.labels import LabelLayout
+from sandbox.ui.labels import LabelLayout, label_em
 from sandbox.ui.meshes import (
     box_edges,
     circle_ring,
@@ -40,6 +41,10 @@ from sandbox.ui.tracks import TrackView
 __all__ = ["SceneView", "gizmo_drag_command", "node_drag_command"]
 
 ROOT = "/sandbox"
+#: Layout ranks of the scene's labels (lower ranks are placed first and never moved
+#: by higher ones): stationary points 0 (:mod:`sandbox.ui.analysisview`), then these,
+#: then the telemetry markers (:mod:`sandbox.ui.tracks`).
+TARGET_RANK, ROBOT_RANK = 1, 2
 ObstacleNode = viser.MeshHandle | viser.IcosphereHandle | viser.BoxHandle
 
 
@@ -91,16 +96,21 @@ class SceneView:
         self.obstacles: list[ObstacleNode] = []
         self.targets: dict[str, viser.TransformControlsHandle] = {}
         self.robots: list[viser.FrameHandle] = []
+        #: Per robot, the frame that turns with its heading (body, nose): the robot's
+        #: own frame only translates, so its label's offset holds in world axes.
+        self.turns: list[viser.FrameHandle] = []
         self.labels: list[viser.LabelHandle] = []
         self.sensors: list[viser.LineSegmentsHandle] = []
         self.starts: list[viser.LineSegmentsHandle] = []
-        self.tracks = TrackView(scene)
-        #: Where the labels go (shared with the analysis glyphs' labels).
+        #: Where the labels go (shared with the telemetry's and the analysis glyphs').
         self.layout = LabelLayout()
+        self.tracks = TrackView(scene, self.layout)
         #: Targets whose gizmo is being dragged (the browser moves it; :meth:`update`
         #: leaves it alone).
         self.dragging: set[str] = set()
         self._label_text: list[str] = []
+        self._target_labels: dict[str, viser.LabelHandle] = {}
+        self._label_gap: list[float] = []
         self._placed = -1  # world_rev the static nodes were placed for
         #: Per dragged object: its node's position and the pointer at the grab.
         self._grabs: dict[tuple[str, int | str], tuple[np.ndarray, np.ndarray]] = {}
@@ -111,11 +121,15 @@ class SceneView:
         """Remove every node of the sandbox."""
         self.scene.remove_by_name(ROOT)
         self.obstacles, self.robots, self.labels, self.sensors, self.starts = [], [], [], [], []
+        self.turns = []
         self.targets = {}
+        self.layout.reset(self.layout.em)
         self.tracks.clear(self.scale, self.dim)
         self.dragging = set()
         self._grabs = {}
         self._label_text = []
+        self._target_labels = {}
+        self._label_gap = []
         self._placed = -1
 
     def build(self, state: SessionState) -> None:
@@ -129,7 +143,7 @@ class SceneView:
         lo, hi = (np.asarray(b, dtype=float) for b in world.bounds)
         radii = [state.robot_radius(i) for i in range(len(setup.robots))]
         self.scale = Scale(float(np.max(hi - lo)), min(radii, default=float("inf")))
-        self.layout.reset(self.scale.label_em)
+        self.layout.reset(label_em(world_extent(setup)) if self.dim == 2 else self.scale.label_em)
         self.tracks.clear(self.scale, self.dim)
         self._floor(lo, hi)
         shapes, _, _ = world.shapes_at(state.sim.t if state.sim else 0.0)
@@ -288,13 +302,10 @@ class SceneView:
         dot = self.scene.add_icosphere(
             f"{name}/dot", radius=s.detail * 0.8, color=COLORS["goal"], cast_shadow=False
         )
-        at = self.layout.place("scene", ("target", tid), _xy(position), tid, s.marker * 1.8, 0.9)
-        self.scene.add_label(
-            f"{name}/label",
-            tid,
-            position=(*at.offset, 0.0),
-            anchor=at.anchor,
-            font_screen_scale=0.9,
+        label = self.scene.add_label(f"{name}/label", tid, font_screen_scale=0.9)
+        self._target_labels[tid] = label
+        self.layout.track(
+            "scene", ("target", tid), label, _xy(position), tid, s.marker * 1.8, 0.9, TARGET_RANK
         )
 
         @dot.on_drag
@@ -316,49 +327,39 @@ class SceneView:
         body_r = radius if radius > 0 else s.marker * 0.6
         z = 1.5 * s.lift if self.dim == 2 else 0.0
         pos = state.sim.positions()[i]
-        frame = self.scene.add_frame(f"{ROOT}/robots/{i}", show_axes=False, position=xyz(pos, z))
+        base = f"{ROOT}/robots/{i}"
+        frame = self.scene.add_frame(base, show_axes=False, position=xyz(pos, z))
+        self.turns.append(self.scene.add_frame(f"{base}/turn", show_axes=False))
         body: viser.MeshHandle | viser.IcosphereHandle
         if self.dim == 2:
             verts, faces = obstacle_mesh(Circle((0.0, 0.0), body_r), s.lift * 0.5, body_r / 100)
             body = self.scene.add_mesh_simple(
-                f"{ROOT}/robots/{i}/body", verts, faces, color=color, cast_shadow=False
+                f"{base}/turn/body", verts, faces, color=color, cast_shadow=False
             )
         else:
             body = self.scene.add_icosphere(
-                f"{ROOT}/robots/{i}/body", radius=body_r, color=color, cast_shadow=False
+                f"{base}/turn/body", radius=body_r, color=color, cast_shadow=False
             )
         if robot.model.kind != "double_integrator":
             nose = np.array([[[0.0, 0.0, s.lift], [max(body_r * 1.7, s.detail * 2), 0.0, s.lift]]])
             self.scene.add_line_segments(
-                f"{ROOT}/robots/{i}/heading",
-                nose,
-                (20, 20, 20),
-                thickness=2.5,
+                f"{base}/turn/heading", nose, (20, 20, 20), thickness=2.5,
                 thickness_units="screen",
-            )
+            )  # fmt: skip
         rs = robot.model_params.sensor_range  # a centre distance, as the controllers read it
+        ring = circle_ring(rs, 0.0, 96)
         self.sensors.append(
             self.scene.add_line_segments(
-                f"{ROOT}/robots/{i}/sensor",
-                circle_ring(rs, 0.0, 96),
-                tint(color, 0.45),
-                thickness=1.2,
-                thickness_units="screen",
+                f"{base}/sensor", ring, tint(color, 0.45), thickness=1.2, thickness_units="screen"
             )
         )
-        longest = max(robot.controller.stage_names, key=len, default="")
-        text = f"{rid} · {longest}" if len(robot.controller.stage_names) > 1 else rid
-        at = self.layout.place("scene", ("robot", i), _xy(pos), text, body_r * 0.8, 0.9)
-        self.labels.append(
-            self.scene.add_label(
-                f"{ROOT}/robots/{i}/label",
-                rid,
-                position=(*at.offset, 0.0),
-                anchor=at.anchor,
-                font_screen_scale=0.9,
-            )
-        )
+        label = self.scene.add_label(f"{base}/label", rid, font_screen_scale=0.9)
+        self.labels.append(label)
         self._label_text.append(rid)
+        self._label_gap.append(body_r * 0.8)
+        self.layout.track(
+            "scene", ("robot", i), label, _xy(pos), rid, body_r * 0.8, 0.9, ROBOT_RANK
+        )
         start = xyz(robot.x0[: self.dim], z * 0.9)
         self.starts.append(
             self.scene.add_line_segments(
@@ -393,9 +394,13 @@ class SceneView:
                     ref = obstacle.motion.at(t, obstacle.shape.reference).position
                     _place(self.obstacles[i], xyz(ref, 0.0))
             for tid, ctrl in self.targets.items():
+                p = world.targets[tid].at(t).position
                 if tid not in self.dragging:
-                    p = world.targets[tid].at(t).position
                     _place(ctrl, xyz(p, 3.0 * self.scale.lift if self.dim == 2 else 0.0))
+                gap, label = self.scale.marker * 1.8, self._target_labels[tid]
+                self.layout.track(
+                    "scene", ("target", tid), label, _xy(p), tid, gap, 0.9, TARGET_RANK
+                )
             z = 1.5 * self.scale.lift if self.dim == 2 else 0.0
             for i, start in enumerate(self.starts):
                 _place(start, xyz(setup.robots[i].x0[: self.dim], z * 0.9))
@@ -407,13 +412,15 @@ class SceneView:
             _place(frame, xyz(pos[i], z))
             if headings[i] is not None:
                 q = _yaw(float(headings[i]))  # type: ignore[arg-type]
-                if tuple(frame.wxyz) != q:
-                    frame.wxyz = q
+                if tuple(self.turns[i].wxyz) != q:
+                    self.turns[i].wxyz = q
             self.sensors[i].visible = sensors  # a scene node's setter is cheap (~1 µs)
-            self._update_label(state, i)
+            self._update_label(state, i, _xy(pos[i]))
         self.tracks.update(state)
+        self.layout.commit()
 
-    def _update_label(self, state: SessionState, i: int) -> None:
+    def _update_label(self, state: SessionState, i: int, at: tuple[float, float]) -> None:
+        """The robot's label reads its stage (and a collision); laid out where it is."""
         assert state.setup is not None
         text = state.setup.robots[i].id
         tel = state.telemetry_of(i)
@@ -427,6 +434,8 @@ class SceneView:
         if self._label_text[i] != text:
             self._label_text[i] = text
             self.labels[i].text = text
+        label, gap = self.labels[i], self._label_gap[i]
+        self.layout.track("scene", ("robot", i), label, at, text, gap, 0.9, ROBOT_RANK)
 
 
 def _headings(sim: object) -> list[float | None]:

@@ -169,7 +169,8 @@ class AnalysisPanel:
             return
         doc = r.doc
         pts = view.points
-        names = point_names(pts)
+        # The scene's names (kept across edits: AnalysisView.names), the table's too.
+        names = view.names if len(view.names) == len(pts) else point_names(pts)
         self._names = names
         options = ["—", *names]
         if list(self.point.options) != options:

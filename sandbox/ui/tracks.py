@@ -16,6 +16,7 @@ import viser
 from sandbox.report.style import ROBOT_COLORS, Scale, tint
 from sandbox.session.recordings import Trail
 from sandbox.session.state import SessionState
+from sandbox.ui.labels import LabelLayout
 from sandbox.ui.meshes import polyline_segments
 from sandbox.ui.overlay_source import Drawable, OverlaySource
 
@@ -24,22 +25,19 @@ __all__ = ["TrackView"]
 ROOT = "/sandbox"
 _CHUNK = 256
 _PIECE = 32
-
-
-#: Label corners of a telemetry marker by slot: ``(x sign, y sign, viser anchor)``.
-_DOT_CORNERS: tuple[tuple[int, int, str], ...] = (
-    (1, -1, "top-left"),
-    (-1, -1, "top-right"),
-    (-1, 1, "bottom-right"),
-    (1, 1, "bottom-left"),
-)
+#: Layout rank of the telemetry markers' labels: after the points, targets and robots.
+TELEMETRY_RANK = 3
 
 
 class TrackView:
     """Trail and marker nodes of one tab; only the session loop thread calls it."""
 
-    def __init__(self, scene: viser.SceneApi) -> None:
+    def __init__(self, scene: viser.SceneApi, layout: LabelLayout | None = None) -> None:
         self.scene = scene
+        #: The scene's label layout: a marker's label is laid out with every other.
+        self.layout = layout if layout is not None else LabelLayout()
+        #: The label of each dot item, by item key.
+        self.dot_labels: dict[str, viser.LabelHandle] = {}
         self.scale = Scale(1.0)
         self.dim = 2
         self.source = OverlaySource()
@@ -59,6 +57,8 @@ class TrackView:
         self.scale, self.dim = scale, dim
         self.trail_nodes, self.trail_drawn = {}, {}
         self.nodes, self.drawn, self._shown = {}, {}, {}
+        self.dot_labels = {}
+        self.layout.clear("telemetry")
         self._reset_rev = -1
 
     def update(self, state: SessionState) -> None:
@@ -82,10 +82,20 @@ class TrackView:
             if not self._shown.get(item.key, False):
                 node.visible = True
                 self._shown[item.key] = True
+            if item.kind == "dot":
+                self._track_label(item)
         for key, node in self.nodes.items():
             if key not in seen and self._shown.get(key, False):
                 node.visible = False
                 self._shown[key] = False
+                self.layout.untrack("telemetry", key)
+
+    def _track_label(self, item: Drawable) -> None:
+        """Lay the marker's label out with the scene's (its node follows the marker)."""
+        label = self.dot_labels[item.key]
+        at = (float(item.position[0]), float(item.position[1]))
+        gap = self.scale.detail * 0.8
+        self.layout.track("telemetry", item.key, label, at, item.label, gap, 0.75, TELEMETRY_RANK)
 
     def _lines(
         self, item: Drawable, node: viser.IcosphereHandle | viser.LineSegmentsHandle | None
@@ -117,14 +127,8 @@ class TrackView:
         return node
 
     def _dot(self, item: Drawable) -> viser.IcosphereHandle:
-        """A telemetry point marker; its ``slot`` picks the label corner (no overlaps).
-
-        The first two slots put the label below the marker: a robot's own label sits
-        above it (the layout's first corner), and a planned or virtual goal is often
-        within a label's height of its robot.
-        """
+        """A telemetry point marker and its label (placed by the layout each frame)."""
         s = self.scale
-        sx, sy, anchor = _DOT_CORNERS[item.slot % len(_DOT_CORNERS)]
         base = f"{ROOT}/telemetry/{item.key}"
         node = self.scene.add_icosphere(
             base,
@@ -135,12 +139,8 @@ class TrackView:
             cast_shadow=False,
             position=np.asarray(item.position, dtype=float),
         )
-        self.scene.add_label(
-            f"{base}/label",
-            item.label,
-            position=(sx * s.detail * 0.8, sy * s.detail * 0.8, 0.0),
-            anchor=anchor,  # type: ignore[arg-type]
-            font_screen_scale=0.75,
+        self.dot_labels[item.key] = self.scene.add_label(
+            f"{base}/label", item.label, font_screen_scale=0.75
         )
         self.nodes[item.key] = node
         self._shown[item.key] = True

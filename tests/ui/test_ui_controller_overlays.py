@@ -286,13 +286,22 @@ def test_the_generic_renderer_draws_a_new_controllers_overlays(beacon_view) -> N
     want = state.sim.positions()[0] + [1.0, 0.0]
     np.testing.assert_allclose(np.asarray(dot.position)[:2], want)
     assert view.tracks.drawn["rings/0/0/0"] is before
-    # The telemetry toggle hides every declared overlay.
+    # The beacon's label is laid out with the robot's: its handle holds its placement.
+    layout, key = view.layout, ("telemetry", "0/beacon")
+    assert key in layout.tracked and ("scene", ("robot", 0)) in layout.placed
+    assert layout.overlaps() == []
+    label = view.tracks.dot_labels["0/beacon"]
+    assert tuple(np.asarray(label.position)[:2]) == layout.placed[key].offset
+    assert label.anchor == layout.placed[key].anchor
+    # The telemetry toggle hides every declared overlay (and frees its label's place).
     state.overlays["telemetry"] = False
     view.update(state)
     assert not any(node.visible for node in nodes.values())
+    assert key not in layout.tracked and key not in layout.placed
     state.overlays["telemetry"] = True
     view.update(state)
     assert all(node.visible for node in nodes.values())
+    assert key in layout.placed and layout.overlaps() == []
 
 
 def test_the_legend_lists_the_declared_markers_and_bands() -> None:
