@@ -95,7 +95,9 @@ def _original(live: Live) -> Mapping[str, Any] | None:
 
 def set_gain(live: Live, cmd: c.SetGain) -> None:
     """Gain ``cmd.name`` of the selected robot and its peers (the robots with its
-    controller); refused as *Gain refused* with the gain's bounds and meaning."""
+    controller); refused as *Gain refused* with the gain's bounds and meaning.  The run
+    goes on, or restarts at ``t = 0`` when the law's memory holds the gain (the params
+    model's ``memory_gains``; :meth:`~sandbox.session.host.Host.adopt`)."""
     live.gains_rev += 1  # the gain controls show the value in force, accepted or not
     if not live.document.editable:
         setup = _running(live)
@@ -165,7 +167,9 @@ def theorem_gains(live: Live, cmd: c.TheoremGains) -> None:
 
 def set_controller(live: Live, cmd: c.SetController) -> None:
     """Every robot driven by controller ``cmd.kind``, with its gains as loaded when it
-    had that controller; refused (*Cannot use …*) where it cannot drive a robot."""
+    had that controller, the run restarted at ``t = 0`` from the start state (no law goes
+    on from where another left it); refused (*Cannot use …*) where it cannot drive a
+    robot (the Controller dropdown offers only the others)."""
     setup = _running(live)
     spec = CONTROLLERS.get(cmd.kind)
     if spec is None:

@@ -3,7 +3,10 @@
 :class:`~sandbox.session.document.Document` sees its session
 (:class:`~sandbox.session.state.SessionState`) only as a :class:`Host`: the setup
 running now, the simulated time, a notice to show, and the setup to continue in
-after an accepted edit.  :class:`Change` tells the host how to continue.
+after an accepted edit.  :class:`Change` tells the host how to continue; whatever it
+says, a run restarts at ``t = 0`` after a robot's controller, or a gain its law's memory
+holds, changed (:func:`~sandbox.session.live_edits.restart_reason`): only a change the
+memory does not see continues from here.
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ class Change:
 
     #: Objects were added, removed or reshaped: the scene is rebuilt (the camera stays).
     structural: bool = True
-    #: The controllers keep their memory (only gains changed).
+    #: The controllers keep their memory (only gains it does not hold changed).
     keep_memory: bool = False
     #: The gain controls are rebuilt (the controller, or several gains, changed).
     controls: bool = True
@@ -35,11 +38,12 @@ class Change:
 EDIT = Change()
 #: A move: an object's position, nothing rebuilt.
 MOVE = Change(structural=False, controls=False)
-#: One gain: the run goes on with the controllers' memory; the boxes keep the typing.
+#: One gain: the run goes on with the controllers' memory (restarts if the memory holds
+#: the gain); the boxes keep the typing.
 GAIN = Change(structural=False, keep_memory=True, controls=False)
 #: Several gains at once (reset, the thesis's design): the gain controls are rebuilt.
 GAINS = Change(structural=False, keep_memory=True)
-#: Another controller.
+#: Another controller (the run restarts at t = 0).
 CONTROLLER = Change(structural=False)
 
 

@@ -18,11 +18,12 @@ import numpy as np
 from pydantic import BaseModel
 
 from sandbox.core.controllers import CONTROLLERS
-from sandbox.core.controllers.registry import DesignInputs
+from sandbox.core.controllers.registry import DesignInputs, memory_gains
 from sandbox.core.world import Obstacle, Target, World
 from sandbox.sim.engine import Setup, Simulation
 
 __all__ = [
+    "controller_choices",
     "design_gains",
     "move_obstacle",
     "move_robot_start",
@@ -31,11 +32,13 @@ __all__ = [
     "peers",
     "rebuild",
     "reset_gains",
+    "restart_reason",
     "robot_start",
     "same_robots",
     "scenario_params",
     "set_params",
     "switch_controller",
+    "unfit",
 ]
 
 
@@ -110,11 +113,11 @@ def scenario_params(original: Setup | None, index: int, kind: str) -> BaseModel:
     return CONTROLLERS[kind].params()
 
 
-def switch_controller(setup: Setup, original: Setup | None, kind: str) -> Setup | str:
-    """Every robot driven by controller ``kind``, or the reason it cannot be.
-
-    Raises ``KeyError`` for an unknown kind.
-    """
+def unfit(setup: Setup, kind: str) -> str | None:
+    """Why controller ``kind`` cannot drive every robot of ``setup`` (its models, the
+    world's dimension), or ``None`` if it can: the controllers' own rule
+    (:meth:`~sandbox.core.controllers.registry.ControllerSpec.incompatibility`), the one
+    validation applies.  Raises ``KeyError`` for an unknown kind."""
     spec = CONTROLLERS.get(kind)
     if spec is None:
         raise KeyError(f"unknown controller {kind!r}")
@@ -122,6 +125,24 @@ def switch_controller(setup: Setup, original: Setup | None, kind: str) -> Setup 
         why = spec.incompatibility(r.model.kind, r.model.accepts, setup.world.dim)
         if why is not None:
             return f"robot {r.id}: {why}"
+    return None
+
+
+def controller_choices(setup: Setup | None) -> dict[str, str | None]:
+    """Every registered controller kind, with why it cannot drive ``setup``'s robots
+    (``None``: it can; every kind can without a setup)."""
+    return {kind: None if setup is None else unfit(setup, kind) for kind in CONTROLLERS}
+
+
+def switch_controller(setup: Setup, original: Setup | None, kind: str) -> Setup | str:
+    """Every robot driven by controller ``kind``, or the reason it cannot be.
+
+    Raises ``KeyError`` for an unknown kind.
+    """
+    why = unfit(setup, kind)
+    if why is not None:
+        return why
+    spec = CONTROLLERS[kind]
     robots = tuple(
         replace(r, controller=spec, controller_params=scenario_params(original, i, kind))
         for i, r in enumerate(setup.robots)
@@ -145,6 +166,31 @@ def reset_gains(setup: Setup, original: Setup | None, index: int) -> Setup:
     for i in peers(setup, index):
         robots[i] = replace(robots[i], controller_params=scenario_params(original, i, kind))
     return replace(setup, robots=tuple(robots))
+
+
+def restart_reason(old: Setup, new: Setup) -> str | None:
+    """Why a run in ``old`` cannot go on in ``new``, or ``None`` if it can.
+
+    A run goes on only under the laws it ran: not after a robot's controller changed,
+    nor after a gain its law's memory holds changed (the params model's
+    ``memory_gains``, :func:`~sandbox.core.controllers.registry.memory_gains`: a stored
+    level of ``P`` (2.3.5), a region entered (3.2.7) …).  Any other gain takes effect
+    at the next step.
+    """
+    if old.robots is new.robots:
+        return None
+    for r, q in zip(old.robots, new.robots, strict=False):
+        if r.controller.kind != q.controller.kind:
+            return f"the controller changed from {r.controller.kind} to {q.controller.kind}"
+    for r, q in zip(old.robots, new.robots, strict=False):
+        if r.controller_params is q.controller_params or r.controller_params == q.controller_params:
+            continue
+        a, b = r.controller_params.model_dump(), q.controller_params.model_dump()
+        held = memory_gains(type(q.controller_params))
+        changed = sorted(k for k in held if a.get(k) != b.get(k))
+        if changed:
+            return f"{', '.join(changed)} changed, which {q.controller.kind}'s memory holds"
+    return None
 
 
 def rebuild(old: Simulation, setup: Setup, *, keep_memory: bool) -> Simulation:

@@ -275,16 +275,21 @@ class SessionState:
     def adopt(self, setup: Setup, change: Change = EDIT) -> None:
         """Continue in ``setup``, the document's after an accepted edit (see :class:`Change`).
 
-        With the same robots (ids, models, starts) the run goes on (:meth:`_swap`);
-        otherwise it restarts at ``t = 0``.
+        With the same robots (ids, models, starts) and laws the run goes on (:meth:`_swap`);
+        otherwise it restarts at ``t = 0``, with a notice after another controller or a
+        gain its memory holds (:func:`~sandbox.session.live_edits.restart_reason`).
         """
-        old = self.setup
-        if old is not None and self.sim is not None and editing.same_robots(old, setup):
+        old, begun = self.setup, self.t > 0.0
+        why = editing.restart_reason(old, setup) if old is not None else None
+        same = old is not None and self.sim is not None and editing.same_robots(old, setup)
+        if same and why is None:
             self._swap(setup, keep=change.keep_memory)
         else:
             self.setup = setup
             self._restart()
             self.world_rev += 1
+            if why is not None and begun:
+                self.notify(Notice("Restarted at t = 0", f"restarted at t = 0: {why}", "blue"))
         self.robot = min(self.robot, max(0, len(setup.robots) - 1))
         if change.controls:
             self.controller_rev += 1
@@ -297,7 +302,8 @@ class SessionState:
         assert self.sim is not None
         self.setup = setup
         self.sim = editing.rebuild(self.sim, setup, keep_memory=keep)
-        self.finished = False
+        # Time up: still finished (Play restarts it); all at rest: it goes on (a moved goal).
+        self.finished = self.sim.t >= setup.config.duration - 1e-9
         self.world_rev += 1
 
     # -- running ---------------------------------------------------------------

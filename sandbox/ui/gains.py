@@ -12,7 +12,8 @@ Honest by construction:
   where the gain's range spans two decades or more, so the default sits mid-way
   instead of at the left end;
 - booleans are checkboxes, literals dropdowns; the hover hint is the field's
-  description with its range.
+  description with its range, and says when a change restarts the run at t = 0 (a
+  gain the law's memory holds: the params model's ``memory_gains``).
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from typing import Any
 import viser
 from pydantic import BaseModel
 
+from sandbox.core.controllers.registry import memory_gains
 from sandbox.session.inputs import bounds_text, gain_bounds, gain_label, symbol
 
 __all__ = ["GainControls", "slider_spec"]
@@ -65,6 +67,7 @@ class GainControls:
         self.handles: list[Any] = []
         self._rows: dict[str, tuple[Any, Any | None, bool]] = {}
         model = type(params)
+        held = memory_gains(model)
         for name, info in model.model_fields.items():
             value = getattr(params, name)
             label = gain_label(name)
@@ -72,6 +75,8 @@ class GainControls:
             hint = info.description or name
             if lo is not None or hi is not None:
                 hint += f"  Range {bounds_text((lo, hi, open_lo, open_hi))}."
+            if name in held:
+                hint += "  The law's memory holds it: a change restarts the run at t = 0."
             ann = info.annotation
             args = typing.get_args(ann)
             box: Any

@@ -6,8 +6,10 @@ checked by :mod:`sandbox.session.inputs`, and the callbacks check them again (a
 dropdown value among its options).  :meth:`Panel.sync` runs on the session loop
 thread and brings the widgets in line with the state: the scenario dropdown
 stays on the scenario shown (a file that failed to load is not left selected),
-the controller dropdown snaps back after a refusal, the gain controls are
-regenerated when the controller changes and show the values in force.
+the controller dropdown offers only the controllers that can drive the scenario's
+robots and lists the others with the reason (the controllers' own rule,
+:func:`~sandbox.session.live_edits.unfit`) and snaps back after a refusal, the gain
+controls are regenerated when the controller changes and show the values in force.
 Gain controls are :class:`~sandbox.ui.gains.GainControls`; a gain, *Default gains*,
 *Theorem gains* and the controller are edits of the scenario document
 (:mod:`sandbox.session.direct`), and the widgets show the setup derived from it.
@@ -24,7 +26,9 @@ import viser
 from sandbox.core.controllers import CONTROLLERS
 from sandbox.session import commands as c
 from sandbox.session.inputs import symbol
+from sandbox.session.live_edits import controller_choices
 from sandbox.session.state import SPEEDS, SessionState
+from sandbox.sim.engine import Setup
 from sandbox.ui.gains import GainControls
 from sandbox.ui.plots import set_flag, set_text
 from sandbox.ui.replay_button import add_replay_button
@@ -51,9 +55,27 @@ def escape(text: str) -> str:
     return html.escape(text, quote=False)
 
 
-def controller_options() -> list[str]:
-    """The Controller dropdown's options: every registered controller kind."""
-    return list(CONTROLLERS)
+def controller_options(setup: Setup | None = None) -> list[str]:
+    """The Controller dropdown's options: the registered controller kinds that can drive
+    every robot of ``setup`` (every kind without one)."""
+    return [kind for kind, why in controller_choices(setup).items() if why is None]
+
+
+def unfit_text(setup: Setup | None) -> str:
+    """The controllers the dropdown leaves out for ``setup``'s robots, each with why."""
+    left = [(k, why) for k, why in controller_choices(setup).items() if why is not None]
+    if not left:
+        return ""
+    lines = "  \n".join(f"**{escape(k)}**: {escape(why)}" for k, why in left)
+    return f"<small>Not offered for these robots:  \n{lines}</small>"
+
+
+def _fit_key(setup: Setup | None) -> object:
+    """What the dropdown's options depend on: the registry, the models, the dimension."""
+    if setup is None:
+        return (tuple(CONTROLLERS), None)
+    models = tuple((r.model.kind, r.model.accepts) for r in setup.robots)
+    return (tuple(CONTROLLERS), models, setup.world.dim)
 
 
 class Panel:
@@ -71,6 +93,7 @@ class Panel:
         self._gains: GainControls | None = None
         self._gains_folder: viser.GuiFolderHandle | None = None
         self._robot_ids: list[str] = []
+        self._fit: object = _fit_key(state.setup)
         self.status = gui.add_markdown("**Reactive Control Sandbox**", order=0)
         self.error = gui.add_markdown("", order=1, visible=False)
         with gui.add_folder("Scenario", order=2):
@@ -107,12 +130,15 @@ class Panel:
             self.replay = add_replay_button(gui, state)
         with gui.add_folder("Controller", order=4) as folder:
             self.controller_folder = folder
+            options = self._options(state)
             self.controller = gui.add_dropdown(
                 "Controller",
-                controller_options(),
-                initial_value=state.controller_kind() or controller_options()[0],
-                hint="Every registered controller; one that cannot drive the robot is refused.",
+                options,
+                initial_value=state.controller_kind() or options[0],
+                hint="The controllers that can drive this scenario's robots (the others are "
+                "listed below with the reason). Another controller restarts the run at t = 0.",
             )
+            self.controller_unfit = gui.add_markdown(unfit_text(state.setup))
             self.controller_about = gui.add_markdown("")
         with gui.add_folder("Overlays", order=5):
             self.overlays = {}
@@ -185,6 +211,14 @@ class Panel:
             rid = state.setup.robots[state.robot].id
             if self.robot.value != rid:
                 self.robot.value = rid  # type: ignore[misc]
+        fit = _fit_key(state.setup)
+        if fit != self._fit:  # other models (or controllers): other options
+            self._fit = fit
+            self.controller.options = self._options(state)
+            set_text(self.controller_unfit, unfit_text(state.setup))
+            kind = state.controller_kind()
+            if kind is not None and self.controller.value != kind:
+                self.controller.value = kind  # type: ignore[misc]
         rebuilt = state.controller_rev != self._controller_rev
         if rebuilt:
             self._controller_rev = state.controller_rev
@@ -202,6 +236,15 @@ class Panel:
             self.speed.value = speed  # type: ignore[misc]
         set_flag(self.play, "disabled", state.playing or state.setup is None)
         set_flag(self.pause, "disabled", not state.playing)
+
+    @staticmethod
+    def _options(state: SessionState) -> list[str]:
+        """The dropdown's options; the controller in force is always among them."""
+        options = controller_options(state.setup)
+        kind = state.controller_kind()
+        if kind is not None and kind not in options:
+            options.append(kind)
+        return options or list(CONTROLLERS)
 
     def _rebuild_gains(self, state: SessionState) -> None:
         kind = state.controller_kind()

@@ -6,7 +6,8 @@ obstacle with the repelling range ``D`` of the field the spec declares, and the
 speed with its bound ``v̄``; for a law that tracks, the scalar channel its spec
 names ``tracked`` (the distance to the target; Ch. 6: the formation error
 ``‖Oµ − Odµ‖``).  The
-status line shows time, play state, achieved speed, stage and the latest events.
+status line shows time, play state, achieved speed, the selected robot's stage, how
+many robots collided and reached their goal, and the latest events.
 """
 
 from __future__ import annotations
@@ -40,7 +41,8 @@ def _empty() -> tuple[np.ndarray, ...]:
 
 
 def status_text(state: SessionState) -> str:
-    """The Markdown status line."""
+    """The Markdown status line: time, play state, the selected robot's stage (named by
+    its robot), collisions and how many robots reached their goal (a ✓ only when all)."""
     sim, setup = state.sim, state.setup
     if sim is None or setup is None:
         return "**No scenario loaded**"
@@ -54,22 +56,28 @@ def status_text(state: SessionState) -> str:
         run = "❚❚ paused"
     parts = [f"**t = {sim.t:.2f} s**", run]
     tel = state.telemetry_of(state.robot)
-    if tel is not None:
+    if tel is not None and setup.robots:
         telemetry, k = tel
         names = telemetry.stage_names
         if names:
-            parts.append(f"stage **{names[int(telemetry.stage[k])]}**")
-    n_col = int(np.count_nonzero(sim.collided))
-    n_goal = int(np.count_nonzero(np.isfinite(sim.time_to_goal)))
-    n = len(setup.robots)
-    if n_col:
-        parts.append(f"⚠ **{n_col} collided**")
-    if n_goal:
-        parts.append(f"✓ {n_goal}/{n} reached goal")
+            rid = setup.robots[min(state.robot, len(setup.robots) - 1)].id
+            parts.append(f"{rid}: stage **{names[int(telemetry.stage[k])]}**")
+    parts.extend(_outcomes(sim.collided, sim.time_to_goal))
     text = " · ".join(parts)
     if state.events:
         text += "\n\n" + "  \n".join(state.events[-3:])
     return text
+
+
+def _outcomes(collided: np.ndarray, time_to_goal: np.ndarray) -> list[str]:
+    """``⚠ k collided`` (if any) and ``m/n reached``, ``✓ n/n reached`` when all are."""
+    n = len(time_to_goal)
+    n_col = int(np.count_nonzero(collided))
+    n_goal = int(np.count_nonzero(np.isfinite(time_to_goal)))
+    out = [f"⚠ **{n_col} collided**"] if n_col else []
+    if n:
+        out.append(f"✓ {n_goal}/{n} reached" if n_goal == n else f"{n_goal}/{n} reached")
+    return out
 
 
 def lyapunov_name(kind: str | None, spec: Any = None) -> str:

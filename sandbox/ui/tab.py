@@ -349,7 +349,9 @@ class Session:
             cam = client.camera
             if cam.update_timestamp != 0.0:
                 self._stale = np.concatenate([cam.position, cam.look_at])
-            frame_camera(client, world_extent(state.setup))
+            scenario = state.document.scenario
+            view = scenario.view if scenario is not None else None  # the file's own framing
+            frame_camera(client, world_extent(state.setup, view=view))
             self._framed_size = canvas_size(client)
             cam = client.camera
             self._framed_pose = np.concatenate([cam.position, cam.look_at])

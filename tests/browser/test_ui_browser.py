@@ -47,8 +47,14 @@ def test_page_renders_a_scene(tab: Tab):
     assert tab.session.state.error is None
 
 
-def test_controller_dropdown_lists_every_registered_controller(tab: Tab):
-    assert tab.options("Controller") == list(CONTROLLERS)
+def test_controller_dropdown_lists_every_controller_the_robots_can_run(tab: Tab):
+    from sandbox.ui.panel import controller_options
+
+    offered = tab.options("Controller")
+    assert offered == controller_options(tab.session.state.setup)
+    # The default scenario's robots are double integrators: polar (twist) is left out,
+    # every other registered controller is offered.
+    assert offered == [k for k in CONTROLLERS if k != "polar"]
 
 
 def test_choosing_a_controller_reaches_the_session(tab: Tab):
@@ -61,22 +67,20 @@ def test_choosing_a_controller_reaches_the_session(tab: Tab):
     tab.page.get_by_text(f"Gains ({other})").wait_for()  # the context default: a busy machine
 
 
-def test_unfit_controller_is_shown_but_refused(browser, monkeypatch):
+def test_unfit_controller_is_left_out_with_its_reason_and_refused(browser, monkeypatch):
     fake = replace(CONTROLLERS["pfm"], kind="only3d", title="Only 3-D", dims=frozenset({3}))
     monkeypatch.setitem(CONTROLLERS, "only3d", fake)  # type: ignore[arg-type]
     a = SandboxApp(None, port=free_port()).start()
     try:
         t = Tab(browser, a)
-        assert "only3d" in t.options("Controller")
-        before = t.session.state.controller_kind()
-        t.choose("Controller", "only3d")
-        t.page.get_by_text("Cannot use Only 3-D").wait_for()  # the context default: a busy machine
+        assert "only3d" not in t.options("Controller")
+        t.page.get_by_text("only3d", exact=False).first.wait_for()  # the reason, below it
         assert "3-D only" in t.page.inner_text("body")
+        # Sent anyway (as a stale page might), it is refused and nothing changes.
+        before = t.session.state.controller_kind()
+        t.session.put(c.SetController("only3d"))
+        t.page.get_by_text("Cannot use Only 3-D").wait_for()  # the context default: a busy machine
         assert t.session.state.controller_kind() == before
-        wait_for(
-            lambda: t.page.get_by_label("Controller", exact=True).input_value() == before,
-            what="the dropdown to snap back",
-        )
         t.close()
     finally:
         a.stop()

@@ -94,11 +94,11 @@ def test_a_gain_is_one_document_edit_and_the_setup_is_derived_from_the_document(
     s.apply(c.Play())
     s.advance(0.1, budget=10.0)
     t = s.sim.t
-    s.apply(c.SetGain("k2", 120.0))
+    s.apply(c.SetGain("ka", 7.0))  # a gain the memory does not hold: the run goes on
     # The document changed by exactly the gain, on every robot with the controller.
-    assert s.document.data == a.set_gains(before, [0, 1, 2], {"k2": 120.0})
+    assert s.document.data == a.set_gains(before, [0, 1, 2], {"ka": 7.0})
     assert [r["controller"] for r in s.document.data["robots"]] == [
-        {"kind": "switching", "k2": 120.0}
+        {"kind": "switching", "ka": 7.0}
     ] * 3
     assert before["robots"][0]["controller"] == {"kind": "switching"}  # never changed in place
     assert s.document.data["obstacles"] is before["obstacles"]  # what is not edited is shared
@@ -106,14 +106,14 @@ def test_a_gain_is_one_document_edit_and_the_setup_is_derived_from_the_document(
     assert (validate.calls, derive.calls) == (1, 1)
     assert s.setup is s.document.setup and s.sim.setup is s.setup
     assert summary(s.setup) == summary(derived(s))
-    assert [r.controller_params.k2 for r in s.setup.robots] == [120.0] * 3
+    assert [r.controller_params.ka for r in s.setup.robots] == [7.0] * 3
     assert s.sim.t == t
     # A run of edits of one gain is one undo step; undo derives the setup again.
-    s.apply(c.SetGain("k2", 130.0))
+    s.apply(c.SetGain("ka", 8.0))
     assert len(s.document.history) == 1 and (validate.calls, derive.calls) == (2, 2)
     s.apply(e.Undo())
     assert s.document.data == before and s.setup is s.document.setup
-    assert [r.controller_params.k2 for r in s.setup.robots] == [100.0] * 3
+    assert [r.controller_params.ka for r in s.setup.robots] == [6.0] * 3
 
 
 def test_a_refused_gain_is_worded_with_its_bounds_and_changes_nothing(counts):

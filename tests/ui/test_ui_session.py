@@ -16,10 +16,12 @@ import viser
 from sandbox.core.controllers import CONTROLLERS
 from sandbox.core.geometry import Circle, Rectangle
 from sandbox.session import commands as c
-from sandbox.session.live_edits import move_obstacle, rebuild
+from sandbox.session.live_edits import controller_choices, move_obstacle, rebuild
 from sandbox.session.loader import LoadError, ScenarioChoice, catalog, from_setup, load
 from sandbox.session.recordings import Decimating, Trail
 from sandbox.session.state import SessionState
+from sandbox.ui.panel import Panel, controller_options
+from sandbox.ui.plots import status_text
 from sandbox.ui.scene import SceneView, gizmo_drag_command, node_drag_command
 from sandbox.ui.tab import Session
 from tests.browser_util import free_port, wait_for
@@ -374,3 +376,61 @@ def test_gizmo_drag_moves_the_target_and_keeps_the_gizmo_where_the_user_put_it(v
     v.update(state)
     assert np.allclose(v.targets["goal"].position[:2], [16.0, 12.0])
     assert np.allclose(state.setup.world.targets["goal"].position, [16.0, 12.0])
+
+
+# -- the status line and the Controller dropdown ("Ready for a class") --------------
+
+ESCAPE = ROOT / "scenarios" / "ch2_escape_2d.json"  # three switching double integrators
+DETOUR = ROOT / "scenarios" / "ch5_fig5_5_detour.json"  # one polar unicycle
+
+
+def status_line(s: SessionState) -> str:
+    return status_text(s).split("\n\n")[0]  # without the events
+
+
+def test_status_line_counts_the_robots_at_their_goal_and_names_the_stage_s_robot():
+    s = SessionState(catalog(), ESCAPE)
+    assert status_line(s) == "**t = 0.00 s** · ❚❚ paused · 0/3 reached"
+    s.apply(c.Step(count=5))
+    assert status_line(s) == "**t = 0.05 s** · ❚❚ paused · r1: stage **A** · 0/3 reached"
+    s.apply(c.SelectRobot(1))
+    assert "· r2: stage **A** ·" in status_line(s)
+    s.apply(c.Step(count=1170))  # t = 11.75 s: every robot in stage B (DEVELOPING.md)
+    assert status_line(s) == "**t = 11.75 s** · ❚❚ paused · r2: stage **B** · 0/3 reached"
+    reached = s.sim.time_to_goal  # the run's statistics, set here as a run would
+    reached[2] = 0.04
+    assert status_line(s).endswith("· r2: stage **B** · 1/3 reached")
+    reached[0] = 0.03
+    assert status_line(s).endswith("· 2/3 reached") and "✓" not in status_line(s)
+    reached[1] = 0.05
+    assert status_line(s).endswith("· ✓ 3/3 reached")
+    s.sim.collided[0] = True
+    assert status_line(s).endswith("· ⚠ **1 collided** · ✓ 3/3 reached")
+
+
+def test_controller_dropdown_offers_only_what_the_robot_models_can_run():
+    s = SessionState(catalog(), ESCAPE)
+    fit = [k for k in CONTROLLERS if k != "polar"]
+    assert controller_options(s.setup) == fit and "time_varying" in fit
+    assert controller_options() == list(CONTROLLERS)  # no scenario: every controller
+    why = (
+        "robot r1: controller 'polar' outputs twist commands, which the "
+        "'double_integrator' model cannot execute"
+    )
+    assert controller_choices(s.setup) == {**{k: None for k in fit}, "polar": why}
+    server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
+    try:
+        panel = Panel(server.gui, s, lambda cmd: None)
+        panel.sync(s)
+        assert list(panel.controller.options) == fit and panel.controller.value == "switching"
+        assert f"**polar**: {why}" in panel.controller_unfit.content
+        # A scenario of unicycles: polar is offered, and the dropdown is on it.
+        label = next(ch.label for ch in s.choices if ch.path.name == DETOUR.name)
+        s.apply(c.LoadScenario(label))
+        panel.sync(s)
+        assert s.controller_kind() == "polar"
+        assert list(panel.controller.options) == controller_options(s.setup)
+        assert "polar" in panel.controller.options and panel.controller.value == "polar"
+        assert "**polar**" not in panel.controller_unfit.content
+    finally:
+        server.stop()

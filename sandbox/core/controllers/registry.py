@@ -41,6 +41,7 @@ __all__ = [
     "InitFn",
     "MonitorRule",
     "StepFn",
+    "memory_gains",
     "no_field",
 ]
 
@@ -124,6 +125,23 @@ def _references(overlay: Overlay) -> tuple[tuple[str, ChannelKind], ...]:
     return ()
 
 
+def memory_gains(params: type[BaseModel]) -> frozenset[str]:
+    """The gains of the params model ``params`` held in its law's memory.
+
+    The model declares them as a ``ClassVar`` ``memory_gains``: the gains that a value
+    or a decision the memory carries from step to step was computed with (a stored
+    level of ``P``, a stage entered under a range, a hysteresis band …).  Changing one
+    makes that memory stale, so a running session restarts at ``t = 0`` rather than
+    go on under a law its memory never followed; any other gain takes effect at the
+    next step.  A model that declares nothing holds every gain in memory (the safe
+    reading: a change restarts).
+    """
+    declared = getattr(params, "memory_gains", None)
+    if declared is None:
+        return frozenset(params.model_fields)
+    return frozenset(declared)
+
+
 def no_field(params: Any) -> FieldSpec | None:
     """For controllers that descend no potential."""
     return None
@@ -138,7 +156,8 @@ class ControllerSpec:
         title: a human name for menus.
         chapter: where the thesis defines it (``"Ch. 2, (2.1.6)"``).
         params: frozen pydantic model of the gains; field names are the thesis's
-            symbols in ASCII, defaults the thesis's simulation values.
+            symbols in ASCII, defaults the thesis's simulation values; its
+            ``memory_gains`` declares the gains its memory holds (:func:`memory_gains`).
         output: the command kind it produces.
         dims: dimensions it supports.
         stage_names: names of its stages, in telemetry order.
@@ -202,6 +221,12 @@ class ControllerSpec:
         for overlay in self.overlays:
             for name, kind in _references(overlay):
                 self._need(name, kind)
+        unknown = memory_gains(self.params) - set(self.params.model_fields)
+        if unknown:
+            raise ValueError(
+                f"controller {self.kind!r} declares memory gains it does not have: "
+                f"{', '.join(sorted(unknown))}"
+            )
 
     def _need(self, name: str, kind: ChannelKind) -> None:
         if self.channel(name, kind) is None:

@@ -13,7 +13,7 @@ top-level ``formation`` block, one copy shared by every agent of the team.
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import ClassVar, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -140,6 +140,9 @@ class FormationParams(BaseModel):
     """Gains of (6.3.5) and (6.4.15); see the module doc for the defaults."""
 
     model_config = ConfigDict(frozen=True, extra="forbid")
+    #: The detour side of (6.3.4) is kept per pair while it is within range D; the
+    #: consensus states (6.4.11) depend on the team, not on these gains.
+    memory_gains: ClassVar[frozenset[str]] = frozenset({"D"})
 
     ka: float = Field(
         0.04,

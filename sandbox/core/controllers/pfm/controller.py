@@ -7,6 +7,7 @@ static goal.  A trapped robot comes to rest at a local minimum of ``P``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from pydantic import Field
@@ -31,6 +32,10 @@ __all__ = ["SPEC", "PfmParams", "step"]
 
 class PfmParams(FieldGains):
     """Gains of (2.1.6); defaults are the thesis's §2.4 values."""
+
+    #: None: (2.1.6) is memoryless (its memory only flags who is trapped, to report
+    #: entries), so every gain takes effect at the next step.
+    memory_gains: ClassVar[frozenset[str]] = frozenset()
 
     sigma: float = Field(
         0.01,

@@ -76,7 +76,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import ClassVar, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -107,6 +107,9 @@ class PolarParams(BaseModel):
     """Gains of (5.3.1) and (5.3.16); defaults are the thesis's §5.4 values."""
 
     model_config = ConfigDict(frozen=True, extra="forbid")
+    #: The gains of the hysteresis the memory holds: the stage entered within Do, left
+    #: beyond Do + hysteresis, and the side of boundary following (avoidance).
+    memory_gains: ClassVar[frozenset[str]] = frozenset({"Do", "hysteresis", "avoidance"})
     k: float = Field(
         3.0 * math.pi,
         gt=0,

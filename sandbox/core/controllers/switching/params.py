@@ -9,7 +9,7 @@ sandbox choices documented in :mod:`sandbox.core.controllers.switching.controlle
 from __future__ import annotations
 
 import functools
-from typing import Literal
+from typing import ClassVar, Literal
 
 import numpy as np
 from pydantic import Field, model_validator
@@ -26,6 +26,11 @@ __all__ = [
 
 class SwitchingParams(FieldGains):
     """Gains of §2.3 named after the thesis's symbols; defaults are §2.4's values."""
+
+    #: The gains the memory of stage B holds: the followed level ``Pr(qp(t_AB))`` and
+    #: ``∇Pr`` (k2, D), ``V(t_AB)`` and ``Pa(qp(t_AB))`` of (2.3.5) (k1, k2, D) and the
+    #: 3-D tangent ``T`` of (2.3.3) (direction).
+    memory_gains: ClassVar[frozenset[str]] = frozenset({"k1", "k2", "D", "direction"})
 
     xi: float = Field(
         3.16, gt=0, le=100, description="Damping ξ (1/s) in (2.1.6) and (2.3.2); must exceed γ."

@@ -11,7 +11,7 @@ saturation of (3.2.13)) and ``direction`` ((3.2.14) or (3.2.15)).
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import ClassVar, Literal
 
 from pydantic import AliasChoices, BaseModel, ConfigDict, Field, model_validator
 
@@ -22,6 +22,15 @@ class TimeVaryingParams(BaseModel):
     """Gains of (3.2.12)–(3.2.13); defaults are §3.3's values (see the module doc)."""
 
     model_config = ConfigDict(frozen=True, extra="forbid")
+
+    #: The gains the virtual goal's switching memory holds: the stored ``P*a`` (ka)
+    #: and ``γ1 = γ2 → λ1/2`` (lambda1) of (3.2.8), (3.2.13) with their blend rates
+    #: (Definition 17: t_delta, epsilon, f1 of (3.2.10)), and the regions qd was found
+    #: in or has not yet left (Ω′o, Ω′′o, D(t) of (3.2.7), Ω*o: rf, Ds, D, delta_D, D_star).
+    memory_gains: ClassVar[frozenset[str]] = frozenset(
+        {"ka", "lambda1", "t_delta", "epsilon", "f1_k1", "f1_k2"}
+        | {"rf", "Ds", "D", "delta_D", "D_star"}
+    )
 
     ka: float = Field(
         2.0,

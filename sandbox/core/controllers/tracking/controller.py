@@ -56,6 +56,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 import numpy.typing as npt
@@ -86,6 +87,9 @@ class TrackingParams(BaseModel):
     """Gains of (4.3.4); defaults are the thesis's §4.4.2 values."""
 
     model_config = ConfigDict(frozen=True, extra="forbid")
+    #: The gains of the desired point held while riding (Fig. 4.3): the region entered
+    #: (D), its exit band (hysteresis) and the offset ``q'g − qoi`` set at entry (epsilon).
+    memory_gains: ClassVar[frozenset[str]] = frozenset({"D", "epsilon", "hysteresis"})
     ka: float = Field(
         100.0, gt=0, le=1e4, description="Attractive gain ka in Pa = (ka/2)‖qr − q'g‖² (4.3.5)."
     )
